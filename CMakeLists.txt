@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.22)
+project(slicecast LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+option(SLICECAST_SHADER_DEBUG "Compile shaders with debug info (-g)" OFF)
+
+find_package(Vulkan REQUIRED)
+find_package(glm REQUIRED)
+find_package(nlohmann_json REQUIRED)
+# Debian's OpenImageIOConfig.cmake names /usr/include/opencv4, absent without libopencv-dev;
+# its pkg-config file does not.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+find_program(GLSLANG glslangValidator REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
+add_compile_definitions(GLM_FORCE_DEPTH_ZERO_TO_ONE)
+
+# cpu/: everything that needs no Vulkan.
+file(GLOB CPU_SOURCES CONFIGURE_DEPENDS cpu/*.cpp)
+add_library(slicecast_cpu STATIC ${CPU_SOURCES})
+target_include_directories(slicecast_cpu PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(slicecast_cpu PUBLIC glm::glm nlohmann_json::nlohmann_json
+  PkgConfig::OIIO ZLIB::ZLIB Threads::Threads)
+
+# glsl/: shaders compiled to SPIR-V at build time and embedded as uint32_t arrays.
+include(cmake/shaders.cmake)
+slicecast_shaders(SHADER_HEADERS glsl/raycast.comp)
+
+# renderer/: Vulkan.
+file(GLOB RENDERER_SOURCES CONFIGURE_DEPENDS renderer/*.cpp)
+add_library(slicecast_renderer STATIC ${RENDERER_SOURCES} ${SHADER_HEADERS})
+target_include_directories(slicecast_renderer PUBLIC ${CMAKE_BINARY_DIR}/shaders)
+target_link_libraries(slicecast_renderer PUBLIC slicecast_cpu Vulkan::Vulkan)
+
+# tools/: the command-line entry point.
+file(GLOB TOOL_SOURCES CONFIGURE_DEPENDS tools/*.cpp)
+add_executable(slicecast ${TOOL_SOURCES})
+target_link_libraries(slicecast PRIVATE slicecast_renderer)
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,23 @@
+# Compiles each shader with glslangValidator into a header holding its SPIR-V words,
+# so the binary needs no shader files at run time. Rebuilds when any glsl/*.h changes.
+function(slicecast_shaders OUT_VAR)
+  file(GLOB SHADER_INCLUDES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/glsl/*.h ${CMAKE_SOURCE_DIR}/glsl/*.glsl)
+  set(debug_flag "")
+  if(SLICECAST_SHADER_DEBUG)
+    set(debug_flag "-g")
+  endif()
+  set(headers "")
+  foreach(src ${ARGN})
+    get_filename_component(name ${src} NAME)
+    string(REPLACE "." "_" var ${name})
+    set(out ${CMAKE_BINARY_DIR}/shaders/${name}.h)
+    add_custom_command(OUTPUT ${out}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/shaders
+      COMMAND ${GLSLANG} --target-env vulkan1.1 ${debug_flag} -I${CMAKE_SOURCE_DIR}/glsl
+              --vn spirv_${var} -o ${out} ${CMAKE_SOURCE_DIR}/${src}
+      DEPENDS ${CMAKE_SOURCE_DIR}/${src} ${SHADER_INCLUDES}
+      COMMENT "glslang ${src}")
+    list(APPEND headers ${out})
+  endforeach()
+  set(${OUT_VAR} ${headers} PARENT_SCOPE)
+endfunction()

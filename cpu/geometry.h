@@ -1,0 +1,21 @@
+#pragma once
+// Ray-box intersection by the slab method (Kay & Kajiya 1986), for the axis-aligned box
+// |p_a| <= half_a centred on the origin.
+#include "cpu/camera.h"
+
+namespace sc {
+
+struct Interval {
+    double t0 = 0, t1 = -1;
+    bool empty() const { return !(t1 >= t0); }
+};
+
+// The parameter range of origin + t*dir inside the closed box; empty when the ray misses.
+// A ray that only touches an edge or a corner gets t0 == t1.
+Interval ray_box(const Ray& ray, glm::dvec3 half);
+
+// The sample indices k with t_k = (k + offset)*delta in [t0, t1], offset in [0, 1) (jitter).
+struct SampleRange { long long first = 0, last = -1; };
+SampleRange sample_range(Interval iv, double delta, double offset);
+
+}  // namespace sc

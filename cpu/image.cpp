@@ -1,0 +1,123 @@
+#include "cpu/image.h"
+#include "cpu/error.h"
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <unistd.h>
+
+namespace sc {
+namespace fs = std::filesystem;
+using namespace OIIO;
+
+Image make_image(int width, int height, std::vector<std::string> channels) {
+    Image img{width, height, std::move(channels), {}};
+    img.pixels.assign(size_t(width) * height * img.channels.size(), 0.0f);
+    return img;
+}
+
+std::string temporary_path_for(const std::string& path) {
+    fs::path p(path);
+    // Keep the extension last: OpenImageIO picks the format from it.
+    return (p.parent_path() / ("." + p.stem().string() + ".tmp" + std::to_string(getpid()) + p.extension().string())).string();
+}
+
+static void write_buffer(const ImageBuf& buf, const std::string& path) {
+    fs::path parent = fs::path(path).parent_path();
+    std::error_code ec;
+    if (!parent.empty()) fs::create_directories(parent, ec);
+    if (ec) fail(path, "cannot create folder '" + parent.string() + "': " + ec.message());
+    std::string tmp = temporary_path_for(path);
+    if (!buf.write(tmp)) {
+        fs::remove(tmp, ec);
+        fail(path, "cannot write: " + buf.geterror());
+    }
+    fs::rename(tmp, path, ec);
+    if (ec) {
+        fs::remove(tmp, ec);
+        fail(path, "cannot rename the temporary file into place: " + ec.message());
+    }
+}
+
+void write_exr(const Image& img, const std::string& path, const ImageAttributes& attrs) {
+    ImageSpec spec(img.width, img.height, int(img.channels.size()), TypeDesc::FLOAT);
+    spec.channelnames = img.channels;
+    spec.alpha_channel = -1;
+    for (size_t c = 0; c < img.channels.size(); ++c)
+        if (img.channels[c] == "A") spec.alpha_channel = int(c);
+    spec.attribute("compression", "zip");
+    for (auto& [k, v] : attrs.strings) spec.attribute(k, v);
+    for (auto& [k, v] : attrs.floats) spec.attribute(k, v);
+    ImageBuf buf(spec, const_cast<float*>(img.pixels.data()));
+    write_buffer(buf, path);
+}
+
+static float to_srgb(float x) {
+    x = std::clamp(x, 0.0f, 1.0f);
+    return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
+}
+
+void write_png_preview(const Image& img, const std::string& path, float background) {
+    ImageSpec spec(img.width, img.height, 3, TypeDesc::UINT8);
+    std::vector<float> rgb(size_t(img.width) * img.height * 3);
+    bool xray = img.channels.size() >= 2 && img.channels[0] == "L";
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            float* o = &rgb[(size_t(y) * img.width + x) * 3];
+            if (xray) {
+                o[0] = o[1] = o[2] = to_srgb(img.at(x, y, 1));
+            } else {
+                float a = img.at(x, y, 3);
+                for (int c = 0; c < 3; ++c) o[c] = to_srgb(img.at(x, y, c) + (1 - a) * background);
+            }
+        }
+    ImageBuf src(ImageSpec(img.width, img.height, 3, TypeDesc::FLOAT), rgb.data());
+    ImageBuf out(spec);
+    ImageBufAlgo::copy(out, src, TypeDesc::UINT8);
+    write_buffer(out, path);
+}
+
+Image read_exr(const std::string& path) {
+    if (!fs::exists(path)) fail(path, "no such file");
+    ImageBuf buf(path);
+    if (!buf.read(0, 0, true, TypeDesc::FLOAT)) fail(path, "cannot read image: " + buf.geterror());
+    const ImageSpec& spec = buf.spec();
+    Image img = make_image(spec.width, spec.height, spec.channelnames);
+    buf.get_pixels(ROI::All(), TypeDesc::FLOAT, img.pixels.data());
+    return img;
+}
+
+static ImageBuf wrap(const Image& img) {
+    ImageSpec spec(img.width, img.height, int(img.channels.size()), TypeDesc::FLOAT);
+    spec.channelnames = img.channels;
+    return ImageBuf(spec, const_cast<float*>(img.pixels.data()));
+}
+
+DiffResult diff_images(const Image& a, const Image& b) {
+    if (a.width != b.width || a.height != b.height)
+        fail("diff", "image sizes differ: " + std::to_string(a.width) + "x" + std::to_string(a.height) + " and " +
+                         std::to_string(b.width) + "x" + std::to_string(b.height));
+    if (a.channels != b.channels) fail("diff", "channels differ");
+    ImageBuf A = wrap(a), B = wrap(b);
+    // failthresh/warnthresh only count pixels; the statistics are what we report.
+    auto r = ImageBufAlgo::compare(A, B, 0.0f, 0.0f);
+    DiffResult d;
+    d.rmse = r.rms_error;
+    d.max_abs = r.maxerror;
+    d.psnr = r.PSNR;
+    d.mean_abs = r.meanerror;
+    d.worst_x = r.maxx;
+    d.worst_y = r.maxy;
+    d.worst_channel = r.maxc;
+    return d;
+}
+
+Image difference_image(const Image& a, const Image& b) {
+    Image d = make_image(a.width, a.height, a.channels);
+    for (size_t i = 0; i < d.pixels.size() && i < b.pixels.size(); ++i) d.pixels[i] = std::abs(a.pixels[i] - b.pixels[i]);
+    return d;
+}
+
+}  // namespace sc

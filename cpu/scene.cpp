@@ -1,0 +1,241 @@
+#include "cpu/scene.h"
+#include "cpu/error.h"
+#include "cpu/loaders.h"
+#include <cmath>
+#include <set>
+
+namespace sc {
+namespace {
+using nlohmann::json;
+
+// Reads the members of one JSON object, every key checked against the ones it knows.
+struct Section {
+    const json& j;
+    std::string name;  // "render"
+    const std::string& file;
+
+    std::string where(const std::string& key) const { return file + ": " + (name.empty() ? "" : name + ".") + key; }
+    void only(std::set<std::string> keys) const {
+        for (auto& [key, _] : j.items())
+            if (!keys.count(key)) throw UserError(where(key) + ": unknown key");
+    }
+    bool has(const std::string& key) const { return j.contains(key); }
+    double number(const std::string& key, double fallback) const {
+        if (!has(key)) return fallback;
+        if (!j[key].is_number()) throw UserError(where(key) + ": must be a number");
+        double v = j[key].get<double>();
+        if (!std::isfinite(v)) throw UserError(where(key) + ": must be finite");
+        return v;
+    }
+    double positive(const std::string& key, double fallback) const {
+        double v = number(key, fallback);
+        if (!(v > 0)) throw UserError(where(key) + ": must be greater than 0");
+        return v;
+    }
+    long long integer(const std::string& key, long long fallback, long long lo, long long hi) const {
+        if (!has(key)) return fallback;
+        if (!j[key].is_number_integer()) throw UserError(where(key) + ": must be an integer");
+        long long v = j[key].get<long long>();
+        if (v < lo || v > hi)
+            throw UserError(where(key) + ": must be between " + std::to_string(lo) + " and " + std::to_string(hi));
+        return v;
+    }
+    bool boolean(const std::string& key, bool fallback) const {
+        if (!has(key)) return fallback;
+        if (!j[key].is_boolean()) throw UserError(where(key) + ": must be true or false");
+        return j[key].get<bool>();
+    }
+    std::string string(const std::string& key, const std::string& fallback) const {
+        if (!has(key)) return fallback;
+        if (!j[key].is_string()) throw UserError(where(key) + ": must be a string");
+        return j[key].get<std::string>();
+    }
+    std::string choice(const std::string& key, const std::string& fallback, std::vector<std::string> options) const {
+        std::string v = string(key, fallback);
+        for (auto& o : options) if (o == v) return v;
+        std::string list;
+        for (auto& o : options) list += (list.empty() ? "" : ", ") + o;
+        throw UserError(where(key) + ": '" + v + "' is not one of " + list);
+    }
+    Section sub(const std::string& key) const {
+        static const json empty = json::object();
+        if (!has(key)) return {empty, key, file};
+        if (!j[key].is_object()) throw UserError(where(key) + ": must be an object");
+        return {j[key], name.empty() ? key : name + "." + key, file};
+    }
+    glm::dvec3 vec3(const std::string& key, glm::dvec3 fallback) const {
+        if (!has(key)) return fallback;
+        const json& a = j[key];
+        if (!a.is_array() || a.size() != 3) throw UserError(where(key) + ": must be an array of 3 numbers");
+        glm::dvec3 v;
+        for (int i = 0; i < 3; ++i) {
+            if (!a[i].is_number()) throw UserError(where(key) + ": must be an array of 3 numbers");
+            v[i] = a[i].get<double>();
+        }
+        return v;
+    }
+};
+
+void apply_override(json& j, const std::string& assignment, const std::string& file) {
+    size_t eq = assignment.find('=');
+    if (eq == std::string::npos || eq == 0) throw UserError("--set " + assignment + ": expected key.path=value");
+    std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+    json value = json::parse(text, nullptr, false);
+    if (value.is_discarded()) value = text;  // a bare word is a string
+    json* node = &j;
+    size_t start = 0;
+    while (true) {
+        size_t dot = path.find('.', start);
+        std::string key = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+        if (key.empty()) throw UserError("--set " + assignment + ": empty key in '" + path + "'");
+        if (!node->is_object()) throw UserError(file + ": " + path + ": cannot set inside a non-object");
+        if (dot == std::string::npos) {
+            (*node)[key] = value;
+            return;
+        }
+        node = &(*node)[key];
+        if (node->is_null()) *node = json::object();
+        start = dot + 1;
+    }
+}
+
+TransferFunction parse_tf(const Section& t) {
+    t.only({"points", "preset", "opacity_unit_mm"});
+    if (t.has("points") == t.has("preset")) throw UserError(t.where("points") + ": give either points or preset");
+    TransferFunction tf;
+    if (t.has("preset")) {
+        try {
+            tf = tf_preset(t.string("preset", ""));
+        } catch (const UserError& e) {
+            throw UserError(t.file + ": " + e.what());
+        }
+    }
+    else {
+        const json& pts = t.j["points"];
+        if (!pts.is_array() || pts.empty()) throw UserError(t.where("points") + ": must be a non-empty array");
+        for (size_t i = 0; i < pts.size(); ++i) {
+            std::string w = t.where("points[" + std::to_string(i) + "]");
+            const json& p = pts[i];
+            if (!p.is_array() || p.size() != 5) throw UserError(w + ": must be [value, r, g, b, a]");
+            double v[5];
+            for (int c = 0; c < 5; ++c) {
+                if (!p[c].is_number()) throw UserError(w + ": must be [value, r, g, b, a] numbers");
+                v[c] = p[c].get<double>();
+                if (!std::isfinite(v[c])) throw UserError(w + ": must be finite");
+                if (c > 0 && (v[c] < 0 || v[c] > 1)) throw UserError(w + ": r, g, b, a must lie in [0, 1]");
+            }
+            if (i > 0 && v[0] <= tf.points.back().value) throw UserError(w + ": values must increase");
+            tf.points.push_back({v[0], {v[1], v[2], v[3], v[4]}});
+        }
+    }
+    tf.opacity_unit_mm = t.positive("opacity_unit_mm", tf.opacity_unit_mm);
+    return tf;
+}
+
+}  // namespace
+
+Scene parse_scene(const json& input, const std::string& path, const std::vector<std::string>& overrides) {
+    json j = input;
+    if (!j.is_object()) throw UserError(path + ": the scene must be a JSON object");
+    for (auto& o : overrides) apply_override(j, o, path);
+    Scene s;
+    s.path = path;
+    Section root{j, "", path};
+    root.only({"volume", "transfer_function", "xray", "camera", "render", "output"});
+
+    Section v = root.sub("volume");
+    v.only({"file", "phantom", "size", "extent_mm"});
+    if (v.has("file") == v.has("phantom")) throw UserError(v.where("file") + ": give either file or phantom");
+    s.volume.file = v.string("file", "");
+    s.volume.phantom = v.choice("phantom", "shepp-logan", {"shepp-logan", "marschner-lobb"});
+    if (v.has("file") && (v.has("size") || v.has("extent_mm")))
+        throw UserError(v.where("size") + ": size and extent_mm belong to phantoms");
+    glm::dvec3 size = v.vec3("size", glm::dvec3(128));
+    for (int a = 0; a < 3; ++a)
+        if (size[a] != std::floor(size[a]) || size[a] < 2 || size[a] > 4096)
+            throw UserError(v.where("size") + ": each must be an integer from 2 to 4096");
+    s.volume.size = glm::ivec3(size);
+    s.volume.extent_mm = v.positive("extent_mm", 256.0);
+    // Relative volume paths are relative to the scene file.
+    if (!s.volume.file.empty() && s.volume.file[0] != '/') {
+        size_t slash = path.find_last_of('/');
+        if (slash != std::string::npos) s.volume.file = path.substr(0, slash + 1) + s.volume.file;
+    }
+
+    if (!root.has("transfer_function")) s.tf = tf_preset(s.volume.phantom == "marschner-lobb" && s.volume.file.empty() ? "marschner-lobb" : "phantom");
+    else s.tf = parse_tf(root.sub("transfer_function"));
+
+    Section x = root.sub("xray");
+    x.only({"mu_scale", "mu_offset"});
+    s.xray.mu_scale = x.number("mu_scale", s.xray.mu_scale);
+    s.xray.mu_offset = x.number("mu_offset", s.xray.mu_offset);
+
+    Section c = root.sub("camera");
+    c.only({"projection", "fov_deg", "height_mm", "azimuth_deg", "elevation_deg", "distance_mm", "target_mm"});
+    s.camera.perspective = c.choice("projection", "perspective", {"perspective", "orthographic"}) == "perspective";
+    s.camera.fov_deg = c.number("fov_deg", s.camera.fov_deg);
+    if (!(s.camera.fov_deg > 0 && s.camera.fov_deg < 180)) throw UserError(c.where("fov_deg") + ": must lie in (0, 180)");
+    s.camera.height_mm = c.has("height_mm") ? c.positive("height_mm", 0) : 0;
+    s.camera.azimuth_deg = c.number("azimuth_deg", 0);
+    s.camera.elevation_deg = c.number("elevation_deg", 0);
+    if (!(std::abs(s.camera.elevation_deg) < 90)) throw UserError(c.where("elevation_deg") + ": must lie in (-90, 90)");
+    s.camera.distance_mm = c.has("distance_mm") ? c.positive("distance_mm", 0) : 0;
+    s.camera.target_mm = c.vec3("target_mm", glm::dvec3(0));
+
+    Section r = root.sub("render");
+    r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed"});
+    s.render.method = r.choice("method", s.render.method, {"raycast-cpu", "raycast-gpu"});
+    std::string mode = r.choice("mode", "composite", {"composite", "xray", "mip", "iso"});
+    s.render.mode = mode == "composite" ? Mode::Composite : mode == "xray" ? Mode::Xray : mode == "mip" ? Mode::Mip : Mode::Iso;
+    s.render.step = r.positive("step", s.render.step);
+    if (s.render.step < 1e-3 || s.render.step > 1e3) throw UserError(r.where("step") + ": must lie in [0.001, 1000] voxels");
+    std::string filter = r.choice("filter", "trilinear", {"nearest", "trilinear", "tricubic"});
+    s.render.filter = filter == "nearest" ? Filter::Nearest : filter == "trilinear" ? Filter::Trilinear : Filter::Tricubic;
+    s.render.pre_classification = r.choice("classification", "post", {"post", "pre"}) == "pre";
+    s.render.isovalue = r.number("isovalue", s.render.isovalue);
+    s.render.early_termination = r.boolean("early_termination", s.render.early_termination);
+    s.render.jitter = r.boolean("jitter", s.render.jitter);
+    s.render.seed = uint32_t(r.integer("seed", 0, 0, 0xffffffffLL));
+
+    Section o = root.sub("output");
+    o.only({"width", "height", "file"});
+    s.output.width = int(o.integer("width", 512, 1, 16384));
+    s.output.height = int(o.integer("height", 512, 1, 16384));
+    if (size_t(s.output.width) * size_t(s.output.height) > size_t(64) << 20)
+        throw UserError(o.where("width") + ": width x height exceeds 64 Mpixel");
+    s.output.file = o.string("file", s.output.file);
+    if (s.output.file.empty()) throw UserError(o.where("file") + ": must not be empty");
+    return s;
+}
+
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+    std::string text = read_file(path, path);
+    json j;
+    try {
+        j = json::parse(text);
+    } catch (const json::parse_error& e) {
+        fail(path, std::string("invalid JSON: ") + e.what());
+    }
+    return parse_scene(j, path, overrides);
+}
+
+const char* mode_name(Mode m) {
+    switch (m) {
+        case Mode::Composite: return "composite";
+        case Mode::Xray: return "xray";
+        case Mode::Mip: return "mip";
+        case Mode::Iso: return "iso";
+    }
+    return "?";
+}
+
+const char* filter_name(Filter f) {
+    switch (f) {
+        case Filter::Nearest: return "nearest";
+        case Filter::Trilinear: return "trilinear";
+        case Filter::Tricubic: return "tricubic";
+    }
+    return "?";
+}
+
+}  // namespace sc

@@ -1,0 +1,75 @@
+#pragma once
+// A scene: one volume, one transfer function, one X-ray mapping, one camera, one render setting,
+// one output. Plain data; parse_scene() fills it from JSON with every key checked.
+#include "cpu/transfer.h"
+#include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace sc {
+
+struct VolumeSpec {
+    std::string file;     // a volume file, or empty for a phantom
+    std::string phantom;  // "shepp-logan" | "marschner-lobb"
+    glm::ivec3 size{128};
+    double extent_mm = 256.0;
+};
+
+struct XrayMapping {
+    double mu_scale = 0.01;  // 1/mm per unit of value
+    double mu_offset = 0.0;  // 1/mm
+};
+
+struct Camera {
+    bool perspective = true;
+    double fov_deg = 30.0;
+    double height_mm = 0.0;    // orthographic image height; 0: the volume's bounding-sphere diameter
+    double azimuth_deg = 0.0;
+    double elevation_deg = 0.0;
+    double distance_mm = 0.0;  // 0: twice the bounding-sphere diameter
+    glm::dvec3 target_mm{0.0};
+};
+
+enum class Mode { Composite, Xray, Mip, Iso };
+enum class Filter { Nearest, Trilinear, Tricubic };
+
+struct RenderSettings {
+    std::string method = "raycast-gpu";  // "raycast-cpu" | "raycast-gpu"
+    Mode mode = Mode::Composite;
+    double step = 0.5;  // voxels of the finest axis
+    Filter filter = Filter::Trilinear;
+    bool pre_classification = false;
+    double isovalue = 0.5;
+    bool early_termination = true;
+    bool jitter = false;
+    uint32_t seed = 0;
+};
+
+struct Output {
+    int width = 512, height = 512;
+    std::string file = "out/default.exr";
+};
+
+struct Scene {
+    std::string path;  // where it was read from, for messages
+    VolumeSpec volume;
+    TransferFunction tf;
+    XrayMapping xray;
+    Camera camera;
+    RenderSettings render;
+    Output output;
+};
+
+// `overrides` are "key.path=value" strings applied to the JSON before it is checked; value is
+// parsed as JSON where it can be, else taken as a string.
+Scene parse_scene(const nlohmann::json& j, const std::string& path, const std::vector<std::string>& overrides = {});
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
+
+const char* mode_name(Mode m);
+const char* filter_name(Filter f);
+
+// Opacity at which compositing stops when early termination is on.
+constexpr double kEarlyTerminationAlpha = 0.99;
+
+}  // namespace sc

@@ -1,0 +1,34 @@
+#include "cpu/volume.h"
+#include "cpu/error.h"
+#include <algorithm>
+#include <cstdlib>
+#include <limits>
+
+namespace sc {
+
+ValueRange value_range(const Volume& v) {
+    if (v.data.empty()) return {};
+    auto [lo, hi] = std::minmax_element(v.data.begin(), v.data.end());
+    return {*lo, *hi};
+}
+
+size_t memory_budget_bytes() {
+    if (const char* s = std::getenv("SLICECAST_MEMORY_BUDGET_MB")) return size_t(std::atoll(s)) << 20;
+    return size_t(8) << 30;  // 8 GiB: a third of a development machine's memory
+}
+
+size_t checked_voxel_count(glm::ivec3 dims, const std::string& where) {
+    size_t count = 1;
+    for (int a = 0; a < 3; ++a) {
+        if (dims[a] <= 0) fail(where, "sizes: every dimension must be positive, got " + std::to_string(dims[a]));
+        if (count > std::numeric_limits<size_t>::max() / size_t(dims[a])) fail(where, "sizes: the voxel count overflows");
+        count *= size_t(dims[a]);
+    }
+    if (count > memory_budget_bytes() / sizeof(float))
+        fail(where, "sizes: " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" + std::to_string(dims.z) +
+                        " needs " + std::to_string(count * sizeof(float) >> 20) + " MiB, over the memory budget of " +
+                        std::to_string(memory_budget_bytes() >> 20) + " MiB (SLICECAST_MEMORY_BUDGET_MB)");
+    return count;
+}
+
+}  // namespace sc

@@ -1,0 +1,70 @@
+#version 450
+// Compute ray caster: one invocation per pixel. Samples lie exactly where docs/CONVENTIONS.md
+// puts them (t_k = (k + jitter) * delta from the ray origin), as in the CPU reference
+// cpu/raycast.cpp, so the two agree to float rounding and filter precision.
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+
+layout(local_size_x = kWorkgroupSize, local_size_y = kWorkgroupSize) in;
+
+layout(std140, binding = kBindingParams) uniform Params { RaycastParams p; };
+layout(binding = kBindingVolume) uniform sampler3D volume_tex;
+layout(binding = kBindingClassified) uniform sampler3D classified_tex;
+layout(binding = kBindingTransfer) uniform sampler1D transfer_tex;
+layout(std430, binding = kBindingOutput) writeonly buffer Output { vec4 pixels[]; };
+layout(std430, binding = kBindingSamples) writeonly buffer Samples { uint sample_count[]; };
+
+#include "sampling.glsl"
+
+void main() {
+    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+    if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
+    uint index = uint(pixel.y * p.image.x + pixel.x);
+    int flags = p.image.w, mode = p.image.z;
+    bool pre = (flags & kFlagPre) != 0;
+
+    Ray ray = pixel_ray(pixel);
+    vec2 span = ray_box(ray);
+    if ((flags & kFlagPerspective) != 0) span.x = max(span.x, 0.0);
+    float delta = p.box_half.w;
+    float offset = (flags & kFlagJitter) != 0 ? jitter_offset(p.misc.x, index) : 0.0;
+    float first = ceil(span.x / delta - offset), last = floor(span.y / delta - offset);
+    if (!(span.y >= span.x)) last = first - 1.0;
+
+    vec4 result = vec4(0.0);
+    float best = -1.0 / 0.0, prev = 0.0;
+    vec3 best_tc = vec3(0.0);
+    uint taken = 0u;
+    for (float k = first; k <= last; k += 1.0) {
+        float t = (k + offset) * delta;
+        vec3 tc = to_texcoord(ray.origin + t * ray.dir);
+        ++taken;
+        if (mode == kModeComposite) {
+            vec4 s = pre ? texture(classified_tex, tc) : classify(texture(volume_tex, tc).r);
+            result += (1.0 - result.a) * s;  // front-to-back "over", associated colours
+            if ((flags & kFlagEarlyTermination) != 0 && result.a >= p.tex_voxel.w) break;  // early ray termination
+        } else if (mode == kModeXray) {
+            float v = texture(volume_tex, tc).r;
+            float mu = pre ? texture(classified_tex, tc).r : max(0.0, p.xray.x * v + p.xray.y);
+            result.x += mu * delta;
+        } else if (mode == kModeMip) {
+            float v = texture(volume_tex, tc).r;
+            if (v > best) { best = v; best_tc = tc; }
+        } else {
+            float v = texture(volume_tex, tc).r, iso = p.transfer.w;
+            if (k > first && ((prev < iso) != (v < iso))) {
+                // Linear refinement between the two samples that bracket the crossing.
+                float w = (iso - prev) / (v - prev);
+                vec3 hit = to_texcoord(ray.origin + (t - (1.0 - w) * delta) * ray.dir);
+                vec3 colour = pre ? texture(classified_tex, hit).rgb : p.iso_colour.rgb;
+                result = vec4(shade(colour, gradient(hit), ray.dir), 1.0);
+                break;
+            }
+            prev = v;
+        }
+    }
+    if (mode == kModeXray) result.y = exp(-result.x);
+    if (mode == kModeMip && taken > 0u) result = pre ? texture(classified_tex, best_tc) : classify(best);
+    pixels[index] = result;
+    sample_count[index] = taken;
+}

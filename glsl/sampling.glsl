@@ -1,0 +1,69 @@
+// Rays, texture coordinates, classification and shading shared by the ray-casting shaders.
+// Mirrors cpu/camera.cpp, cpu/geometry.cpp and cpu/raycast.cpp.
+
+struct Ray { vec3 origin; vec3 dir; };
+
+Ray pixel_ray(ivec2 pixel) {
+    float aspect = float(p.image.x) / float(p.image.y);
+    float x = (2.0 * (float(pixel.x) + 0.5) / float(p.image.x) - 1.0) * aspect;
+    float y = 1.0 - 2.0 * (float(pixel.y) + 0.5) / float(p.image.y);
+    Ray r;
+    if ((p.image.w & kFlagPerspective) != 0) {
+        r.origin = p.eye.xyz;
+        r.dir = normalize(p.forward.xyz + p.right.w * (x * p.right.xyz + y * p.up.xyz));
+    } else {
+        vec3 q = p.eye.xyz + p.right.w * (x * p.right.xyz + y * p.up.xyz);
+        r.origin = q - dot(q, p.forward.xyz) * p.forward.xyz;  // on the plane through the world origin
+        r.dir = p.forward.xyz;
+    }
+    return r;
+}
+
+// Slab method; a zero direction component gets a huge reciprocal so the slab test still holds.
+vec2 ray_box(Ray r) {
+    vec3 inv = vec3(1.0) / mix(r.dir, vec3(1e-30), equal(r.dir, vec3(0.0)));
+    vec3 ta = (-p.box_half.xyz - r.origin) * inv, tb = (p.box_half.xyz - r.origin) * inv;
+    vec3 lo = min(ta, tb), hi = max(ta, tb);
+    return vec2(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
+}
+
+// World mm to normalised texture coordinates, clamped to the voxel centres at the border.
+vec3 to_texcoord(vec3 world) {
+    vec3 tc = world * p.tex_scale.xyz + p.tex_offset.xyz;
+    return clamp(tc, 0.5 * p.tex_voxel.xyz, vec3(1.0) - 0.5 * p.tex_voxel.xyz);
+}
+
+// Transfer-function table lookup: entry i sits at value lo + i (hi - lo)/(size - 1).
+vec4 classify(float value) {
+    float size = p.transfer.z;
+    float x = clamp((value - p.transfer.x) * p.transfer.y, 0.0, 1.0);
+    return texture(transfer_tex, (x * (size - 1.0) + 0.5) / size);
+}
+
+// The same 24-bit hash as jitter_offset() in cpu/raycast.cpp.
+float jitter_offset(uint seed, uint pixel) {
+    uint x = seed * 0x9E3779B9u + pixel;
+    x ^= x >> 16; x *= 0x7feb352du; x ^= x >> 15; x *= 0x846ca68bu; x ^= x >> 16;
+    return float(x >> 8) / 16777216.0;
+}
+
+// World-space gradient by central differences one voxel apart, clamped at the border.
+vec3 gradient(vec3 tc) {
+    vec3 g;
+    vec3 lo = 0.5 * p.tex_voxel.xyz, hi = vec3(1.0) - lo;
+    for (int a = 0; a < 3; ++a) {
+        vec3 e = vec3(0.0);
+        e[a] = p.tex_voxel[a];
+        vec3 tp = min(tc + e, hi), tm = max(tc - e, lo);
+        float dist = (tp[a] - tm[a]) / p.tex_voxel[a] * p.spacing[a];
+        g[a] = (texture(volume_tex, tp).r - texture(volume_tex, tm).r) / dist;
+    }
+    return g;
+}
+
+// Head-light Blinn-Phong, two-sided, as shade() in cpu/raycast.cpp.
+vec3 shade(vec3 colour, vec3 g, vec3 dir) {
+    float len = length(g);
+    float ndotl = len > 0.0 ? abs(dot(g / len, dir)) : 1.0;
+    return colour * (0.1 + 0.7 * ndotl) + 0.2 * pow(ndotl, 32.0);
+}

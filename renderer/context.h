@@ -1,0 +1,50 @@
+#pragma once
+// The Vulkan instance, one device and its compute/graphics queue, headless (no surface).
+// Created once per process; destroyed in reverse order by destroy_context().
+#include "renderer/vk_check.h"
+#include <atomic>
+#include <string>
+#include <vector>
+
+namespace sc {
+
+struct Context {
+    VkInstance instance = VK_NULL_HANDLE;
+    VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;
+    VkPhysicalDevice physical = VK_NULL_HANDLE;
+    VkPhysicalDeviceProperties properties{};
+    VkPhysicalDeviceMemoryProperties memory{};
+    VkDevice device = VK_NULL_HANDLE;
+    uint32_t queue_family = 0;
+    VkQueue queue = VK_NULL_HANDLE;
+    VkCommandPool command_pool = VK_NULL_HANDLE;
+    bool validation = false;
+    std::atomic<int> validation_errors{0};  // messages of error severity seen by the messenger
+};
+
+struct DeviceInfo {
+    int index;
+    std::string name, type, driver;
+    uint32_t api_version;
+};
+
+// The validation layer is enabled when `validation` is true or SLICECAST_VALIDATION=1.
+// device_index < 0 picks a real GPU where one is present, else the CPU device (lavapipe).
+void create_context(Context& ctx, int device_index = -1, bool validation = false);
+void destroy_context(Context& ctx);
+std::vector<DeviceInfo> list_devices();
+
+// Records with `record`, submits, and waits for the queue to finish.
+template <class F>
+void submit_and_wait(Context& ctx, F&& record);
+VkCommandBuffer begin_one_shot(Context& ctx);
+void end_one_shot(Context& ctx, VkCommandBuffer cmd);
+
+template <class F>
+void submit_and_wait(Context& ctx, F&& record) {
+    VkCommandBuffer cmd = begin_one_shot(ctx);
+    record(cmd);
+    end_one_shot(ctx, cmd);
+}
+
+}  // namespace sc

@@ -1,0 +1,218 @@
+#include "renderer/raycast_gpu.h"
+#include "cpu/camera.h"
+#include "cpu/error.h"
+#include "cpu/raycast.h"
+#include "glsl/shared.h"
+#include "raycast.comp.h"
+#include <chrono>
+#include <cstring>
+
+namespace sc {
+
+static Classified classified_kind(Mode m) {
+    return m == Mode::Composite ? Classified::Composite : m == Mode::Mip ? Classified::Mip : Classified::Iso;
+}
+
+static VkSampler make_sampler(Context& ctx, VkFilter filter) {
+    VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+    si.magFilter = si.minFilter = filter;
+    si.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+    si.addressModeU = si.addressModeV = si.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+    si.maxLod = 0;
+    VkSampler s;
+    VK_CHECK(vkCreateSampler(ctx.device, &si, nullptr, &s));
+    return s;
+}
+
+static void create_pipeline(Context& ctx, RaycastGpu& gpu) {
+    VkDescriptorSetLayoutBinding b[6]{};
+    VkDescriptorType types[6] = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                                 VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                                 VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    for (uint32_t i = 0; i < 6; ++i) b[i] = {i, types[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    li.bindingCount = 6;
+    li.pBindings = b;
+    VK_CHECK(vkCreateDescriptorSetLayout(ctx.device, &li, nullptr, &gpu.set_layout));
+    VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    pli.setLayoutCount = 1;
+    pli.pSetLayouts = &gpu.set_layout;
+    VK_CHECK(vkCreatePipelineLayout(ctx.device, &pli, nullptr, &gpu.pipeline_layout));
+
+    VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    mi.codeSize = sizeof(spirv_raycast_comp);
+    mi.pCode = spirv_raycast_comp;
+    VkShaderModule module;
+    VK_CHECK(vkCreateShaderModule(ctx.device, &mi, nullptr, &module));
+    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", nullptr};
+    ci.layout = gpu.pipeline_layout;
+    VK_CHECK(vkCreateComputePipelines(ctx.device, VK_NULL_HANDLE, 1, &ci, nullptr, &gpu.pipeline));
+    vkDestroyShaderModule(ctx.device, module, nullptr);
+
+    VkDescriptorPoolSize sizes[3] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
+                                     {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3},
+                                     {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2}};
+    VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    dpi.maxSets = 1;
+    dpi.poolSizeCount = 3;
+    dpi.pPoolSizes = sizes;
+    VK_CHECK(vkCreateDescriptorPool(ctx.device, &dpi, nullptr, &gpu.pool));
+    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    ai.descriptorPool = gpu.pool;
+    ai.descriptorSetCount = 1;
+    ai.pSetLayouts = &gpu.set_layout;
+    VK_CHECK(vkAllocateDescriptorSets(ctx.device, &ai, &gpu.set));
+}
+
+// The volume and, for pre-classification, its classified copy (recomputed whenever the scene's
+// transfer function, mapping or step changes: init again).
+static void upload_volume(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol) {
+    VkExtent3D extent{uint32_t(vol.dims.x), uint32_t(vol.dims.y), uint32_t(vol.dims.z)};
+    if (!supports_linear_filter(ctx, VK_FORMAT_R32_SFLOAT) || !supports_linear_filter(ctx, VK_FORMAT_R32G32B32A32_SFLOAT))
+        throw UserError(std::string("vulkan: ") + ctx.properties.deviceName + " cannot filter 32-bit float textures linearly");
+    gpu.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SFLOAT, extent, vol.data.data(), sizeof(float));
+    std::vector<glm::vec4> classified(1, glm::vec4(0));
+    VkExtent3D cextent{1, 1, 1};
+    if (scene.render.pre_classification) {
+        double delta = sample_distance(scene, vol);
+        classified.resize(vol.data.size());
+        for (size_t i = 0; i < vol.data.size(); ++i)
+            classified[i] = scene.render.mode == Mode::Xray
+                                ? glm::vec4(float(std::max(0.0, scene.xray.mu_scale * vol.data[i] + scene.xray.mu_offset)), 0, 0, 0)
+                                : glm::vec4(classify(scene.tf, vol.data[i], classified_kind(scene.render.mode), delta));
+        cextent = extent;
+    }
+    gpu.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, cextent, classified.data(), sizeof(glm::vec4));
+    TfTable table = resample(scene.tf, kTransferTableSize, classified_kind(scene.render.mode), sample_distance(scene, vol));
+    gpu.transfer = create_texture(ctx, VK_IMAGE_TYPE_1D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(kTransferTableSize), 1, 1},
+                                  table.entries.data(), sizeof(glm::vec4));
+}
+
+static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
+    VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, ob{gpu.output.buffer, 0, VK_WHOLE_SIZE},
+        sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE};
+    VkDescriptorImageInfo vi{gpu.volume_sampler, gpu.volume.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkDescriptorImageInfo ci{gpu.volume_sampler, gpu.classified.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkDescriptorImageInfo ti{gpu.table_sampler, gpu.transfer.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkWriteDescriptorSet w[6]{};
+    for (uint32_t i = 0; i < 6; ++i) {
+        w[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+        w[i].dstSet = gpu.set;
+        w[i].dstBinding = i;
+        w[i].descriptorCount = 1;
+    }
+    w[0].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, w[0].pBufferInfo = &ub;
+    w[1].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, w[1].pImageInfo = &vi;
+    w[2].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, w[2].pImageInfo = &ci;
+    w[3].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, w[3].pImageInfo = &ti;
+    w[4].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, w[4].pBufferInfo = &ob;
+    w[5].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, w[5].pBufferInfo = &sb;
+    vkUpdateDescriptorSets(ctx.device, 6, w, 0, nullptr);
+}
+
+void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol) {
+    if (scene.render.filter == Filter::Tricubic)
+        throw UserError(scene.path + ": render.filter: raycast-gpu filters nearest or trilinear (tricubic is raycast-cpu only)");
+    gpu.width = scene.output.width;
+    gpu.height = scene.output.height;
+    gpu.mode = scene.render.mode;
+    create_pipeline(ctx, gpu);
+    gpu.volume_sampler = make_sampler(ctx, scene.render.filter == Filter::Nearest ? VK_FILTER_NEAREST : VK_FILTER_LINEAR);
+    gpu.table_sampler = make_sampler(ctx, VK_FILTER_LINEAR);
+    upload_volume(ctx, gpu, scene, vol);
+    size_t pixels = size_t(gpu.width) * gpu.height;
+    gpu.params = create_host_buffer(ctx, sizeof(shader::RaycastParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    gpu.output = create_host_buffer(ctx, pixels * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    gpu.samples = create_host_buffer(ctx, pixels * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    write_descriptors(ctx, gpu);
+}
+
+static shader::RaycastParams make_params(const Scene& s, const Volume& vol) {
+    CameraFrame f = make_frame(s.camera, vol, s.output.width, s.output.height);
+    shader::RaycastParams p{};
+    p.eye = glm::vec4(glm::vec3(f.eye), 0);
+    p.forward = glm::vec4(glm::vec3(f.forward), 0);
+    p.right = glm::vec4(glm::vec3(f.right), float(f.perspective ? f.tan_half_fov : f.half_height_mm));
+    p.up = glm::vec4(glm::vec3(f.up), 0);
+    p.box_half = glm::vec4(glm::vec3(half_extent(vol)), float(sample_distance(s, vol)));
+    glm::dvec3 n(vol.dims);
+    // texcoord = (index + 0.5)/n, index = p/s + (n-1)/2
+    p.tex_scale = glm::vec4(glm::vec3(1.0 / (vol.spacing * n)), 0);
+    p.tex_offset = glm::vec4(glm::vec3(((n - 1.0) * 0.5 + 0.5) / n), 0);
+    p.tex_voxel = glm::vec4(glm::vec3(1.0 / n), float(kEarlyTerminationAlpha));
+    p.spacing = glm::vec4(glm::vec3(vol.spacing), 0);
+    double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
+    if (hi <= lo) hi = lo + 1.0;
+    p.transfer = glm::vec4(float(lo), float(1.0 / (hi - lo)), float(kTransferTableSize), float(s.render.isovalue));
+    p.xray = glm::vec4(float(s.xray.mu_scale), float(s.xray.mu_offset), 0, 0);
+    p.iso_colour = glm::vec4(classify(s.tf, s.render.isovalue, Classified::Iso, 1.0));
+    int flags = (f.perspective ? shader::kFlagPerspective : 0) | (s.render.pre_classification ? shader::kFlagPre : 0) |
+                (s.render.early_termination ? shader::kFlagEarlyTermination : 0) | (s.render.jitter ? shader::kFlagJitter : 0);
+    int mode = s.render.mode == Mode::Composite ? shader::kModeComposite
+               : s.render.mode == Mode::Xray    ? shader::kModeXray
+               : s.render.mode == Mode::Mip     ? shader::kModeMip
+                                                : shader::kModeIso;
+    p.image = glm::ivec4(s.output.width, s.output.height, mode, flags);
+    p.misc = glm::uvec4(s.render.seed, 0, 0, 0);
+    return p;
+}
+
+Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol, GpuFrameStats* stats) {
+    if (scene.output.width != gpu.width || scene.output.height != gpu.height || scene.render.mode != gpu.mode)
+        throw UserError("raycast-gpu: the image size or mode changed since init");
+    shader::RaycastParams params = make_params(scene, vol);
+    std::memcpy(gpu.params.data, &params, sizeof params);
+    auto start = std::chrono::steady_clock::now();
+    submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline);
+        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
+        uint32_t gx = (uint32_t(gpu.width) + shader::kWorkgroupSize - 1) / shader::kWorkgroupSize;
+        uint32_t gy = (uint32_t(gpu.height) + shader::kWorkgroupSize - 1) / shader::kWorkgroupSize;
+        vkCmdDispatch(cmd, gx, gy, 1);
+        VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    });
+    auto end = std::chrono::steady_clock::now();
+
+    bool xray = scene.render.mode == Mode::Xray;
+    Image img = make_image(gpu.width, gpu.height, xray ? std::vector<std::string>{"L", "I"} : std::vector<std::string>{"R", "G", "B", "A"});
+    const auto* out = static_cast<const glm::vec4*>(gpu.output.data);
+    const auto* counts = static_cast<const uint32_t*>(gpu.samples.data);
+    size_t pixels = size_t(gpu.width) * gpu.height, nc = img.channels.size();
+    uint64_t total = 0;
+    for (size_t i = 0; i < pixels; ++i) {
+        for (size_t c = 0; c < nc; ++c) img.pixels[i * nc + c] = out[i][int(c)];
+        total += counts[i];
+    }
+    if (stats) {
+        stats->samples = total;
+        stats->milliseconds = std::chrono::duration<double, std::milli>(end - start).count();
+    }
+    return img;
+}
+
+uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
+    return gpu.volume.bytes + gpu.classified.bytes + gpu.transfer.bytes + gpu.params.size + gpu.output.size + gpu.samples.size;
+}
+
+void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
+    vkDeviceWaitIdle(ctx.device);
+    destroy_buffer(ctx, gpu.samples);
+    destroy_buffer(ctx, gpu.output);
+    destroy_buffer(ctx, gpu.params);
+    destroy_texture(ctx, gpu.transfer);
+    destroy_texture(ctx, gpu.classified);
+    destroy_texture(ctx, gpu.volume);
+    if (gpu.table_sampler) vkDestroySampler(ctx.device, gpu.table_sampler, nullptr);
+    if (gpu.volume_sampler) vkDestroySampler(ctx.device, gpu.volume_sampler, nullptr);
+    if (gpu.pool) vkDestroyDescriptorPool(ctx.device, gpu.pool, nullptr);
+    if (gpu.pipeline) vkDestroyPipeline(ctx.device, gpu.pipeline, nullptr);
+    if (gpu.pipeline_layout) vkDestroyPipelineLayout(ctx.device, gpu.pipeline_layout, nullptr);
+    if (gpu.set_layout) vkDestroyDescriptorSetLayout(ctx.device, gpu.set_layout, nullptr);
+    gpu = {};
+}
+
+}  // namespace sc

@@ -1,0 +1,38 @@
+#pragma once
+// The Vulkan compute ray caster (glsl/raycast.comp): init once per scene and volume, render
+// any number of frames, destroy.
+#include "cpu/image.h"
+#include "cpu/scene.h"
+#include "cpu/volume.h"
+#include "renderer/resources.h"
+
+namespace sc {
+
+struct RaycastGpu {
+    VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
+    VkPipelineLayout pipeline_layout = VK_NULL_HANDLE;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    VkSampler volume_sampler = VK_NULL_HANDLE, table_sampler = VK_NULL_HANDLE;
+    Texture volume, classified, transfer;
+    Buffer params, output, samples;
+    int width = 0, height = 0;
+    Mode mode = Mode::Composite;
+};
+
+struct GpuFrameStats {
+    uint64_t samples = 0;
+    double milliseconds = 0;  // submit to fence, on the host clock
+};
+
+// Entries of the transfer-function table the GPU samples.
+constexpr int kTransferTableSize = 4096;
+
+void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol);
+Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol, GpuFrameStats* stats = nullptr);
+void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu);
+// Bytes of device memory the path holds.
+uint64_t raycast_gpu_memory(const RaycastGpu& gpu);
+
+}  // namespace sc

@@ -1,0 +1,56 @@
+#include "renderer/render.h"
+#include "cpu/raycast.h"
+#include <chrono>
+
+namespace sc {
+
+void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index) {
+    r.method = scene.render.method;
+    if (r.method == "raycast-gpu") {
+        create_context(r.ctx, device_index);
+        r.has_context = true;
+        init_raycast_gpu(r.ctx, r.gpu, scene, vol);
+    }
+}
+
+Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStats* stats) {
+    if (r.method == "raycast-gpu") {
+        GpuFrameStats g;
+        Image img = render_raycast_gpu(r.ctx, r.gpu, scene, vol, &g);
+        if (stats) *stats = {g.samples, g.milliseconds, raycast_gpu_memory(r.gpu)};
+        return img;
+    }
+    auto start = std::chrono::steady_clock::now();
+    RaycastStats rs;
+    Image img = raycast_cpu(scene, vol, &rs);
+    auto end = std::chrono::steady_clock::now();
+    uint64_t memory = vol.data.size() * sizeof(float) * (scene.render.pre_classification ? 5 : 1);
+    if (stats) *stats = {rs.samples, std::chrono::duration<double, std::milli>(end - start).count(), memory};
+    return img;
+}
+
+void destroy_renderer(Renderer& r) {
+    if (r.has_context) {
+        destroy_raycast_gpu(r.ctx, r.gpu);
+        destroy_context(r.ctx);
+        r.has_context = false;
+    }
+}
+
+std::string device_name(const Renderer& r) {
+    return r.has_context ? std::string(r.ctx.properties.deviceName) : std::string("CPU reference");
+}
+
+ImageAttributes frame_attributes(const Scene& s, const std::string& device, double milliseconds) {
+    ImageAttributes a;
+    a.strings["slicecast:method"] = s.render.method;
+    a.strings["slicecast:mode"] = mode_name(s.render.mode);
+    a.strings["slicecast:filter"] = filter_name(s.render.filter);
+    a.strings["slicecast:classification"] = s.render.pre_classification ? "pre" : "post";
+    a.strings["slicecast:device"] = device;
+    a.floats["slicecast:step"] = float(s.render.step);
+    a.floats["slicecast:render_ms"] = float(milliseconds);
+    return a;
+}
+
+}  // namespace sc

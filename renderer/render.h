@@ -1,0 +1,31 @@
+#pragma once
+// Renders a scene with the method it names. The Vulkan context is created only for GPU methods.
+#include "cpu/image.h"
+#include "cpu/scene.h"
+#include "cpu/volume.h"
+#include "renderer/raycast_gpu.h"
+
+namespace sc {
+
+struct Renderer {
+    std::string method;
+    Context ctx;
+    bool has_context = false;
+    RaycastGpu gpu;
+};
+
+struct FrameStats {
+    uint64_t samples = 0;
+    double milliseconds = 0;
+    uint64_t memory_bytes = 0;  // held by the method: textures and buffers, or the CPU copies
+};
+
+void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index);
+Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStats* stats = nullptr);
+void destroy_renderer(Renderer& r);
+std::string device_name(const Renderer& r);
+
+// The EXR header attributes of docs/CONVENTIONS.md ("Output").
+ImageAttributes frame_attributes(const Scene& scene, const std::string& device, double milliseconds);
+
+}  // namespace sc

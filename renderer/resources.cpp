@@ -1,0 +1,120 @@
+#include "renderer/resources.h"
+#include "cpu/error.h"
+#include <cstring>
+
+namespace sc {
+
+uint32_t find_memory_type(Context& ctx, uint32_t type_bits, VkMemoryPropertyFlags flags) {
+    for (uint32_t i = 0; i < ctx.memory.memoryTypeCount; ++i)
+        if ((type_bits & (1u << i)) && (ctx.memory.memoryTypes[i].propertyFlags & flags) == flags) return i;
+    throw UserError("vulkan: no memory type with the needed properties");
+}
+
+static VkDeviceMemory allocate(Context& ctx, VkMemoryRequirements req, VkMemoryPropertyFlags flags) {
+    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    ai.allocationSize = req.size;
+    ai.memoryTypeIndex = find_memory_type(ctx, req.memoryTypeBits, flags);
+    VkDeviceMemory memory;
+    VkResult r = vkAllocateMemory(ctx.device, &ai, nullptr, &memory);
+    if (r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY)
+        throw UserError("vulkan: out of memory allocating " + std::to_string(req.size >> 20) + " MiB");
+    VK_CHECK(r);
+    return memory;
+}
+
+Buffer create_host_buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage) {
+    Buffer b;
+    b.size = size;
+    VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    bi.size = size;
+    bi.usage = usage;
+    VK_CHECK(vkCreateBuffer(ctx.device, &bi, nullptr, &b.buffer));
+    VkMemoryRequirements req;
+    vkGetBufferMemoryRequirements(ctx.device, b.buffer, &req);
+    b.memory = allocate(ctx, req, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+    VK_CHECK(vkBindBufferMemory(ctx.device, b.buffer, b.memory, 0));
+    VK_CHECK(vkMapMemory(ctx.device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.data));
+    return b;
+}
+
+void destroy_buffer(Context& ctx, Buffer& b) {
+    if (b.buffer) vkDestroyBuffer(ctx.device, b.buffer, nullptr);
+    if (b.memory) vkFreeMemory(ctx.device, b.memory, nullptr);
+    b = {};
+}
+
+bool supports_linear_filter(Context& ctx, VkFormat format) {
+    VkFormatProperties p;
+    vkGetPhysicalDeviceFormatProperties(ctx.physical, format, &p);
+    return p.optimalTilingFeatures & VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT;
+}
+
+Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
+                       size_t texel_bytes) {
+    Texture t;
+    t.format = format;
+    t.extent = extent;
+    t.bytes = VkDeviceSize(extent.width) * extent.height * extent.depth * texel_bytes;
+    uint32_t limit = type == VK_IMAGE_TYPE_3D ? ctx.properties.limits.maxImageDimension3D : ctx.properties.limits.maxImageDimension1D;
+    if (extent.width > limit || extent.height > limit || extent.depth > limit)
+        throw UserError("vulkan: a " + std::to_string(extent.width) + "x" + std::to_string(extent.height) + "x" +
+                        std::to_string(extent.depth) + " texture exceeds the device limit of " + std::to_string(limit));
+
+    VkImageCreateInfo ii{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+    ii.imageType = type;
+    ii.format = format;
+    ii.extent = extent;
+    ii.mipLevels = 1;
+    ii.arrayLayers = 1;
+    ii.samples = VK_SAMPLE_COUNT_1_BIT;
+    ii.tiling = VK_IMAGE_TILING_OPTIMAL;
+    ii.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    ii.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    VK_CHECK(vkCreateImage(ctx.device, &ii, nullptr, &t.image));
+    VkMemoryRequirements req;
+    vkGetImageMemoryRequirements(ctx.device, t.image, &req);
+    t.memory = allocate(ctx, req, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    VK_CHECK(vkBindImageMemory(ctx.device, t.image, t.memory, 0));
+
+    VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    vi.image = t.image;
+    vi.viewType = type == VK_IMAGE_TYPE_3D ? VK_IMAGE_VIEW_TYPE_3D : VK_IMAGE_VIEW_TYPE_1D;
+    vi.format = format;
+    vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    VK_CHECK(vkCreateImageView(ctx.device, &vi, nullptr, &t.view));
+
+    Buffer staging = create_host_buffer(ctx, t.bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+    std::memcpy(staging.data, texels, t.bytes);
+    submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
+        VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+        b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        b.image = t.image;
+        b.subresourceRange = vi.subresourceRange;
+        b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+        b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        b.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1, &b);
+        VkBufferImageCopy copy{};
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        copy.imageExtent = extent;
+        vkCmdCopyBufferToImage(cmd, staging.buffer, t.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
+        b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        b.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+        b.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                             VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, 0, 0, nullptr, 0,
+                             nullptr, 1, &b);
+    });
+    destroy_buffer(ctx, staging);
+    return t;
+}
+
+void destroy_texture(Context& ctx, Texture& t) {
+    if (t.view) vkDestroyImageView(ctx.device, t.view, nullptr);
+    if (t.image) vkDestroyImage(ctx.device, t.image, nullptr);
+    if (t.memory) vkFreeMemory(ctx.device, t.memory, nullptr);
+    t = {};
+}
+
+}  // namespace sc

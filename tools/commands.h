@@ -1,0 +1,25 @@
+#pragma once
+// One function per subcommand of slicecast; each returns the exit code.
+#include <string>
+#include <vector>
+
+namespace sc {
+
+int cmd_render(const std::vector<std::string>& args);
+int cmd_info(const std::vector<std::string>& args);
+int cmd_diff(const std::vector<std::string>& args);
+int cmd_devices(const std::vector<std::string>& args);
+int cmd_bench(const std::vector<std::string>& args);
+int cmd_conformance(const std::vector<std::string>& args);
+
+// Options shared by render and bench: SCENE.json, -o, --set, --device, --frames, --no-preview.
+struct SceneArgs {
+    std::string scene, output;
+    std::vector<std::string> overrides;
+    int device = -1;
+    int frames = 10;
+    bool preview = true;
+};
+SceneArgs parse_scene_args(const std::string& command, const std::vector<std::string>& args);
+
+}  // namespace sc

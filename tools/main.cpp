@@ -1,0 +1,41 @@
+// slicecast: the command-line entry point. Parses arguments and calls the libraries.
+#include "cpu/error.h"
+#include "tools/commands.h"
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+static const char* kUsage =
+    "usage: slicecast <command> ...\n"
+    "  render SCENE.json [-o OUT.exr] [--set key.path=value ...] [--device N] [--no-preview]\n"
+    "  info FILE                      dimensions, spacing, voxel type, value range, memory\n"
+    "  diff A.exr B.exr [--max-abs X] [--rmse X]\n"
+    "  devices                        list Vulkan devices\n"
+    "  bench SCENE.json [--frames N] [--set ...] [--device N]\n"
+    "  conformance [--device N] [--size N]  raycast-gpu against raycast-cpu, every mode\n";
+
+int main(int argc, char** argv) {
+    if (argc < 2 || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help")) {
+        std::fputs(kUsage, argc < 2 ? stderr : stdout);
+        return argc < 2 ? 2 : 0;
+    }
+    std::string command = argv[1];
+    std::vector<std::string> args(argv + 2, argv + argc);
+    try {
+        if (command == "render") return sc::cmd_render(args);
+        if (command == "info") return sc::cmd_info(args);
+        if (command == "diff") return sc::cmd_diff(args);
+        if (command == "devices") return sc::cmd_devices(args);
+        if (command == "bench") return sc::cmd_bench(args);
+        if (command == "conformance") return sc::cmd_conformance(args);
+        std::fprintf(stderr, "slicecast: unknown command '%s'\n%s", command.c_str(), kUsage);
+        return 2;
+    } catch (const sc::UserError& e) {
+        std::fprintf(stderr, "slicecast %s: error: %s\n", command.c_str(), e.what());
+        return 1;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "slicecast %s: error: out of memory\n", command.c_str());
+        return 1;
+    }
+}

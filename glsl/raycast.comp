@@ -6,6 +6,9 @@
 #include "shared.h"
 
 layout(local_size_x = kWorkgroupSize, local_size_y = kWorkgroupSize) in;
+// Specialisation constants, so each pipeline holds only the branch of its mode and flags.
+layout(constant_id = 0) const int kMode = 0;
+layout(constant_id = 1) const int kFlags = 0;
 
 layout(std140, binding = kBindingParams) uniform Params { RaycastParams p; };
 layout(binding = kBindingVolume) uniform sampler3D volume_tex;
@@ -20,7 +23,7 @@ void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
     if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
     uint index = uint(pixel.y * p.image.x + pixel.x);
-    int flags = p.image.w, mode = p.image.z;
+    const int flags = kFlags, mode = kMode;
     bool pre = (flags & kFlagPre) != 0;
 
     Ray ray = pixel_ray(pixel);
@@ -35,28 +38,31 @@ void main() {
     float best = -1.0 / 0.0, prev = 0.0;
     vec3 best_tc = vec3(0.0);
     uint taken = 0u;
+    // The ray in texture coordinates: tc(t) = tc_origin + t * tc_dir. Samples within half a voxel
+    // outside the domain (rounding at the box faces) read the border voxel, as the CPU's clamp does.
+    vec3 tc_origin = ray.origin * p.tex_scale.xyz + p.tex_offset.xyz, tc_dir = ray.dir * p.tex_scale.xyz;
     for (float k = first; k <= last; k += 1.0) {
         float t = (k + offset) * delta;
-        vec3 tc = to_texcoord(ray.origin + t * ray.dir);
+        vec3 tc = tc_origin + t * tc_dir;
         ++taken;
         if (mode == kModeComposite) {
-            vec4 s = pre ? texture(classified_tex, tc) : classify(texture(volume_tex, tc).r);
+            vec4 s = pre ? fetch_classified(tc) : classify(fetch_scalar(tc));
             result += (1.0 - result.a) * s;  // front-to-back "over", associated colours
             if ((flags & kFlagEarlyTermination) != 0 && result.a >= p.tex_voxel.w) break;  // early ray termination
         } else if (mode == kModeXray) {
-            float v = texture(volume_tex, tc).r;
-            float mu = pre ? texture(classified_tex, tc).r : max(0.0, p.xray.x * v + p.xray.y);
+            float v = fetch_scalar(tc);
+            float mu = pre ? fetch_classified(tc).r : max(0.0, p.xray.x * v + p.xray.y);
             result.x += mu * delta;
         } else if (mode == kModeMip) {
-            float v = texture(volume_tex, tc).r;
+            float v = fetch_scalar(tc);
             if (v > best) { best = v; best_tc = tc; }
         } else {
-            float v = texture(volume_tex, tc).r, iso = p.transfer.w;
+            float v = fetch_scalar(tc), iso = p.transfer.w;
             if (k > first && ((prev < iso) != (v < iso))) {
                 // Linear refinement between the two samples that bracket the crossing.
                 float w = (iso - prev) / (v - prev);
                 vec3 hit = to_texcoord(ray.origin + (t - (1.0 - w) * delta) * ray.dir);
-                vec3 colour = pre ? texture(classified_tex, hit).rgb : p.iso_colour.rgb;
+                vec3 colour = pre ? fetch_classified(hit).rgb : p.iso_colour.rgb;
                 result = vec4(shade(colour, gradient(hit), ray.dir), 1.0);
                 break;
             }
@@ -64,7 +70,7 @@ void main() {
         }
     }
     if (mode == kModeXray) result.y = exp(-result.x);
-    if (mode == kModeMip && taken > 0u) result = pre ? texture(classified_tex, best_tc) : classify(best);
+    if (mode == kModeMip && taken > 0u) result = pre ? fetch_classified(best_tc) : classify(best);
     pixels[index] = result;
     sample_count[index] = taken;
 }

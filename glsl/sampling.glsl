@@ -27,6 +27,11 @@ vec2 ray_box(Ray r) {
     return vec2(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
 }
 
+// Explicit level 0: compute shaders have no derivatives, and lavapipe would otherwise
+// work out a level of detail per fetch.
+float fetch_scalar(vec3 tc) { return textureLod(volume_tex, tc, 0.0).r; }
+vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, tc, 0.0); }
+
 // World mm to normalised texture coordinates, clamped to the voxel centres at the border.
 vec3 to_texcoord(vec3 world) {
     vec3 tc = world * p.tex_scale.xyz + p.tex_offset.xyz;
@@ -37,7 +42,7 @@ vec3 to_texcoord(vec3 world) {
 vec4 classify(float value) {
     float size = p.transfer.z;
     float x = clamp((value - p.transfer.x) * p.transfer.y, 0.0, 1.0);
-    return texture(transfer_tex, (x * (size - 1.0) + 0.5) / size);
+    return textureLod(transfer_tex, (x * (size - 1.0) + 0.5) / size, 0.0);
 }
 
 // The same 24-bit hash as jitter_offset() in cpu/raycast.cpp.
@@ -56,7 +61,7 @@ vec3 gradient(vec3 tc) {
         e[a] = p.tex_voxel[a];
         vec3 tp = min(tc + e, hi), tm = max(tc - e, lo);
         float dist = (tp[a] - tm[a]) / p.tex_voxel[a] * p.spacing[a];
-        g[a] = (texture(volume_tex, tp).r - texture(volume_tex, tm).r) / dist;
+        g[a] = (fetch_scalar(tp) - fetch_scalar(tm)) / dist;
     }
     return g;
 }

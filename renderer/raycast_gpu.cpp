@@ -24,7 +24,7 @@ static VkSampler make_sampler(Context& ctx, VkFilter filter) {
     return s;
 }
 
-static void create_pipeline(Context& ctx, RaycastGpu& gpu) {
+static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) {
     VkDescriptorSetLayoutBinding b[6]{};
     VkDescriptorType types[6] = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
                                  VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
@@ -45,7 +45,10 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu) {
     VkShaderModule module;
     VK_CHECK(vkCreateShaderModule(ctx.device, &mi, nullptr, &module));
     VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", nullptr};
+    int constants[2] = {mode, flags};
+    VkSpecializationMapEntry entries[2] = {{0, 0, sizeof(int)}, {1, sizeof(int), sizeof(int)}};
+    VkSpecializationInfo spec{2, entries, sizeof constants, constants};
+    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", &spec};
     ci.layout = gpu.pipeline_layout;
     VK_CHECK(vkCreateComputePipelines(ctx.device, VK_NULL_HANDLE, 1, &ci, nullptr, &gpu.pipeline));
     vkDestroyShaderModule(ctx.device, module, nullptr);
@@ -111,23 +114,6 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
     vkUpdateDescriptorSets(ctx.device, 6, w, 0, nullptr);
 }
 
-void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol) {
-    if (scene.render.filter == Filter::Tricubic)
-        throw UserError(scene.path + ": render.filter: raycast-gpu filters nearest or trilinear (tricubic is raycast-cpu only)");
-    gpu.width = scene.output.width;
-    gpu.height = scene.output.height;
-    gpu.mode = scene.render.mode;
-    create_pipeline(ctx, gpu);
-    gpu.volume_sampler = make_sampler(ctx, scene.render.filter == Filter::Nearest ? VK_FILTER_NEAREST : VK_FILTER_LINEAR);
-    gpu.table_sampler = make_sampler(ctx, VK_FILTER_LINEAR);
-    upload_volume(ctx, gpu, scene, vol);
-    size_t pixels = size_t(gpu.width) * gpu.height;
-    gpu.params = create_host_buffer(ctx, sizeof(shader::RaycastParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-    gpu.output = create_host_buffer(ctx, pixels * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    gpu.samples = create_host_buffer(ctx, pixels * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    write_descriptors(ctx, gpu);
-}
-
 static shader::RaycastParams make_params(const Scene& s, const Volume& vol) {
     CameraFrame f = make_frame(s.camera, vol, s.output.width, s.output.height);
     shader::RaycastParams p{};
@@ -158,10 +144,29 @@ static shader::RaycastParams make_params(const Scene& s, const Volume& vol) {
     return p;
 }
 
+void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol) {
+    if (scene.render.filter == Filter::Tricubic)
+        throw UserError(scene.path + ": render.filter: raycast-gpu filters nearest or trilinear (tricubic is raycast-cpu only)");
+    gpu.width = scene.output.width;
+    gpu.height = scene.output.height;
+    shader::RaycastParams p = make_params(scene, vol);
+    gpu.mode = p.image.z;
+    gpu.flags = p.image.w;
+    create_pipeline(ctx, gpu, gpu.mode, gpu.flags);
+    gpu.volume_sampler = make_sampler(ctx, scene.render.filter == Filter::Nearest ? VK_FILTER_NEAREST : VK_FILTER_LINEAR);
+    gpu.table_sampler = make_sampler(ctx, VK_FILTER_LINEAR);
+    upload_volume(ctx, gpu, scene, vol);
+    size_t pixels = size_t(gpu.width) * gpu.height;
+    gpu.params = create_host_buffer(ctx, sizeof(shader::RaycastParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    gpu.output = create_host_buffer(ctx, pixels * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    gpu.samples = create_host_buffer(ctx, pixels * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    write_descriptors(ctx, gpu);
+}
+
 Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol, GpuFrameStats* stats) {
-    if (scene.output.width != gpu.width || scene.output.height != gpu.height || scene.render.mode != gpu.mode)
-        throw UserError("raycast-gpu: the image size or mode changed since init");
     shader::RaycastParams params = make_params(scene, vol);
+    if (scene.output.width != gpu.width || scene.output.height != gpu.height || params.image.z != gpu.mode || params.image.w != gpu.flags)
+        throw UserError("raycast-gpu: the image size, mode or flags changed since init");
     std::memcpy(gpu.params.data, &params, sizeof params);
     auto start = std::chrono::steady_clock::now();
     submit_and_wait(ctx, [&](VkCommandBuffer cmd) {

@@ -18,7 +18,7 @@ struct RaycastGpu {
     Texture volume, classified, transfer;
     Buffer params, output, samples;
     int width = 0, height = 0;
-    Mode mode = Mode::Composite;
+    int mode = 0, flags = 0;  // the pipeline's specialisation constants
 };
 
 struct GpuFrameStats {

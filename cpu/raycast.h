@@ -5,6 +5,7 @@
 #include "cpu/scene.h"
 #include "cpu/volume.h"
 #include <cstdint>
+#include <functional>
 
 namespace sc {
 
@@ -12,20 +13,15 @@ struct RaycastStats {
     uint64_t samples = 0;  // samples actually taken
 };
 
-// Per-pixel flags for comparisons against another implementation: a pixel is ambiguous where a
-// perturbation of `value_eps` in a sampled value, or float rounding of the ray parameter, could
-// change a discrete decision (which samples lie in the box, where the iso-surface is first
-// crossed, where early termination stops, which sample is the maximum).
-struct Ambiguity {
-    double value_eps = 0;
-    double t_rel_eps = 0;  // relative error of t/delta in the other implementation
-    std::vector<uint8_t> flags;
-};
-
-Image raycast_cpu(const Scene& scene, const Volume& vol, RaycastStats* stats = nullptr, Ambiguity* ambiguity = nullptr);
+Image raycast_cpu(const Scene& scene, const Volume& vol, RaycastStats* stats = nullptr);
+// Calls body(row) for every row, the rows shared among all cores.
+void parallel_rows(int height, const std::function<void(int row)>& body);
 
 // Distance between samples in mm: step times the finest spacing.
 double sample_distance(const Scene& scene, const Volume& vol);
+
+// The classified form a mode samples (see transfer.h).
+Classified classified_kind(Mode m);
 
 // The jitter offset in [0, 1) of a pixel, the same integer hash the shader uses.
 double jitter_offset(uint32_t seed, uint32_t pixel);

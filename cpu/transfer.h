@@ -31,6 +31,9 @@ glm::dvec4 classify(const TransferFunction& tf, double value, Classified kind, d
 
 // The table the GPU samples with a linear filter: `size` entries, entry i holds classify() at
 // value lo + i*(hi - lo)/(size - 1), lo and hi the first and last control points.
+// Entries of the table the GPU samples.
+constexpr int kTransferTableSize = 4096;
+
 struct TfTable {
     std::vector<glm::vec4> entries;
     double lo = 0, hi = 1;

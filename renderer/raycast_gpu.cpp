@@ -1,6 +1,7 @@
 #include "renderer/raycast_gpu.h"
 #include "cpu/camera.h"
 #include "cpu/error.h"
+#include "cpu/field.h"
 #include "cpu/raycast.h"
 #include "glsl/shared.h"
 #include "raycast.comp.h"
@@ -9,9 +10,6 @@
 
 namespace sc {
 
-static Classified classified_kind(Mode m) {
-    return m == Mode::Composite ? Classified::Composite : m == Mode::Mip ? Classified::Mip : Classified::Iso;
-}
 
 static VkSampler make_sampler(Context& ctx, VkFilter filter) {
     VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
@@ -78,12 +76,13 @@ static void upload_volume(Context& ctx, RaycastGpu& gpu, const Scene& scene, con
     std::vector<glm::vec4> classified(1, glm::vec4(0));
     VkExtent3D cextent{1, 1, 1};
     if (scene.render.pre_classification) {
-        double delta = sample_distance(scene, vol);
-        classified.resize(vol.data.size());
-        for (size_t i = 0; i < vol.data.size(); ++i)
-            classified[i] = scene.render.mode == Mode::Xray
-                                ? glm::vec4(float(std::max(0.0, scene.xray.mu_scale * vol.data[i] + scene.xray.mu_offset)), 0, 0, 0)
-                                : glm::vec4(classify(scene.tf, vol.data[i], classified_kind(scene.render.mode), delta));
+        Field field = make_field(scene, vol, sample_distance(scene, vol));
+        if (scene.render.mode == Mode::Xray) {
+            classified.resize(field.mu.size());
+            for (size_t i = 0; i < field.mu.size(); ++i) classified[i] = glm::vec4(field.mu[i], 0, 0, 0);
+        } else {
+            classified = std::move(field.classified);
+        }
         cextent = extent;
     }
     gpu.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, cextent, classified.data(), sizeof(glm::vec4));

@@ -26,9 +26,6 @@ struct GpuFrameStats {
     double milliseconds = 0;  // submit to fence, on the host clock
 };
 
-// Entries of the transfer-function table the GPU samples.
-constexpr int kTransferTableSize = 4096;
-
 void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol);
 Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol, GpuFrameStats* stats = nullptr);
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu);

@@ -66,6 +66,5 @@ int cmd_devices(const std::vector<std::string>&) {
     return 0;
 }
 
-int cmd_conformance(const std::vector<std::string>&) { throw UserError("conformance: not built yet"); }
 
 }  // namespace sc

@@ -1,0 +1,22 @@
+#pragma once
+// How far a float implementation with hardware filtering may lie from the CPU reference, per
+// pixel: the tolerance of the conformance tests, derived from the arithmetic (docs/CONFORMANCE.md).
+#include "cpu/image.h"
+#include "cpu/scene.h"
+#include "cpu/volume.h"
+
+namespace sc {
+
+struct DevicePrecision {
+    int subtexel_bits = 8;  // VkPhysicalDeviceLimits::subTexelPrecisionBits
+};
+
+struct ConformanceBound {
+    Image bound;                  // per pixel and channel: the largest |gpu - cpu| the arithmetic allows
+    std::vector<uint8_t> flags;   // 1: a discrete decision (sample count, iso crossing, early
+                                  // termination, the maximum's sample) lies within rounding; excluded
+};
+
+ConformanceBound conformance_bound(const Scene& scene, const Volume& vol, DevicePrecision precision);
+
+}  // namespace sc

@@ -1,0 +1,97 @@
+#include "renderer/conformance.h"
+#include "cpu/bounds.h"
+#include "cpu/loaders.h"
+#include "cpu/raycast.h"
+#include "renderer/raycast_gpu.h"
+#include <algorithm>
+#include <cmath>
+
+namespace sc {
+
+std::vector<ConformanceCase> conformance_cases(int n) {
+    using nlohmann::json;
+    std::vector<ConformanceCase> cases;
+    auto add = [&](const std::string& name, json j) {
+        j["output"] = {{"width", n}, {"height", n}, {"file", "out/conformance.exr"}};
+        j["render"]["method"] = "raycast-gpu";
+        cases.push_back({name, parse_scene(j, "conformance:" + name)});
+    };
+    json shepp = {{"volume", {{"phantom", "shepp-logan"}, {"size", {64, 64, 64}}}},
+                  {"camera", {{"azimuth_deg", 30}, {"elevation_deg", 20}, {"distance_mm", 700}}},
+                  {"render", {{"step", 0.5}, {"early_termination", false}, {"isovalue", 1.5}}}};
+    json ml = {{"volume", {{"phantom", "marschner-lobb"}, {"size", {41, 41, 41}}}},
+               {"camera", {{"azimuth_deg", 35}, {"elevation_deg", 25}, {"distance_mm", 650}}},
+               {"render", {{"step", 0.5}, {"early_termination", false}, {"isovalue", 0.5}}}};
+    for (const char* mode : {"composite", "xray", "mip", "iso"})
+        for (const char* cls : {"post", "pre"}) {
+            json j = std::string(mode) == "iso" ? ml : shepp;
+            j["render"]["mode"] = mode;
+            j["render"]["classification"] = cls;
+            add(std::string(mode) + "/" + cls + (std::string(mode) == "iso" ? " (marschner-lobb)" : " (shepp-logan)"), j);
+        }
+    json j = shepp;
+    j["render"]["early_termination"] = true;
+    add("composite/post early-termination", j);
+    j = shepp;
+    j["camera"]["projection"] = "orthographic";
+    j["render"]["mode"] = "xray";
+    add("xray/post orthographic", j);
+    j = ml;
+    j["render"]["mode"] = "composite";
+    j["render"]["filter"] = "nearest";
+    add("composite/post nearest (marschner-lobb)", j);
+    j = shepp;
+    j["render"]["jitter"] = true;
+    j["render"]["seed"] = 7;
+    j["render"]["mode"] = "composite";
+    add("composite/post jittered", j);
+    return cases;
+}
+
+ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, const std::string& failure_dir) {
+    ConformanceResult r;
+    r.name = c.name;
+    Volume vol = load_scene_volume(c.scene.volume);
+    int errors_before = ctx.validation_errors;
+    RaycastGpu gpu;
+    init_raycast_gpu(ctx, gpu, c.scene, vol);
+    Image g = render_raycast_gpu(ctx, gpu, c.scene, vol);
+    destroy_raycast_gpu(ctx, gpu);
+    r.validation_errors = ctx.validation_errors - errors_before;
+
+    Image ref = raycast_cpu(c.scene, vol);
+    ConformanceBound b = conformance_bound(c.scene, vol, {int(ctx.properties.limits.subTexelPrecisionBits)});
+    size_t nc = ref.channels.size(), pixels = size_t(ref.width) * ref.height, flagged = 0;
+    double sq = 0;
+    std::vector<float> bounds;
+    for (size_t p = 0; p < pixels; ++p) {
+        flagged += b.flags[p];
+        bool bad = false;
+        for (size_t ch = 0; ch < nc; ++ch) {
+            double d = std::abs(double(g.pixels[p * nc + ch]) - ref.pixels[p * nc + ch]), bound = b.bound.pixels[p * nc + ch];
+            r.max_abs = std::max(r.max_abs, d);
+            sq += d * d;
+            bounds.push_back(float(bound));
+            if (b.flags[p]) continue;
+            r.worst_ratio = std::max(r.worst_ratio, bound > 0 ? d / bound : (d > 0 ? INFINITY : 0));
+            bad |= !(d <= bound);
+        }
+        r.failing_pixels += bad;
+    }
+    std::nth_element(bounds.begin(), bounds.begin() + bounds.size() / 2, bounds.end());
+    r.median_bound = bounds[bounds.size() / 2];
+    r.rmse = std::sqrt(sq / double(pixels * nc));
+    r.flagged_fraction = double(flagged) / double(pixels);
+    r.passed = r.failing_pixels == 0 && r.flagged_fraction <= kMaxFlaggedFraction && r.validation_errors == 0;
+    if (!r.passed && !failure_dir.empty()) {
+        std::string stem = failure_dir + "/";
+        for (char ch : c.name) stem += std::isalnum((unsigned char)ch) ? ch : '_';
+        write_exr(g, stem + ".gpu.exr");
+        write_exr(ref, stem + ".cpu.exr");
+        write_exr(difference_image(g, ref), stem + ".diff.exr");
+        write_exr(b.bound, stem + ".bound.exr");
+    }
+    return r;
+}
+
+}  // namespace sc

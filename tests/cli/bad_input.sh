@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Bad input through the command line: each case must exit non-zero with one line on stderr
+# naming the file or field, leave no output file, and not crash (exit code 1, not a signal).
+set -u
+bin="$1"; root="$2"
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+cd "$work"
+failures=0
+expect_error() {  # name, expected substring, command...
+    local name="$1" want="$2"; shift 2
+    rm -rf out.exr out.png
+    "$@" >stdout.txt 2>stderr.txt; local rc=$?
+    local lines; lines=$(grep -vc '^validation' stderr.txt)
+    if [ "$rc" -ne 1 ] || [ "$lines" -ne 1 ] || ! grep -q -- "$want" stderr.txt || [ -e out.exr ] || [ -e out.png ]; then
+        echo "FAIL $name: rc=$rc, stderr lines=$lines, want '$want'"; sed 's/^/  /' stderr.txt; failures=$((failures+1))
+    else
+        echo "ok   $name: $(cat stderr.txt)"
+    fi
+}
+scene='{"volume":{"phantom":"shepp-logan","size":[16,16,16]},"output":{"width":16,"height":16}}'
+echo "$scene" > good.json
+expect_error "missing scene" "nope.json" "$bin" render nope.json -o out.exr
+echo '{"volume": ' > bad.json
+expect_error "invalid JSON" "invalid JSON" "$bin" render bad.json -o out.exr
+expect_error "unknown key" "render.stepp: unknown key" "$bin" render good.json -o out.exr --set render.stepp=1
+expect_error "wrong type" "render.step: must be a number" "$bin" render good.json -o out.exr --set 'render.step="x"'
+expect_error "zero width" "output.width" "$bin" render good.json -o out.exr --set output.width=0
+expect_error "absurd size" "output.width" "$bin" render good.json -o out.exr --set output.width=100000
+expect_error "elevation 90" "camera.elevation_deg" "$bin" render good.json -o out.exr --set camera.elevation_deg=90
+expect_error "unknown mode" "render.mode" "$bin" render good.json -o out.exr --set render.mode=foo
+expect_error "missing volume file" "missing.nrrd" "$bin" render good.json -o out.exr --set 'volume={"file":"missing.nrrd"}'
+expect_error "gpu tricubic" "render.filter" "$bin" render good.json -o out.exr --set render.filter=tricubic
+
+# Malformed volumes.
+printf 'NRRD0004\ntype: float\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n' > trunc.nrrd; head -c 100 /dev/zero >> trunc.nrrd
+expect_error "truncated nrrd data" "truncated" "$bin" info trunc.nrrd
+printf 'NRRD0004\ntype: complex\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n' > type.nrrd
+expect_error "unsupported type" "type" "$bin" info type.nrrd
+printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\n\n' > huge.nrrd
+expect_error "over memory budget" "memory budget" "$bin" info huge.nrrd
+printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4294967296 4294967296 4294967296\nencoding: raw\n\n' > overflow.nrrd
+expect_error "overflowing sizes" "sizes" "$bin" info overflow.nrrd
+printf 'NRRD0004\ntype: uint8\ndimension: 3\n' > header.nrrd
+expect_error "truncated header" "header.nrrd" "$bin" info header.nrrd
+printf 'NRRD0004\ntype: float\ndimension: 3\nsizes: 1 1 2\nencoding: raw\n\n' > nan.nrrd; printf '\x00\x00\xc0\x7f\x00\x00\x80\x3f' >> nan.nrrd
+expect_error "NaN voxel" "NaN" "$bin" info nan.nrrd
+printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: gzip\n\n' > gz.nrrd; printf 'garbage' >> gz.nrrd
+expect_error "corrupt gzip" "gz.nrrd" "$bin" info gz.nrrd
+head -c 200 /dev/zero > short.nii
+expect_error "truncated nifti header" "short.nii" "$bin" info short.nii
+expect_error "diff of missing files" "a.exr" "$bin" diff a.exr b.exr
+
+# A camera inside the volume under perspective renders (it is allowed).
+if "$bin" render good.json -o inside.exr --no-preview --set camera.distance_mm=10 >/dev/null 2>&1 && [ -s inside.exr ]; then
+    echo "ok   camera inside the volume renders"
+else
+    echo "FAIL camera inside the volume"; failures=$((failures+1))
+fi
+echo "$failures failed"
+[ "$failures" -eq 0 ]

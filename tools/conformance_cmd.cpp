@@ -1,0 +1,42 @@
+// slicecast conformance: the GPU paths against the CPU reference on any Vulkan device.
+#include "cpu/error.h"
+#include "renderer/conformance.h"
+#include "tools/commands.h"
+#include <cstdio>
+
+namespace sc {
+
+int cmd_conformance(const std::vector<std::string>& args) {
+    int device = -1, size = 96;
+    std::string failures = "out/conformance";
+    for (size_t i = 0; i < args.size(); ++i) {
+        auto value = [&]() -> std::string {
+            if (i + 1 >= args.size()) throw UserError(args[i] + ": needs a value");
+            return args[++i];
+        };
+        if (args[i] == "--device") device = std::stoi(value());
+        else if (args[i] == "--size") size = std::stoi(value());
+        else if (args[i] == "--failures") failures = value();
+        else throw UserError(args[i] + ": unknown option");
+    }
+    if (size < 8 || size > 2048) throw UserError("--size: must lie in 8..2048");
+    Context ctx;
+    create_context(ctx, device, true);
+    std::printf("device %s, subTexelPrecisionBits %u, validation on\n", ctx.properties.deviceName,
+                ctx.properties.limits.subTexelPrecisionBits);
+    std::printf("%-44s %10s %10s %12s %10s %8s  %s\n", "case", "max abs", "rmse", "median bound", "err/bound", "flagged", "result");
+    int failed = 0;
+    for (const ConformanceCase& c : conformance_cases(size)) {
+        ConformanceResult r = run_conformance_case(ctx, c, failures);
+        failed += !r.passed;
+        std::printf("%-44s %10.3g %10.3g %12.3g %10.3f %7.2f%%  %s\n", r.name.c_str(), r.max_abs, r.rmse, r.median_bound,
+                    r.worst_ratio, 100 * r.flagged_fraction,
+                    r.passed ? "pass" : (r.validation_errors ? "FAIL (validation errors)" : "FAIL"));
+        std::fflush(stdout);
+    }
+    destroy_context(ctx);
+    std::printf("%s\n", failed ? "conformance: FAILED" : "conformance: all cases pass");
+    return failed ? 1 : 0;
+}
+
+}  // namespace sc

@@ -84,9 +84,23 @@ Image read_exr(const std::string& path) {
     ImageBuf buf(path);
     if (!buf.read(0, 0, true, TypeDesc::FLOAT)) fail(path, "cannot read image: " + buf.geterror());
     const ImageSpec& spec = buf.spec();
-    Image img = make_image(spec.width, spec.height, spec.channelnames);
-    buf.get_pixels(ROI::All(), TypeDesc::FLOAT, img.pixels.data());
-    return img;
+    Image file = make_image(spec.width, spec.height, spec.channelnames);
+    buf.get_pixels(ROI::All(), TypeDesc::FLOAT, file.pixels.data());
+    // OpenEXR keeps channels sorted by name (I before L); give them back in slicecast's order.
+    for (const std::vector<std::string>& order : {std::vector<std::string>{"R", "G", "B", "A"}, std::vector<std::string>{"L", "I"}}) {
+        std::vector<std::string> sorted_order = order, sorted_file = file.channels;
+        std::sort(sorted_order.begin(), sorted_order.end());
+        std::sort(sorted_file.begin(), sorted_file.end());
+        if (sorted_order != sorted_file || order == file.channels) continue;
+        Image img = make_image(file.width, file.height, order);
+        for (size_t c = 0; c < order.size(); ++c) {
+            size_t from = size_t(std::find(file.channels.begin(), file.channels.end(), order[c]) - file.channels.begin());
+            for (size_t p = 0; p < size_t(img.width) * img.height; ++p)
+                img.pixels[p * order.size() + c] = file.pixels[p * order.size() + from];
+        }
+        return img;
+    }
+    return file;
 }
 
 static ImageBuf wrap(const Image& img) {

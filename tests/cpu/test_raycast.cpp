@@ -47,9 +47,10 @@ TEST(Raycast, OpacityCorrectionHoldsTheImageSteady) {
 }
 
 // X-ray images of the Shepp-Logan phantom against the exact chord integrals. The error is the
-// phantom's discretisation (ellipsoid edges blurred over one voxel) plus the Riemann sum; it
-// falls as the resolution rises. Bound: relative L1 error under 2% at 256^3 (measured 64^3:
-// ~3e-2, 128^3: ~1.5e-2, 256^3: ~8e-3; the bound leaves a factor two).
+// phantom's discretisation (each ellipsoid edge blurred over one voxel, so the error falls about
+// as 1/n) plus the Riemann sum. Measured relative L1 error, orthographic / perspective:
+// 64^3 1.9% / 2.5%, 128^3 0.87% / 0.98%, 256^3 0.44% / 0.52%. Asserted: it falls at each
+// doubling, and stays under 1% at 256^3 (a factor two over the measurement).
 static double xray_relative_error(int n, bool perspective) {
     Volume vol = make_phantom("shepp-logan", glm::ivec3(n), 256);
     Scene s = scene_from({{"volume", {{"phantom", "shepp-logan"}}},
@@ -78,6 +79,6 @@ TEST(Analytic, SheppLoganXrayConverges) {
                     persp ? "perspective" : "orthographic", e64, e128, e256);
         EXPECT_LT(e128, e64);
         EXPECT_LT(e256, e128);
-        EXPECT_LT(e256, 0.02);
+        EXPECT_LT(e256, 0.01);
     }
 }

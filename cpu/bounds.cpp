@@ -13,6 +13,7 @@
 #include "cpu/field.h"
 #include "cpu/geometry.h"
 #include "cpu/raycast.h"
+#include <algorithm>
 #include <cmath>
 
 namespace sc {
@@ -25,7 +26,7 @@ struct Context {
     const Field& field;
     double delta, w_quant;
     TfTable table;
-    double table_slope;  // max |entry_{i+1} - entry_i| per unit value, over all channels
+    std::vector<double> table_step;  // per table cell: max over channels of |entry_{i+1} - entry_i|
 };
 
 // Range of the 8 cell corners around c, of the scalar volume.
@@ -66,14 +67,19 @@ double interp_factor(const Context& k, glm::dvec3 c, double e_pos) {
     return 3 * k.w_quant + 3 * e_pos;
 }
 
-// Error of the classified sample of value v whose own error is eps_v (post-classification):
-// table slope times eps_v, the table's own resampling error, and the table lookup's weight quantisation.
+// Error of the classified sample of value v whose own error is eps_v (post-classification): the
+// table's steepest slope within [v - eps_v, v + eps_v] times eps_v, the table's own resampling
+// error at v, and the lookup's weight quantisation on the steepest cell it may land in.
 double classified_error(const Context& k, double v, double eps_v) {
     glm::dvec4 exact = classify(k.s.tf, v, k.field.kind, k.delta), approx = lookup(k.table, v);
     glm::dvec4 d = glm::abs(exact - approx);
     double table_err = std::max(std::max(d.x, d.y), std::max(d.z, d.w));
-    double cell = (k.table.hi - k.table.lo) / double(k.table.entries.size() - 1);
-    return k.table_slope * eps_v + table_err + k.w_quant * k.table_slope * cell + 2 * kUlp;
+    const double n = double(k.table_step.size()), cell = (k.table.hi - k.table.lo) / n;
+    auto cell_of = [&](double x) { return std::clamp((x - k.table.lo) / cell, 0.0, n - 1); };
+    size_t lo = size_t(cell_of(v - eps_v)), hi = size_t(cell_of(v + eps_v));
+    double step = 0;
+    for (size_t i = lo; i <= hi; ++i) step = std::max(step, k.table_step[i]);
+    return step / cell * eps_v + table_err + k.w_quant * step + 2 * kUlp;
 }
 
 struct PixelBound {
@@ -81,135 +87,188 @@ struct PixelBound {
     bool flagged = false;
 };
 
-PixelBound bound_pixel(const Context& k, const Ray& ray, double offset) {
-    const Scene& s = k.s;
-    const Volume& vol = k.field.vol;
-    PixelBound out;
-    Interval iv = ray_box(ray, half_extent(vol));
-    if (s.camera.perspective) iv.t0 = std::max(iv.t0, 0.0);
-    if (iv.empty()) return out;
-    const double smin = std::min({vol.spacing.x, vol.spacing.y, vol.spacing.z});
-    // t0/delta within rounding of an integer: the GPU may take one sample more or less. Its t0 is
-    // (+-half - origin)/dir in float, a few roundings of numbers as large as |origin|.
-    double t_err = 8 * kUlp * (glm::length(ray.origin) + std::abs(iv.t1)) / k.delta;
-    for (double t : {iv.t0 / k.delta - offset, iv.t1 / k.delta - offset})
-        out.flagged |= std::abs(t - std::round(t)) <= t_err;
-    SampleRange range = sample_range(iv, k.delta, offset);
-    const bool pre = s.render.pre_classification;
+// One sample as the reference sees it, with the error bound of its interpolated scalar.
+struct Sample {
+    double t;
+    glm::dvec3 c;   // continuous voxel index
+    double v;       // interpolated scalar
+    double factor;  // interpolation error per unit of cell range (interp_factor)
+    double eps_v;   // bound on the GPU's error in v
+};
+
+struct Walk {
+    const Context& k;
+    const Ray& ray;
+    double offset, origin_len, smin;
+
+    glm::dvec3 index_at(double t) const {
+        const Volume& vol = k.field.vol;
+        return glm::clamp(world_to_index(vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(vol.dims - 1));
+    }
+    Sample at(long long i) const {
+        Sample s;
+        s.t = (double(i) + offset) * k.delta;
+        s.c = index_at(s.t);
+        double e_pos = 8 * kUlp * (origin_len + std::abs(s.t)) / smin;
+        s.factor = interp_factor(k, s.c, e_pos);
+        s.v = k.field.scalar(s.c);
+        s.eps_v = cell_range(k.field.vol, s.c) * s.factor + 4 * kUlp * std::abs(s.v);
+        return s;
+    }
+    double rgba_error(const Sample& s) const { return cell_range_rgba(k.field, s.c) * s.factor + 2 * kUlp; }
+};
+
+// Front-to-back over to first order: A' = A + (1-A) a, C' = C + (1-A) c, each sample's
+// classified value off by at most e.
+PixelBound bound_composite(const Walk& w, SampleRange range) {
+    const Context& k = w.k;
+    const bool pre = k.s.render.pre_classification, et = k.s.render.early_termination;
     glm::dvec4 acc{0};
-    double dC = 0, dA = 0, dL = 0, et_slack = 0, best = -INFINITY, best_eps = 0, prev = 0, prev_eps = 0, prev2 = 0, prev2_eps = 0;
-    glm::dvec3 best_c{0};
-    struct Candidate { double v, eps; glm::dvec3 c; };
-    std::vector<Candidate> candidates;
+    double dC = 0, dA = 0, et_slack = 0;
     for (long long i = range.first; i <= range.last; ++i) {
-        double t = (double(i) + offset) * k.delta;
-        glm::dvec3 c = glm::clamp(world_to_index(vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(vol.dims - 1));
-        double e_pos = 8 * kUlp * (glm::length(ray.origin) + std::abs(t)) / smin;
-        double factor = interp_factor(k, c, e_pos);
-        double v = k.field.scalar(c);
-        double eps_v = cell_range(vol, c) * factor + 4 * kUlp * std::abs(v);
-        switch (s.render.mode) {
-            case Mode::Composite: {
-                glm::dvec4 smp = pre ? k.field.rgba(c) : classify(s.tf, v, Classified::Composite, k.delta);
-                double e = pre ? cell_range_rgba(k.field, c) * factor + 2 * kUlp : classified_error(k, v, eps_v);
-                // Front-to-back over, first order: A' = A + (1-A) a, C' = C + (1-A) c.
-                double nA = dA * (1 - smp.a) + (1 - acc.a) * e + dA * e + 2 * kUlp;
-                double nC = dC + dA * std::max({smp.r, smp.g, smp.b}) + (1 - acc.a) * e + dA * e + 2 * kUlp;
-                acc += (1 - acc.a) * smp;
-                dA = nA, dC = nC;
-                if (s.render.early_termination && std::abs(acc.a - kEarlyTerminationAlpha) <= dA) {
-                    // The GPU may stop a sample earlier or go on: what it adds or leaves out is
-                    // bounded by the transmittance left, at most 1 - threshold + dA.
-                    et_slack = 1 - kEarlyTerminationAlpha + dA;
-                }
-                if (s.render.early_termination && acc.a >= kEarlyTerminationAlpha) i = range.last;
-                break;
-            }
-            case Mode::Xray: {
-                double e = pre ? cell_range_rgba(k.field, c) * factor : std::abs(s.xray.mu_scale) * eps_v;
-                double mu = pre ? k.field.mu_pre(c) : mu_of(s.xray, v);
-                acc.x += mu * k.delta;
-                dL += (e + 2 * kUlp * mu) * k.delta + 2 * kUlp * acc.x;  // the sample, then the float sum
-                break;
-            }
-            case Mode::Mip:
-                candidates.push_back({v, eps_v, c});
-                if (v > best) best = v, best_eps = eps_v, best_c = c;
-                break;
-            case Mode::Iso: {
-                double iso = s.render.isovalue;
-                bool crossing = i > range.first && (prev < iso) != (v < iso);
-                // A sample within its error of the isovalue whose neighbours lie on one side (a
-                // touch) may give the GPU a crossing the reference lacks, or the reverse. Within
-                // a real crossing it only moves the crossing point continuously (bounded below).
-                if (i > range.first + 1 && std::abs(prev - iso) <= prev_eps && (prev2 < iso) == (prev < iso) &&
-                    (prev < iso) == (v < iso))
-                    out.flagged = true;
-                if (crossing) {
-                    // The crossing t* = t_prev + delta (iso - prev)/(v - prev) moves by at most dt; where
-                    // an end sample is within its error of iso, the GPU may use the neighbouring pair.
-                    double w = (iso - prev) / (v - prev), ts = t - (1 - w) * k.delta;
-                    double dt = k.delta * (prev_eps + eps_v) / std::abs(v - prev) + 4 * kUlp * std::abs(ts);
-                    if (std::abs(prev - iso) <= prev_eps)
-                        dt += i > range.first + 1 ? k.delta * (prev_eps + prev2_eps) / std::max(std::abs(prev - prev2), 1e-300) : k.delta;
-                    if (std::abs(v - iso) <= eps_v) {
-                        if (i < range.last) {
-                            glm::dvec3 cn = glm::clamp(world_to_index(vol, ray.origin + (t + k.delta) * ray.dir), glm::dvec3(0), glm::dvec3(vol.dims - 1));
-                            double vn = k.field.scalar(cn), en = cell_range(vol, cn) * factor + 4 * kUlp * std::abs(vn);
-                            if ((vn < iso) == (v < iso)) out.flagged = true;  // the GPU may see no crossing here at all
-                            dt += k.delta * (eps_v + en) / std::max(std::abs(vn - v), 1e-300);
-                        } else {
-                            out.flagged = true;
-                        }
-                    }
-                    dt = std::min(dt, 2 * k.delta);
-                    auto shaded = [&](double tt) {
-                        glm::dvec3 h = glm::clamp(world_to_index(vol, ray.origin + tt * ray.dir), glm::dvec3(0), glm::dvec3(vol.dims - 1));
-                        glm::dvec3 col = pre ? glm::dvec3(k.field.rgba(h)) : glm::dvec3(classify(s.tf, iso, Classified::Iso, k.delta));
-                        return glm::dvec4(shade(col, k.field.gradient(h), ray.dir), 1.0);
-                    };
-                    glm::dvec4 mid = shaded(ts);
-                    double spread = std::max(glm::length(shaded(ts - dt) - mid), glm::length(shaded(ts + dt) - mid));
-                    glm::dvec3 hc = glm::clamp(world_to_index(vol, ray.origin + ts * ray.dir), glm::dvec3(0), glm::dvec3(vol.dims - 1));
-                    glm::dvec3 g = k.field.gradient(hc);
-                    // Each gradient tap errs by eps at most, over two voxels' distance; n.l moves by
-                    // at most 2|dg|/|g| and the shading by 0.7 + 0.2*32 = 7.1 per unit of n.l.
-                    double tap_eps = 2 * std::max(eps_v, prev_eps) + cell_range(vol, hc) * factor;
-                    double dg = std::sqrt(3.0) * tap_eps / (2 * smin);
-                    double len = glm::length(g);
-                    if (len < 4 * dg) out.flagged = true;  // the normal is not determined
-                    double shading = len > 0 ? 7.1 * 2 * dg / len : 0;
-                    double colour = pre ? cell_range_rgba(k.field, hc) * factor : 0;
-                    out.bound = glm::dvec4(glm::dvec3(spread + shading + colour + 1e-5), 0);
-                    return out;
-                }
-                prev2 = prev, prev2_eps = prev_eps, prev = v, prev_eps = eps_v;
-                break;
-            }
-        }
+        Sample x = w.at(i);
+        glm::dvec4 smp = pre ? k.field.rgba(x.c) : classify(k.s.tf, x.v, Classified::Composite, k.delta);
+        double e = pre ? w.rgba_error(x) : classified_error(k, x.v, x.eps_v);
+        double nA = dA * (1 - smp.a) + (1 - acc.a) * e + dA * e + 2 * kUlp;
+        double nC = dC + dA * std::max({smp.r, smp.g, smp.b}) + (1 - acc.a) * e + dA * e + 2 * kUlp;
+        acc += (1 - acc.a) * smp;
+        dA = nA, dC = nC;
+        // Near the threshold the GPU may stop a sample earlier or go on: what it adds or leaves
+        // out is bounded by the transmittance left, at most 1 - threshold + dA.
+        if (et && std::abs(acc.a - kEarlyTerminationAlpha) <= dA) et_slack = 1 - kEarlyTerminationAlpha + dA;
+        if (et && acc.a >= kEarlyTerminationAlpha) break;
     }
-    switch (s.render.mode) {
-        case Mode::Composite: out.bound = glm::dvec4(dC, dC, dC, dA) + et_slack; break;
-        case Mode::Xray: out.bound = {dL, dL + 2 * kUlp, 0, 0}; break;
-        case Mode::Mip: {
-            if (candidates.empty()) break;
-            // Any sample within the error of the maximum may be the GPU's maximum.
-            double e = 0;
-            glm::dvec4 at_best = pre ? k.field.rgba(best_c) : classify(s.tf, best, Classified::Mip, k.delta);
-            double worst_eps = 0;
-            for (const Candidate& cand : candidates) {
-                worst_eps = std::max(worst_eps, cand.eps);
-                if (pre && cand.v >= best - cand.eps - best_eps) {
-                    glm::dvec4 d = glm::abs(k.field.rgba(cand.c) - at_best);
-                    e = std::max({e, d.x, d.y, d.z, d.w});
+    return {glm::dvec4(dC, dC, dC, dA) + et_slack, false};
+}
+
+// X-ray: each sample's mu errs by mu_scale * eps_v (post) or by the mu volume's interpolation
+// error (pre); the float sum adds 2^-23 of the running total per step.
+PixelBound bound_xray(const Walk& w, SampleRange range) {
+    const Context& k = w.k;
+    const bool pre = k.s.render.pre_classification;
+    double L = 0, dL = 0;
+    for (long long i = range.first; i <= range.last; ++i) {
+        Sample x = w.at(i);
+        double e = pre ? w.rgba_error(x) : std::abs(k.s.xray.mu_scale) * x.eps_v;
+        double mu = pre ? k.field.mu_pre(x.c) : mu_of(k.s.xray, x.v);
+        L += mu * k.delta;
+        dL += (e + 2 * kUlp * mu) * k.delta + 2 * kUlp * L;
+    }
+    return {{dL, dL + 2 * kUlp, 0, 0}, false};  // I = exp(-L) moves by at most |dL|
+}
+
+// MIP: the maximum value moves by at most the largest eps_v. With pre-classification the colour
+// is the one at the maximum's sample, and any sample within the errors of the maximum may be the
+// GPU's maximum: the bound takes the largest colour difference among them.
+PixelBound bound_mip(const Walk& w, SampleRange range) {
+    const Context& k = w.k;
+    const bool pre = k.s.render.pre_classification;
+    std::vector<Sample> samples;
+    for (long long i = range.first; i <= range.last; ++i) samples.push_back(w.at(i));
+    if (samples.empty()) return {};
+    const Sample* best = &samples[0];
+    double worst_eps = 0;
+    for (const Sample& x : samples) {
+        if (x.v > best->v) best = &x;
+        worst_eps = std::max(worst_eps, x.eps_v);
+    }
+    if (!pre) return {glm::dvec4(classified_error(k, best->v, worst_eps)), false};
+    glm::dvec4 at_best = k.field.rgba(best->c);
+    double e = 0;
+    for (const Sample& x : samples)
+        if (x.v >= best->v - x.eps_v - best->eps_v) {
+            glm::dvec4 d = glm::abs(k.field.rgba(x.c) - at_best);
+            e = std::max({e, d.x, d.y, d.z, d.w});
+        }
+    return {glm::dvec4(e + w.rgba_error(*best)), false};
+}
+
+// The shaded colour at the crossing ts, and how far it may move when the crossing moves by dt
+// and each gradient tap errs by tap_eps.
+PixelBound bound_iso_hit(const Walk& w, double ts, double dt, double tap_eps) {
+    const Context& k = w.k;
+    const bool pre = k.s.render.pre_classification;
+    auto shaded = [&](double tt) {
+        glm::dvec3 h = w.index_at(tt);
+        glm::dvec3 col = pre ? glm::dvec3(k.field.rgba(h)) : glm::dvec3(classify(k.s.tf, k.s.render.isovalue, Classified::Iso, k.delta));
+        return glm::dvec4(shade(col, k.field.gradient(h), w.ray.dir), 1.0);
+    };
+    PixelBound out;
+    glm::dvec4 mid = shaded(ts);
+    double spread = std::max(glm::length(shaded(ts - dt) - mid), glm::length(shaded(ts + dt) - mid));
+    glm::dvec3 hc = w.index_at(ts);
+    glm::dvec3 g = k.field.gradient(hc);
+    // Central differences over two voxels: each component errs by at most 2 tap_eps / (2 s);
+    // n.l then moves by at most 2|dg|/|g|, and the shading by 0.7 + 0.2*32 = 7.1 per unit of n.l.
+    double dg = std::sqrt(3.0) * tap_eps / (2 * w.smin), len = glm::length(g);
+    out.flagged = len < 4 * dg;  // the normal is not determined
+    double shading = len > 0 ? 7.1 * 2 * dg / len : 0;
+    double colour = pre ? cell_range_rgba(k.field, hc) * 3 * k.w_quant : 0;
+    out.bound = glm::dvec4(glm::dvec3(spread + shading + colour + 1e-5), 0);
+    return out;
+}
+
+// Iso: the first pair of samples that bracket the isovalue. A sample within its error of the
+// isovalue whose neighbours lie on one side (a touch) may give the GPU a crossing the reference
+// lacks, or the reverse: flagged. Inside a real crossing such a sample only moves the crossing
+// point, continuously, toward the neighbouring pair: that enters dt.
+PixelBound bound_iso(const Walk& w, SampleRange range) {
+    const Context& k = w.k;
+    const double iso = k.s.render.isovalue;
+    bool flagged = false;
+    Sample prev{}, prev2{};
+    for (long long i = range.first; i <= range.last; ++i) {
+        Sample x = w.at(i);
+        if (i > range.first + 1 && std::abs(prev.v - iso) <= prev.eps_v && (prev2.v < iso) == (prev.v < iso) &&
+            (prev.v < iso) == (x.v < iso))
+            flagged = true;
+        if (i > range.first && (prev.v < iso) != (x.v < iso)) {
+            double frac = (iso - prev.v) / (x.v - prev.v), ts = x.t - (1 - frac) * k.delta;
+            double dt = k.delta * (prev.eps_v + x.eps_v) / std::abs(x.v - prev.v) + 4 * kUlp * std::abs(ts);
+            if (std::abs(prev.v - iso) <= prev.eps_v)
+                dt += i > range.first + 1 ? k.delta * (prev.eps_v + prev2.eps_v) / std::max(std::abs(prev.v - prev2.v), 1e-300) : k.delta;
+            if (std::abs(x.v - iso) <= x.eps_v) {
+                if (i == range.last) {
+                    flagged = true;
+                } else {
+                    Sample next = w.at(i + 1);
+                    flagged |= (next.v < iso) == (x.v < iso);  // the GPU may see no crossing here at all
+                    dt += k.delta * (x.eps_v + next.eps_v) / std::max(std::abs(next.v - x.v), 1e-300);
                 }
             }
-            e += pre ? cell_range_rgba(k.field, best_c) * (3 * k.w_quant) + 2 * kUlp : classified_error(k, best, worst_eps);
-            out.bound = glm::dvec4(e);
-            break;
+            double tap_eps = 2 * std::max(x.eps_v, prev.eps_v) + cell_range(k.field.vol, w.index_at(ts)) * x.factor;
+            PixelBound hit = bound_iso_hit(w, ts, std::min(dt, 2 * k.delta), tap_eps);
+            hit.flagged |= flagged;
+            return hit;
         }
-        case Mode::Iso: break;  // no crossing: both images are empty
+        prev2 = prev, prev = x;
     }
+    return {glm::dvec4(0), flagged};  // no crossing: both images are empty
+}
+
+PixelBound bound_pixel(const Context& k, const Ray& ray, double offset) {
+    const Volume& vol = k.field.vol;
+    Interval iv = ray_box(ray, half_extent(vol));
+    // An eye inside the box starts its ray at exactly t = 0 on both sides: no ambiguity there.
+    bool starts_at_eye = k.s.camera.perspective && iv.t0 < 0;
+    if (k.s.camera.perspective) iv.t0 = std::max(iv.t0, 0.0);
+    if (iv.empty()) return {};
+    Walk w{k, ray, offset, glm::length(ray.origin), std::min({vol.spacing.x, vol.spacing.y, vol.spacing.z})};
+    // t/delta within rounding of an integer: the GPU may take one sample more or fewer. Its t0 is
+    // (+-half - origin)/dir in float, a few roundings of numbers as large as |origin|.
+    bool flagged = false;
+    double t_err = 8 * kUlp * (w.origin_len + std::abs(iv.t1)) / k.delta;
+    double ends[2] = {iv.t0 / k.delta - offset, iv.t1 / k.delta - offset};
+    for (int e = starts_at_eye ? 1 : 0; e < 2; ++e) flagged |= std::abs(ends[e] - std::round(ends[e])) <= t_err;
+    SampleRange range = sample_range(iv, k.delta, offset);
+    PixelBound out;
+    switch (k.s.render.mode) {
+        case Mode::Composite: out = bound_composite(w, range); break;
+        case Mode::Xray: out = bound_xray(w, range); break;
+        case Mode::Mip: out = bound_mip(w, range); break;
+        case Mode::Iso: out = bound_iso(w, range); break;
+    }
+    out.flagged |= flagged;
     return out;
 }
 
@@ -218,12 +277,11 @@ PixelBound bound_pixel(const Context& k, const Ray& ray, double offset) {
 ConformanceBound conformance_bound(const Scene& s, const Volume& vol, DevicePrecision precision) {
     const double delta = sample_distance(s, vol);
     const Field field = make_field(s, vol, delta);
-    Context k{s, field, delta, std::ldexp(1.0, -precision.subtexel_bits), {}, 0};
+    Context k{s, field, delta, std::ldexp(1.0, -precision.subtexel_bits), {}, {}};
     k.table = resample(s.tf, kTransferTableSize, field.kind, delta);
-    double cell = (k.table.hi - k.table.lo) / double(k.table.entries.size() - 1);
     for (size_t i = 0; i + 1 < k.table.entries.size(); ++i) {
         glm::dvec4 d = glm::abs(glm::dvec4(k.table.entries[i + 1]) - glm::dvec4(k.table.entries[i]));
-        k.table_slope = std::max({k.table_slope, d.x / cell, d.y / cell, d.z / cell, d.w / cell});
+        k.table_step.push_back(std::max({d.x, d.y, d.z, d.w}));
     }
     ConformanceBound out;
     int W = s.output.width, H = s.output.height;

@@ -41,6 +41,13 @@ std::vector<ConformanceCase> conformance_cases(int n) {
     j["render"]["filter"] = "nearest";
     add("composite/post nearest (marschner-lobb)", j);
     j = shepp;
+    j["camera"]["distance_mm"] = 40;  // inside the box: rays start at the eye
+    j["camera"]["fov_deg"] = 70;
+    j["render"]["mode"] = "composite";
+    add("composite/post camera inside the volume", j);
+    j["render"]["mode"] = "xray";
+    add("xray/post camera inside the volume", j);
+    j = shepp;
     j["render"]["jitter"] = true;
     j["render"]["seed"] = 7;
     j["render"]["mode"] = "composite";
@@ -48,14 +55,16 @@ std::vector<ConformanceCase> conformance_cases(int n) {
     return cases;
 }
 
-ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, const std::string& failure_dir) {
+ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, const std::string& failure_dir,
+                                       const Scene* gpu_scene) {
     ConformanceResult r;
     r.name = c.name;
     Volume vol = load_scene_volume(c.scene.volume);
     int errors_before = ctx.validation_errors;
     RaycastGpu gpu;
-    init_raycast_gpu(ctx, gpu, c.scene, vol);
-    Image g = render_raycast_gpu(ctx, gpu, c.scene, vol);
+    const Scene& gs = gpu_scene ? *gpu_scene : c.scene;
+    init_raycast_gpu(ctx, gpu, gs, vol);
+    Image g = render_raycast_gpu(ctx, gpu, gs, vol);
     destroy_raycast_gpu(ctx, gpu);
     r.validation_errors = ctx.validation_errors - errors_before;
 

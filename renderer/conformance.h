@@ -30,6 +30,9 @@ struct ConformanceResult {
 constexpr double kMaxFlaggedFraction = 0.05;
 
 std::vector<ConformanceCase> conformance_cases(int image_size);
-ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, const std::string& failure_dir = "");
+// `gpu_scene`, when given, is what the GPU renders instead of c.scene (tests use it to show that
+// a wrong image fails).
+ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, const std::string& failure_dir = "",
+                                       const Scene* gpu_scene = nullptr);
 
 }  // namespace sc

@@ -134,77 +134,103 @@ TransferFunction parse_tf(const Section& t) {
 
 }  // namespace
 
-Scene parse_scene(const json& input, const std::string& path, const std::vector<std::string>& overrides) {
-    json j = input;
-    if (!j.is_object()) throw UserError(path + ": the scene must be a JSON object");
-    for (auto& o : overrides) apply_override(j, o, path);
-    Scene s;
-    s.path = path;
-    Section root{j, "", path};
-    root.only({"volume", "transfer_function", "xray", "camera", "render", "output"});
+namespace {
 
-    Section v = root.sub("volume");
+VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
     v.only({"file", "phantom", "size", "extent_mm"});
     if (v.has("file") == v.has("phantom")) throw UserError(v.where("file") + ": give either file or phantom");
-    s.volume.file = v.string("file", "");
-    s.volume.phantom = v.choice("phantom", "shepp-logan", {"shepp-logan", "marschner-lobb"});
     if (v.has("file") && (v.has("size") || v.has("extent_mm")))
         throw UserError(v.where("size") + ": size and extent_mm belong to phantoms");
+    VolumeSpec spec;
+    spec.file = v.string("file", "");
+    if (!v.has("file")) spec.phantom = v.choice("phantom", "shepp-logan", {"shepp-logan", "marschner-lobb"});
     glm::dvec3 size = v.vec3("size", glm::dvec3(128));
     for (int a = 0; a < 3; ++a)
         if (size[a] != std::floor(size[a]) || size[a] < 2 || size[a] > 4096)
             throw UserError(v.where("size") + ": each must be an integer from 2 to 4096");
-    s.volume.size = glm::ivec3(size);
-    s.volume.extent_mm = v.positive("extent_mm", 256.0);
-    // Relative volume paths are relative to the scene file.
-    if (!s.volume.file.empty() && s.volume.file[0] != '/') {
-        size_t slash = path.find_last_of('/');
-        if (slash != std::string::npos) s.volume.file = path.substr(0, slash + 1) + s.volume.file;
+    spec.size = glm::ivec3(size);
+    spec.extent_mm = v.positive("extent_mm", 256.0);
+    // A relative volume path is relative to the scene file.
+    if (!spec.file.empty() && spec.file[0] != '/') {
+        size_t slash = scene_path.find_last_of('/');
+        if (slash != std::string::npos) spec.file = scene_path.substr(0, slash + 1) + spec.file;
     }
+    return spec;
+}
 
-    if (!root.has("transfer_function")) s.tf = tf_preset(s.volume.phantom == "marschner-lobb" && s.volume.file.empty() ? "marschner-lobb" : "phantom");
-    else s.tf = parse_tf(root.sub("transfer_function"));
+Camera parse_camera(const Section& c) {
+    c.only({"projection", "fov_deg", "height_mm", "azimuth_deg", "elevation_deg", "distance_mm", "target_mm"});
+    Camera cam;
+    cam.perspective = c.choice("projection", "perspective", {"perspective", "orthographic"}) == "perspective";
+    cam.fov_deg = c.number("fov_deg", cam.fov_deg);
+    if (!(cam.fov_deg > 0 && cam.fov_deg < 180)) throw UserError(c.where("fov_deg") + ": must lie in (0, 180)");
+    cam.height_mm = c.has("height_mm") ? c.positive("height_mm", 0) : 0;
+    cam.azimuth_deg = c.number("azimuth_deg", 0);
+    cam.elevation_deg = c.number("elevation_deg", 0);
+    // At +-90 degrees the view is parallel to +z, the up direction: the image has no orientation.
+    if (!(std::abs(cam.elevation_deg) < 90)) throw UserError(c.where("elevation_deg") + ": must lie in (-90, 90)");
+    cam.distance_mm = c.has("distance_mm") ? c.positive("distance_mm", 0) : 0;
+    cam.target_mm = c.vec3("target_mm", glm::dvec3(0));
+    return cam;
+}
 
+RenderSettings parse_render(const Section& r) {
+    r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed"});
+    RenderSettings out;
+    out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu"});
+    std::string mode = r.choice("mode", "composite", {"composite", "xray", "mip", "iso"});
+    out.mode = mode == "composite" ? Mode::Composite : mode == "xray" ? Mode::Xray : mode == "mip" ? Mode::Mip : Mode::Iso;
+    out.step = r.positive("step", out.step);
+    if (out.step < 1e-3 || out.step > 1e3) throw UserError(r.where("step") + ": must lie in [0.001, 1000] voxels");
+    std::string filter = r.choice("filter", "trilinear", {"nearest", "trilinear", "tricubic"});
+    out.filter = filter == "nearest" ? Filter::Nearest : filter == "trilinear" ? Filter::Trilinear : Filter::Tricubic;
+    out.pre_classification = r.choice("classification", "post", {"post", "pre"}) == "pre";
+    out.isovalue = r.number("isovalue", out.isovalue);
+    out.early_termination = r.boolean("early_termination", out.early_termination);
+    out.jitter = r.boolean("jitter", out.jitter);
+    out.seed = uint32_t(r.integer("seed", 0, 0, 0xffffffffLL));
+    return out;
+}
+
+Output parse_output(const Section& o) {
+    o.only({"width", "height", "file"});
+    Output out;
+    out.width = int(o.integer("width", out.width, 1, 16384));
+    out.height = int(o.integer("height", out.height, 1, 16384));
+    if (size_t(out.width) * size_t(out.height) > size_t(64) << 20)
+        throw UserError(o.where("width") + ": width x height exceeds 64 Mpixel");
+    out.file = o.string("file", out.file);
+    if (out.file.empty()) throw UserError(o.where("file") + ": must not be empty");
+    return out;
+}
+
+}  // namespace
+
+Scene parse_scene(const json& input, const std::string& path, const std::vector<std::string>& overrides) {
+    json j = input;
+    if (!j.is_object()) throw UserError(path + ": the scene must be a JSON object");
+    for (auto& o : overrides) apply_override(j, o, path);
+    Section root{j, "", path};
+    root.only({"volume", "transfer_function", "xray", "camera", "render", "output"});
+    Scene s;
+    s.path = path;
+    s.volume = parse_volume(root.sub("volume"), path);
+    s.render = parse_render(root.sub("render"));
+    if (root.has("transfer_function")) {
+        s.tf = parse_tf(root.sub("transfer_function"));
+    } else if (s.volume.file.empty()) {
+        s.tf = tf_preset(s.volume.phantom == "marschner-lobb" ? "marschner-lobb" : "phantom");
+    } else if (s.render.mode != Mode::Xray) {
+        throw UserError(root.where("transfer_function") + ": required for a volume file (e.g. {\"preset\": \"ct-bone\"})");
+    } else {
+        s.tf.points = {{0.0, glm::dvec4(0.0)}};  // X-ray images do not classify
+    }
     Section x = root.sub("xray");
     x.only({"mu_scale", "mu_offset"});
     s.xray.mu_scale = x.number("mu_scale", s.xray.mu_scale);
     s.xray.mu_offset = x.number("mu_offset", s.xray.mu_offset);
-
-    Section c = root.sub("camera");
-    c.only({"projection", "fov_deg", "height_mm", "azimuth_deg", "elevation_deg", "distance_mm", "target_mm"});
-    s.camera.perspective = c.choice("projection", "perspective", {"perspective", "orthographic"}) == "perspective";
-    s.camera.fov_deg = c.number("fov_deg", s.camera.fov_deg);
-    if (!(s.camera.fov_deg > 0 && s.camera.fov_deg < 180)) throw UserError(c.where("fov_deg") + ": must lie in (0, 180)");
-    s.camera.height_mm = c.has("height_mm") ? c.positive("height_mm", 0) : 0;
-    s.camera.azimuth_deg = c.number("azimuth_deg", 0);
-    s.camera.elevation_deg = c.number("elevation_deg", 0);
-    if (!(std::abs(s.camera.elevation_deg) < 90)) throw UserError(c.where("elevation_deg") + ": must lie in (-90, 90)");
-    s.camera.distance_mm = c.has("distance_mm") ? c.positive("distance_mm", 0) : 0;
-    s.camera.target_mm = c.vec3("target_mm", glm::dvec3(0));
-
-    Section r = root.sub("render");
-    r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed"});
-    s.render.method = r.choice("method", s.render.method, {"raycast-cpu", "raycast-gpu"});
-    std::string mode = r.choice("mode", "composite", {"composite", "xray", "mip", "iso"});
-    s.render.mode = mode == "composite" ? Mode::Composite : mode == "xray" ? Mode::Xray : mode == "mip" ? Mode::Mip : Mode::Iso;
-    s.render.step = r.positive("step", s.render.step);
-    if (s.render.step < 1e-3 || s.render.step > 1e3) throw UserError(r.where("step") + ": must lie in [0.001, 1000] voxels");
-    std::string filter = r.choice("filter", "trilinear", {"nearest", "trilinear", "tricubic"});
-    s.render.filter = filter == "nearest" ? Filter::Nearest : filter == "trilinear" ? Filter::Trilinear : Filter::Tricubic;
-    s.render.pre_classification = r.choice("classification", "post", {"post", "pre"}) == "pre";
-    s.render.isovalue = r.number("isovalue", s.render.isovalue);
-    s.render.early_termination = r.boolean("early_termination", s.render.early_termination);
-    s.render.jitter = r.boolean("jitter", s.render.jitter);
-    s.render.seed = uint32_t(r.integer("seed", 0, 0, 0xffffffffLL));
-
-    Section o = root.sub("output");
-    o.only({"width", "height", "file"});
-    s.output.width = int(o.integer("width", 512, 1, 16384));
-    s.output.height = int(o.integer("height", 512, 1, 16384));
-    if (size_t(s.output.width) * size_t(s.output.height) > size_t(64) << 20)
-        throw UserError(o.where("width") + ": width x height exceeds 64 Mpixel");
-    s.output.file = o.string("file", s.output.file);
-    if (s.output.file.empty()) throw UserError(o.where("file") + ": must not be empty");
+    s.camera = parse_camera(root.sub("camera"));
+    s.output = parse_output(root.sub("output"));
     return s;
 }
 

@@ -28,7 +28,8 @@ expect_error "zero width" "output.width" "$bin" render good.json -o out.exr --se
 expect_error "absurd size" "output.width" "$bin" render good.json -o out.exr --set output.width=100000
 expect_error "elevation 90" "camera.elevation_deg" "$bin" render good.json -o out.exr --set camera.elevation_deg=90
 expect_error "unknown mode" "render.mode" "$bin" render good.json -o out.exr --set render.mode=foo
-expect_error "missing volume file" "missing.nrrd" "$bin" render good.json -o out.exr --set 'volume={"file":"missing.nrrd"}'
+expect_error "missing volume file" "missing.nrrd" "$bin" render good.json -o out.exr --set 'volume={"file":"missing.nrrd"}' --set 'transfer_function={"preset":"ct-bone"}'
+expect_error "file volume without a transfer function" "transfer_function: required" "$bin" render good.json -o out.exr --set 'volume={"file":"v.nrrd"}'
 expect_error "gpu tricubic" "render.filter" "$bin" render good.json -o out.exr --set render.filter=tricubic
 
 # Malformed volumes.

@@ -2,6 +2,7 @@
 #include "cpu/scene.h"
 #include <gtest/gtest.h>
 #include <zlib.h>
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -130,4 +131,63 @@ TEST(Scene, DefaultsOverridesAndErrors) {
     EXPECT_EQ(message({"camera.projection=fisheye"}).rfind("s.json: camera.projection:", 0), 0u);
     EXPECT_EQ(message({"output.height=-1"}).rfind("s.json: output.height:", 0), 0u);
     EXPECT_EQ(message({"transfer_function.points=[[0,1,1,1,2]]"}).rfind("s.json: transfer_function.points[0]:", 0), 0u);
+}
+
+// Every voxel type the issue names, in both byte orders, through NRRD headers.
+template <class T>
+static std::string encode(const std::vector<double>& values, bool big) {
+    std::string out;
+    for (double v : values) {
+        T x = T(v);
+        char b[sizeof(T)];
+        std::memcpy(b, &x, sizeof(T));
+        if (big) std::reverse(b, b + sizeof(T));
+        out.append(b, sizeof(T));
+    }
+    return out;
+}
+
+TEST(Loaders, EveryVoxelTypeAndEndianness) {
+    fs::path d = temp_dir();
+    std::vector<double> values = {0, 1, 2, 3, 4, 5, 6, 100};
+    std::vector<double> signed_values = {-128, -1, 0, 1, 2, 3, 4, 127};
+    struct Case { const char* nrrd_type; std::string (*enc)(const std::vector<double>&, bool); bool is_signed; };
+    const Case cases[] = {{"uint8", encode<uint8_t>, false},   {"int8", encode<int8_t>, true},
+                          {"uint16", encode<uint16_t>, false}, {"int16", encode<int16_t>, true},
+                          {"int32", encode<int32_t>, true},    {"float", encode<float>, true}};
+    for (const Case& c : cases)
+        for (bool big : {false, true}) {
+            const auto& vals = c.is_signed ? signed_values : values;
+            std::string h = std::string("NRRD0004\ntype: ") + c.nrrd_type + "\ndimension: 3\nsizes: 2 2 2\nencoding: raw\nendian: " +
+                            (big ? "big" : "little") + "\n\n";
+            fs::path p = d / (std::string(c.nrrd_type) + (big ? "-be" : "-le") + ".nrrd");
+            write(p, h + c.enc(vals, big));
+            Volume v = load_volume(p.string());
+            for (size_t i = 0; i < 8; ++i) EXPECT_EQ(v.data[i], float(vals[i])) << p << " voxel " << i;
+        }
+}
+
+TEST(Loaders, NiftiBadInput) {
+    fs::path d = temp_dir();
+    std::string hdr(352, '\0');
+    auto put = [&](size_t off, auto v) { std::memcpy(&hdr[off], &v, sizeof v); };
+    put(0, int32_t(348));
+    put(40, int16_t(3)), put(42, int16_t(4)), put(44, int16_t(4)), put(46, int16_t(4));
+    put(70, int16_t(512)), put(80, 1.0f), put(84, 1.0f), put(88, 1.0f), put(108, 352.0f);
+    std::memcpy(&hdr[344], "n+1", 4);
+    write(d / "short.nii", hdr + std::string(10, '\0'));
+    try {
+        load_volume((d / "short.nii").string());
+        ADD_FAILURE() << "truncated data accepted";
+    } catch (const UserError& e) {
+        EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+    }
+    put(70, int16_t(1536));  // float128: unsupported
+    write(d / "type.nii", hdr + std::string(128, '\0'));
+    try {
+        load_volume((d / "type.nii").string());
+        ADD_FAILURE() << "unsupported datatype accepted";
+    } catch (const UserError& e) {
+        EXPECT_NE(std::string(e.what()).find("datatype"), std::string::npos) << e.what();
+    }
 }

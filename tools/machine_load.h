@@ -8,6 +8,9 @@
 
 namespace sc {
 
+// Other processes busier than this, on average, make a measurement disturbed.
+constexpr double kDisturbedCores = 0.25;
+
 struct LoadSample {
     double machine_busy_s = 0, own_s = 0, wall_s = 0;
 };

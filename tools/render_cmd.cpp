@@ -76,13 +76,23 @@ int cmd_bench(const std::vector<std::string>& args) {
     double first_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     for (int i = 0; i < 2; ++i) render_frame(r, scene, vol, &stats);  // warm-up
 
+    // Measure; a run during which other processes kept more than a quarter of a core busy is
+    // disturbed (docs/BENCHMARKS.md): it is reported, kept in the log, and measured again, 3 times at most.
     std::vector<double> ms;
-    LoadSample before = sample_machine_load();
-    for (int i = 0; i < a.frames; ++i) {
-        render_frame(r, scene, vol, &stats);
-        ms.push_back(stats.milliseconds);
+    double others = 0;
+    for (int attempt = 1; attempt <= 3; ++attempt) {
+        ms.clear();
+        LoadSample before = sample_machine_load();
+        for (int i = 0; i < a.frames; ++i) {
+            render_frame(r, scene, vol, &stats);
+            ms.push_back(stats.milliseconds);
+        }
+        others = other_process_cores(before, sample_machine_load());
+        if (others <= kDisturbedCores) break;
+        std::vector<double> sorted = ms;
+        std::sort(sorted.begin(), sorted.end());
+        std::printf("rejected run %d: median %.1f ms with %.2f cores of other load\n", attempt, sorted[sorted.size() / 2], others);
     }
-    LoadSample after = sample_machine_load();
     std::string device = device_name(r);
     destroy_renderer(r);
 
@@ -90,7 +100,6 @@ int cmd_bench(const std::vector<std::string>& args) {
     std::sort(sorted.begin(), sorted.end());
     double median = sorted.size() % 2 ? sorted[sorted.size() / 2]
                                       : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
-    double others = other_process_cores(before, after);
     std::printf("scene         %s\n", a.scene.c_str());
     std::printf("method        %s (%s, %s, %s-classification, step %g)\n", scene.render.method.c_str(),
                 mode_name(scene.render.mode), filter_name(scene.render.filter),
@@ -104,7 +113,7 @@ int cmd_bench(const std::vector<std::string>& args) {
                 stats.samples / 1e3 / median);
     std::printf("memory        %.1f MiB held by the method\n", stats.memory_bytes / 1048576.0);
     std::printf("other load    %.2f cores used by other processes during the measured frames%s\n", others,
-                others > 0.25 ? "  (DISTURBED: rerun)" : "");
+                others > kDisturbedCores ? "  (DISTURBED after 3 tries: do not quote)" : "");
     return 0;
 }
 

@@ -24,6 +24,16 @@ std::string temporary_path_for(const std::string& path) {
     return (p.parent_path() / ("." + p.stem().string() + ".tmp" + std::to_string(getpid()) + p.extension().string())).string();
 }
 
+void check_writable(const std::string& path) {
+    fs::path parent = fs::path(path).parent_path();
+    if (parent.empty()) parent = ".";
+    std::error_code ec;
+    fs::create_directories(parent, ec);
+    if (ec) fail(path, "cannot create folder '" + parent.string() + "': " + ec.message());
+    if (access(parent.c_str(), W_OK) != 0) fail(path, "folder '" + parent.string() + "' is not writable");
+    if (fs::is_directory(path, ec)) fail(path, "is a folder");
+}
+
 static void write_buffer(const ImageBuf& buf, const std::string& path) {
     fs::path parent = fs::path(path).parent_path();
     std::error_code ec;

@@ -37,7 +37,10 @@ DiffResult diff_images(const Image& a, const Image& b);
 // |a - b| per pixel and channel, for a difference image written beside a failing test.
 Image difference_image(const Image& a, const Image& b);
 
-// Writes via `tmp` then rename; on failure removes the temporary and throws UserError.
+// The temporary name an output is written under before it is renamed into place.
 std::string temporary_path_for(const std::string& path);
+// Checks, before any work, that `path` can be written: its folder exists or can be made, and is
+// writable. Throws UserError naming the path.
+void check_writable(const std::string& path);
 
 }  // namespace sc

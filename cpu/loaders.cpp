@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -27,6 +28,8 @@ Volume load_scene_volume(const VolumeSpec& spec) {
 }
 
 std::string read_file(const std::string& path, const std::string& where) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) fail(where, "'" + path + "' is a folder, not a file");
     std::ifstream f(path, std::ios::binary);
     if (!f) fail(where, "cannot open '" + path + "': " + std::strerror(errno));
     std::ostringstream ss;

@@ -47,6 +47,7 @@ int cmd_render(const std::vector<std::string>& args) {
     SceneArgs a = parse_scene_args("render", args);
     Scene scene = load_scene(a.scene, a.overrides);
     if (!a.output.empty()) scene.output.file = a.output;
+    check_writable(scene.output.file);
     Volume vol = load_scene_volume(scene.volume);
     for (auto& w : vol.warnings) std::fprintf(stderr, "warning: %s: %s\n", vol.source.c_str(), w.c_str());
     Renderer r;

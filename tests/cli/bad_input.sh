@@ -30,6 +30,15 @@ expect_error "elevation 90" "camera.elevation_deg" "$bin" render good.json -o ou
 expect_error "unknown mode" "render.mode" "$bin" render good.json -o out.exr --set render.mode=foo
 expect_error "missing volume file" "missing.nrrd" "$bin" render good.json -o out.exr --set 'volume={"file":"missing.nrrd"}' --set 'transfer_function={"preset":"ct-bone"}'
 expect_error "file volume without a transfer function" "transfer_function: required" "$bin" render good.json -o out.exr --set 'volume={"file":"v.nrrd"}'
+mkdir -p ro && chmod 555 ro
+if [ "$(id -u)" -ne 0 ]; then  # root writes anywhere; the folder check is then tested through /proc
+    expect_error "output folder not writable" "not writable" "$bin" render good.json -o ro/out.exr
+fi
+expect_error "output folder cannot be made" "cannot create folder" "$bin" render good.json -o /proc/none/out.exr
+mkdir -p folder.nrrd
+expect_error "volume path is a folder" "is a folder" "$bin" info folder.nrrd
+printf 'xxxx' > bad.nii
+expect_error "malformed nifti" "bad.nii" "$bin" info bad.nii
 expect_error "gpu tricubic" "render.filter" "$bin" render good.json -o out.exr --set render.filter=tricubic
 
 # Malformed volumes.

@@ -68,92 +68,93 @@ long long parse_integer(const std::string& s, const std::string& where) {
     return (long long)v[0];
 }
 
-}  // namespace
-
-Volume load_nrrd(const std::string& path) {
-    std::string file = read_file(path, path);
-    if (file.rfind("NRRD000", 0) != 0) fail(path, "magic: not a NRRD file (no NRRD000x first line)");
-    // The header ends at the first empty line; an attached payload follows it.
+struct Header {
+    std::string path;
     std::map<std::string, std::string> fields;
+    size_t data_offset = 0;  // where an attached payload starts
+    bool ended = false;      // the empty line that ends the header was seen
+
+    bool has(const std::string& key) const { return fields.count(key) > 0; }
+    const std::string& field(const std::string& key) const {
+        auto it = fields.find(key);
+        if (it == fields.end()) fail(path, key + ": missing from the header");
+        return it->second;
+    }
+};
+
+// The header ends at the first empty line; an attached payload follows it.
+Header parse_header(const std::string& file, const std::string& path) {
+    if (file.rfind("NRRD000", 0) != 0) fail(path, "magic: not a NRRD file (no NRRD000x first line)");
+    Header h{path, {}, 0, false};
     size_t pos = file.find('\n');
     if (pos == std::string::npos) fail(path, "header: truncated");
     ++pos;
-    bool ended = false;
     while (pos < file.size()) {
         size_t eol = file.find('\n', pos);
         if (eol == std::string::npos) eol = file.size();
         std::string line = file.substr(pos, eol - pos);
         pos = std::min(eol + 1, file.size());
         if (!line.empty() && line.back() == '\r') line.pop_back();
-        if (line.empty()) { ended = true; break; }
+        if (line.empty()) {
+            h.ended = true;
+            break;
+        }
         if (line[0] == '#') continue;
         size_t colon = line.find(": ");
         if (colon == std::string::npos) {
             if (line.find(":=") != std::string::npos) continue;  // key/value pairs carry no geometry
             fail(path, "header: malformed line '" + line + "'");
         }
-        fields[trim(line.substr(0, colon))] = trim(line.substr(colon + 2));
+        h.fields[trim(line.substr(0, colon))] = trim(line.substr(colon + 2));
     }
-    auto field = [&](const std::string& key) -> const std::string& {
-        auto it = fields.find(key);
-        if (it == fields.end()) fail(path, key + ": missing from the header");
-        return it->second;
-    };
-    auto has = [&](const std::string& key) { return fields.count(key) > 0; };
+    h.data_offset = pos;
+    return h;
+}
 
-    if (field("dimension") != "3") fail(path, "dimension: only 3-dimensional volumes are supported, got " + field("dimension"));
-    std::string type = canonical_type(field("type"), path);
-    auto sizes = parse_numbers(field("sizes"), path + ": sizes");
-    if (sizes.size() != 3) fail(path, "sizes: needs 3 numbers");
-    for (double s : sizes)
-        if (s != std::floor(s) || s < 1 || s > 1e9) fail(path, "sizes: each must be a positive integer");
-    glm::ivec3 dims{int(sizes[0]), int(sizes[1]), int(sizes[2])};
-    size_t count = checked_voxel_count(dims, path);
-
-    Volume v;
-    v.dims = dims;
-    v.voxel_type = type;
-    v.source = path;
-    if (has("space directions")) {
-        auto dirs = parse_vectors(field("space directions"), path + ": space directions");
-        if (dirs.size() != 3) fail(path, "space directions: needs 3 vectors");
+// Spacing from "space directions" (column lengths) or "spacings"; 1 mm with a warning otherwise.
+void read_spacing(const Header& h, Volume& v) {
+    if (h.has("space directions")) {
+        auto dirs = parse_vectors(h.field("space directions"), h.path + ": space directions");
+        if (dirs.size() != 3) fail(h.path, "space directions: needs 3 vectors");
         bool rotated = false;
         for (int a = 0; a < 3; ++a) {
             v.spacing[a] = glm::length(dirs[a]);
             for (int b = 0; b < 3; ++b) rotated |= b != a && std::abs(dirs[a][b]) > 1e-6 * v.spacing[a];
         }
         if (rotated) v.warnings.push_back("space directions has a rotation; only the spacing is applied");
-    } else if (has("spacings")) {
-        auto sp = parse_numbers(field("spacings"), path + ": spacings");
-        if (sp.size() != 3) fail(path, "spacings: needs 3 numbers");
+    } else if (h.has("spacings")) {
+        auto sp = parse_numbers(h.field("spacings"), h.path + ": spacings");
+        if (sp.size() != 3) fail(h.path, "spacings: needs 3 numbers");
         v.spacing = {sp[0], sp[1], sp[2]};
     } else {
         v.warnings.push_back("no space directions or spacings; spacing taken as 1 mm");
     }
     for (int a = 0; a < 3; ++a)
         if (!(v.spacing[a] > 0) || !std::isfinite(v.spacing[a]))
-            fail(path, "spacing: axis " + std::to_string(a) + " has zero or invalid spacing");
+            fail(h.path, "spacing: axis " + std::to_string(a) + " has zero or invalid spacing");
+}
 
-    bool big = has("endian") && field("endian") == "big";
-    std::string encoding = field("encoding");
+// The `bytes` of voxel data, after line skip, byte skip and decompression. `data_where` names
+// the file the data came from, for messages.
+std::string read_payload(const Header& h, const std::string& file, size_t bytes, std::string& data_where) {
+    std::string encoding = h.field("encoding");
     if (encoding == "gz") encoding = "gzip";
-    if (encoding != "raw" && encoding != "gzip") fail(path, "encoding: unsupported '" + encoding + "' (raw, gzip)");
-
+    if (encoding != "raw" && encoding != "gzip") fail(h.path, "encoding: unsupported '" + encoding + "' (raw, gzip)");
     std::string payload;
-    std::string data_where = path;
-    if (has("data file") || has("datafile")) {
-        std::string name = has("data file") ? field("data file") : field("datafile");
+    data_where = h.path;
+    if (h.has("data file") || h.has("datafile")) {
+        std::string name = h.has("data file") ? h.field("data file") : h.field("datafile");
         if (name.rfind("LIST", 0) == 0 || name.find('%') != std::string::npos)
-            fail(path, "data file: multi-file data is not supported");
+            fail(h.path, "data file: multi-file data is not supported");
         std::filesystem::path p(name);
-        if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
+        if (p.is_relative()) p = std::filesystem::path(h.path).parent_path() / p;
         data_where = p.string();
-        payload = read_file(p.string(), path + ": data file");
+        payload = read_file(p.string(), h.path + ": data file");
     } else {
-        if (!ended) fail(path, "header: no empty line before the data (truncated header?)");
-        payload = file.substr(pos);
+        if (!h.ended) fail(h.path, "header: no empty line before the data (truncated header?)");
+        payload = file.substr(h.data_offset);
     }
-    size_t skip_lines = has("line skip") ? size_t(parse_integer(field("line skip"), path + ": line skip")) : 0;
+    size_t skip_lines = h.has("line skip") ? size_t(parse_integer(h.field("line skip"), h.path + ": line skip")) : 0;
     size_t at = 0;
     for (size_t l = 0; l < skip_lines; ++l) {
         at = payload.find('\n', at);
@@ -161,23 +162,44 @@ Volume load_nrrd(const std::string& path) {
         ++at;
     }
     payload.erase(0, at);
-
-    size_t bytes = count * voxel_type_size(type);
-    long long byte_skip = has("byte skip") ? parse_integer(field("byte skip"), path + ": byte skip") : 0;
+    long long byte_skip = h.has("byte skip") ? parse_integer(h.field("byte skip"), h.path + ": byte skip") : 0;
     if (encoding == "gzip") {
-        // byte skip applies to the decompressed stream for compressed encodings.
-        if (byte_skip < 0) fail(path, "byte skip: -1 is only supported for raw encoding");
+        // For compressed encodings byte skip counts bytes of the decompressed stream.
+        if (byte_skip < 0) fail(h.path, "byte skip: -1 is only supported for raw encoding");
         payload = gunzip(payload, bytes + size_t(byte_skip), data_where);
         payload.erase(0, size_t(byte_skip));
-    } else if (byte_skip == -1) {
+    } else if (byte_skip == -1) {  // -1: the data are the last bytes of the file
         if (payload.size() < bytes) fail(data_where, "data truncated: " + std::to_string(payload.size()) + " of " + std::to_string(bytes) + " bytes");
         payload.erase(0, payload.size() - bytes);
     } else {
-        if (byte_skip < 0 || size_t(byte_skip) > payload.size()) fail(path, "byte skip: beyond the end of the data");
+        if (size_t(byte_skip) > payload.size()) fail(h.path, "byte skip: beyond the end of the data");
         payload.erase(0, size_t(byte_skip));
     }
     if (payload.size() < bytes)
         fail(data_where, "data truncated: " + std::to_string(payload.size()) + " of " + std::to_string(bytes) + " bytes");
+    return payload;
+}
+
+}  // namespace
+
+Volume load_nrrd(const std::string& path) {
+    std::string file = read_file(path, path);
+    Header h = parse_header(file, path);
+    if (h.field("dimension") != "3") fail(path, "dimension: only 3-dimensional volumes are supported, got " + h.field("dimension"));
+    std::string type = canonical_type(h.field("type"), path);
+    auto sizes = parse_numbers(h.field("sizes"), path + ": sizes");
+    if (sizes.size() != 3) fail(path, "sizes: needs 3 numbers");
+    for (double s : sizes)
+        if (s != std::floor(s) || s < 1 || s > 1e9) fail(path, "sizes: each must be a positive integer");
+    Volume v;
+    v.dims = glm::ivec3{int(sizes[0]), int(sizes[1]), int(sizes[2])};
+    v.voxel_type = type;
+    v.source = path;
+    size_t count = checked_voxel_count(v.dims, path);
+    read_spacing(h, v);
+    bool big = h.has("endian") && h.field("endian") == "big";
+    std::string data_where;
+    std::string payload = read_payload(h, file, count * voxel_type_size(type), data_where);
     v.data = decode_samples(payload.data(), count, type, big, data_where);
     return v;
 }

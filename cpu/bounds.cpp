@@ -208,42 +208,43 @@ PixelBound bound_iso_hit(const Walk& w, double ts, double dt, double tap_eps) {
     return out;
 }
 
-// Iso: the first pair of samples that bracket the isovalue. A sample within its error of the
-// isovalue whose neighbours lie on one side (a touch) may give the GPU a crossing the reference
-// lacks, or the reverse: flagged. Inside a real crossing such a sample only moves the crossing
-// point, continuously, toward the neighbouring pair: that enters dt.
+// Iso: the first pair of samples with prev < iso <= v. A sample within its error of the isovalue
+// may lie on the other side on the GPU. Where its two neighbours lie on one side (or it has only
+// one), that makes or removes a crossing: flagged. Where they lie on opposite sides, the crossing
+// only moves to the neighbouring pair, where it sits at the same sample: continuous, into dt.
 PixelBound bound_iso(const Walk& w, SampleRange range) {
     const Context& k = w.k;
     const double iso = k.s.render.isovalue;
-    bool flagged = false;
-    Sample prev{}, prev2{};
-    for (long long i = range.first; i <= range.last; ++i) {
-        Sample x = w.at(i);
-        if (i > range.first + 1 && std::abs(prev.v - iso) <= prev.eps_v && (prev2.v < iso) == (prev.v < iso) &&
-            (prev.v < iso) == (x.v < iso))
-            flagged = true;
-        if (i > range.first && (prev.v < iso) != (x.v < iso)) {
-            double frac = (iso - prev.v) / (x.v - prev.v), ts = x.t - (1 - frac) * k.delta;
-            double dt = k.delta * (prev.eps_v + x.eps_v) / std::abs(x.v - prev.v) + 4 * kUlp * std::abs(ts);
-            if (std::abs(prev.v - iso) <= prev.eps_v)
-                dt += i > range.first + 1 ? k.delta * (prev.eps_v + prev2.eps_v) / std::max(std::abs(prev.v - prev2.v), 1e-300) : k.delta;
-            if (std::abs(x.v - iso) <= x.eps_v) {
-                if (i == range.last) {
-                    flagged = true;
-                } else {
-                    Sample next = w.at(i + 1);
-                    flagged |= (next.v < iso) == (x.v < iso);  // the GPU may see no crossing here at all
-                    dt += k.delta * (x.eps_v + next.eps_v) / std::max(std::abs(next.v - x.v), 1e-300);
-                }
-            }
-            double tap_eps = 2 * std::max(x.eps_v, prev.eps_v) + cell_range(k.field.vol, w.index_at(ts)) * x.factor;
-            PixelBound hit = bound_iso_hit(w, ts, std::min(dt, 2 * k.delta), tap_eps);
-            hit.flagged |= flagged;
-            return hit;
-        }
-        prev2 = prev, prev = x;
+    std::vector<Sample> xs;
+    long long hit = -1;
+    for (long long i = range.first; i <= range.last && (hit < 0 || long(xs.size()) <= hit + 1); ++i) {
+        xs.push_back(w.at(i));
+        size_t j = xs.size() - 1;
+        if (hit < 0 && j > 0 && xs[j - 1].v < iso && xs[j].v >= iso) hit = (long long)j;
     }
-    return {glm::dvec4(0), flagged};  // no crossing: both images are empty
+    bool flagged = false;
+    size_t last = hit < 0 ? xs.size() : std::min(xs.size(), size_t(hit) + 1);
+    for (size_t j = 0; j < last; ++j) {
+        if (std::abs(xs[j].v - iso) > xs[j].eps_v) continue;
+        bool both = j > 0 && j + 1 < xs.size();
+        if (!both || (xs[j - 1].v < iso) == (xs[j + 1].v < iso)) flagged = true;
+    }
+    if (hit < 0) return {glm::dvec4(0), flagged};  // no crossing: both images are empty
+    const Sample &prev = xs[size_t(hit) - 1], &x = xs[size_t(hit)];
+    double frac = (iso - prev.v) / (x.v - prev.v), ts = x.t - (1 - frac) * k.delta;
+    double dt = k.delta * (prev.eps_v + x.eps_v) / std::abs(x.v - prev.v) + 4 * kUlp * std::abs(ts);
+    if (std::abs(prev.v - iso) <= prev.eps_v && hit >= 2) {
+        const Sample& p2 = xs[size_t(hit) - 2];
+        dt += k.delta * (prev.eps_v + p2.eps_v) / std::max(std::abs(prev.v - p2.v), 1e-300);
+    }
+    if (std::abs(x.v - iso) <= x.eps_v && size_t(hit) + 1 < xs.size()) {
+        const Sample& n = xs[size_t(hit) + 1];
+        dt += k.delta * (x.eps_v + n.eps_v) / std::max(std::abs(n.v - x.v), 1e-300);
+    }
+    double tap_eps = 2 * std::max(x.eps_v, prev.eps_v) + cell_range(k.field.vol, w.index_at(ts)) * x.factor;
+    PixelBound out = bound_iso_hit(w, ts, std::min(dt, 2 * k.delta), tap_eps);
+    out.flagged |= flagged;
+    return out;
 }
 
 PixelBound bound_pixel(const Context& k, const Ray& ray, double offset) {

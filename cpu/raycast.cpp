@@ -54,8 +54,8 @@ PixelResult trace(const Scene& s, const Field& field, const Ray& ray, double del
             }
             case Mode::Iso: {
                 double v = field.scalar(c);
-                if (k > range.first && (prev < s.render.isovalue) != (v < s.render.isovalue)) {
-                    // Linear refinement between the two samples that bracket the crossing.
+                if (k > range.first && prev < s.render.isovalue && v >= s.render.isovalue) {
+                    // The first crossing from below to at-or-above, refined linearly between its two samples.
                     double w = (s.render.isovalue - prev) / (v - prev);
                     glm::dvec3 hit = world_to_index(field.vol, ray.origin + (t - (1 - w) * delta) * ray.dir);
                     hit = glm::clamp(hit, glm::dvec3(0), glm::dvec3(field.vol.dims - 1));

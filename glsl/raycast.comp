@@ -58,8 +58,8 @@ void main() {
             if (v > best) { best = v; best_tc = tc; }
         } else {
             float v = fetch_scalar(tc), iso = p.transfer.w;
-            if (k > first && ((prev < iso) != (v < iso))) {
-                // Linear refinement between the two samples that bracket the crossing.
+            if (k > first && prev < iso && v >= iso) {
+                // The first crossing from below to at-or-above, refined linearly between its two samples.
                 float w = (iso - prev) / (v - prev);
                 vec3 hit = to_texcoord(ray.origin + (t - (1.0 - w) * delta) * ray.dir);
                 vec3 colour = pre ? fetch_classified(hit).rgb : p.iso_colour.rgb;

@@ -1,7 +1,6 @@
 #include "renderer/raycast_gpu.h"
 #include "cpu/camera.h"
 #include "cpu/error.h"
-#include "cpu/field.h"
 #include "cpu/raycast.h"
 #include "glsl/shared.h"
 #include "raycast.comp.h"
@@ -10,17 +9,6 @@
 
 namespace sc {
 
-
-static VkSampler make_sampler(Context& ctx, VkFilter filter) {
-    VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
-    si.magFilter = si.minFilter = filter;
-    si.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-    si.addressModeU = si.addressModeV = si.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-    si.maxLod = 0;
-    VkSampler s;
-    VK_CHECK(vkCreateSampler(ctx.device, &si, nullptr, &s));
-    return s;
-}
 
 static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) {
     VkDescriptorSetLayoutBinding b[6]{};
@@ -66,37 +54,12 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) 
     VK_CHECK(vkAllocateDescriptorSets(ctx.device, &ai, &gpu.set));
 }
 
-// The volume and, for pre-classification, its classified copy (recomputed whenever the scene's
-// transfer function, mapping or step changes: init again).
-static void upload_volume(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol) {
-    VkExtent3D extent{uint32_t(vol.dims.x), uint32_t(vol.dims.y), uint32_t(vol.dims.z)};
-    if (!supports_linear_filter(ctx, VK_FORMAT_R32_SFLOAT) || !supports_linear_filter(ctx, VK_FORMAT_R32G32B32A32_SFLOAT))
-        throw UserError(std::string("vulkan: ") + ctx.properties.deviceName + " cannot filter 32-bit float textures linearly");
-    gpu.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SFLOAT, extent, vol.data.data(), sizeof(float));
-    std::vector<glm::vec4> classified(1, glm::vec4(0));
-    VkExtent3D cextent{1, 1, 1};
-    if (scene.render.pre_classification) {
-        Field field = make_field(scene, vol, sample_distance(scene, vol));
-        if (scene.render.mode == Mode::Xray) {
-            classified.resize(field.mu.size());
-            for (size_t i = 0; i < field.mu.size(); ++i) classified[i] = glm::vec4(field.mu[i], 0, 0, 0);
-        } else {
-            classified = std::move(field.classified);
-        }
-        cextent = extent;
-    }
-    gpu.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, cextent, classified.data(), sizeof(glm::vec4));
-    TfTable table = resample(scene.tf, kTransferTableSize, classified_kind(scene.render.mode), sample_distance(scene, vol));
-    gpu.transfer = create_texture(ctx, VK_IMAGE_TYPE_1D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(kTransferTableSize), 1, 1},
-                                  table.entries.data(), sizeof(glm::vec4));
-}
-
 static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
     VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, ob{gpu.output.buffer, 0, VK_WHOLE_SIZE},
         sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE};
-    VkDescriptorImageInfo vi{gpu.volume_sampler, gpu.volume.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    VkDescriptorImageInfo ci{gpu.volume_sampler, gpu.classified.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    VkDescriptorImageInfo ti{gpu.table_sampler, gpu.transfer.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkDescriptorImageInfo ci{gpu.tex.volume_sampler, gpu.tex.classified.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkDescriptorImageInfo ti{gpu.tex.table_sampler, gpu.tex.transfer.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     VkWriteDescriptorSet w[6]{};
     for (uint32_t i = 0; i < 6; ++i) {
         w[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
@@ -152,9 +115,7 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     gpu.mode = p.image.z;
     gpu.flags = p.image.w;
     create_pipeline(ctx, gpu, gpu.mode, gpu.flags);
-    gpu.volume_sampler = make_sampler(ctx, scene.render.filter == Filter::Nearest ? VK_FILTER_NEAREST : VK_FILTER_LINEAR);
-    gpu.table_sampler = make_sampler(ctx, VK_FILTER_LINEAR);
-    upload_volume(ctx, gpu, scene, vol);
+    create_volume_textures(ctx, gpu.tex, scene, vol);
     size_t pixels = size_t(gpu.width) * gpu.height;
     gpu.params = create_host_buffer(ctx, sizeof(shader::RaycastParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     gpu.output = create_host_buffer(ctx, pixels * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -199,7 +160,7 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
 }
 
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
-    return gpu.volume.bytes + gpu.classified.bytes + gpu.transfer.bytes + gpu.params.size + gpu.output.size + gpu.samples.size;
+    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size;
 }
 
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
@@ -207,11 +168,7 @@ void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     destroy_buffer(ctx, gpu.samples);
     destroy_buffer(ctx, gpu.output);
     destroy_buffer(ctx, gpu.params);
-    destroy_texture(ctx, gpu.transfer);
-    destroy_texture(ctx, gpu.classified);
-    destroy_texture(ctx, gpu.volume);
-    if (gpu.table_sampler) vkDestroySampler(ctx.device, gpu.table_sampler, nullptr);
-    if (gpu.volume_sampler) vkDestroySampler(ctx.device, gpu.volume_sampler, nullptr);
+    destroy_volume_textures(ctx, gpu.tex);
     if (gpu.pool) vkDestroyDescriptorPool(ctx.device, gpu.pool, nullptr);
     if (gpu.pipeline) vkDestroyPipeline(ctx.device, gpu.pipeline, nullptr);
     if (gpu.pipeline_layout) vkDestroyPipelineLayout(ctx.device, gpu.pipeline_layout, nullptr);

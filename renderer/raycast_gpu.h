@@ -4,7 +4,7 @@
 #include "cpu/image.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"
-#include "renderer/resources.h"
+#include "renderer/volume_textures.h"
 
 namespace sc {
 
@@ -14,8 +14,7 @@ struct RaycastGpu {
     VkPipeline pipeline = VK_NULL_HANDLE;
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;
-    VkSampler volume_sampler = VK_NULL_HANDLE, table_sampler = VK_NULL_HANDLE;
-    Texture volume, classified, transfer;
+    VolumeTextures tex;
     Buffer params, output, samples;
     int width = 0, height = 0;
     int mode = 0, flags = 0;  // the pipeline's specialisation constants

@@ -175,9 +175,10 @@ Camera parse_camera(const Section& c) {
 }
 
 RenderSettings parse_render(const Section& r) {
-    r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed"});
+    r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices"});
     RenderSettings out;
-    out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu"});
+    out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
+                                                 "slices-oa2d", "slices-oa2d-trilinear"});
     std::string mode = r.choice("mode", "composite", {"composite", "xray", "mip", "iso"});
     out.mode = mode == "composite" ? Mode::Composite : mode == "xray" ? Mode::Xray : mode == "mip" ? Mode::Mip : Mode::Iso;
     out.step = r.positive("step", out.step);
@@ -189,6 +190,9 @@ RenderSettings parse_render(const Section& r) {
     out.early_termination = r.boolean("early_termination", out.early_termination);
     out.jitter = r.boolean("jitter", out.jitter);
     out.seed = uint32_t(r.integer("seed", 0, 0, 0xffffffffLL));
+    out.slices = r.integer("slices", 0, 2, 65536);
+    if (r.has("slices") && out.method != "slices-oa2d-trilinear")
+        throw UserError(r.where("slices") + ": only slices-oa2d-trilinear takes a slice count (the others follow render.step)");
     return out;
 }
 

@@ -35,7 +35,7 @@ enum class Mode { Composite, Xray, Mip, Iso };
 enum class Filter { Nearest, Trilinear, Tricubic };
 
 struct RenderSettings {
-    std::string method = "raycast-gpu";  // "raycast-cpu" | "raycast-gpu"
+    std::string method = "raycast-gpu";  // raycast-cpu, raycast-gpu, slices-va3d, slices-va3d-clip, shells, slices-oa2d, slices-oa2d-trilinear
     Mode mode = Mode::Composite;
     double step = 0.5;  // voxels of the finest axis
     Filter filter = Filter::Trilinear;
@@ -44,6 +44,7 @@ struct RenderSettings {
     bool early_termination = true;
     bool jitter = false;
     uint32_t seed = 0;
+    long long slices = 0;  // slices-oa2d-trilinear: how many; 0 (absent): one per voxel layer
 };
 
 struct Output {

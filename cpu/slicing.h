@@ -35,8 +35,9 @@ std::vector<double> shell_radii(glm::dvec3 eye, glm::dvec3 half, double delta);
 
 // A grid of directions over the image (columns x rows vertices) whose triangles, placed on a
 // shell, cover exactly the pixels of the screen rectangle [x0,x1] x [y0,y1] (image-plane units:
-// pixel u maps to 2(u+0.5)/W - 1 times the aspect, as in pixel_ray). Unnormalised directions:
-// the fragment normalises them, so every sample lies on the sphere, not on the flat facet.
+// pixel u maps to 2(u+0.5)/W - 1 times the aspect, as in pixel_ray). Unnormalised; the mesh
+// stores them normalised and the fragment normalises the interpolated one, so every sample
+// lies on the sphere, on the pixel's ray, not on the flat facet.
 std::vector<glm::dvec3> shell_directions(const CameraFrame& f, int columns, int rows);
 
 }  // namespace sc

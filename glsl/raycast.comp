@@ -46,18 +46,18 @@ void main() {
         vec3 tc = tc_origin + t * tc_dir;
         ++taken;
         if (mode == kModeComposite) {
-            vec4 s = pre ? fetch_classified(tc) : classify(fetch_scalar(tc));
+            vec4 s = pre ? fetch_classified(tc) : classify(scalar_at(tc));
             result += (1.0 - result.a) * s;  // front-to-back "over", associated colours
             if ((flags & kFlagEarlyTermination) != 0 && result.a >= p.tex_voxel.w) break;  // early ray termination
         } else if (mode == kModeXray) {
-            float v = fetch_scalar(tc);
+            float v = scalar_at(tc);
             float mu = pre ? fetch_classified(tc).r : max(0.0, p.xray.x * v + p.xray.y);
             result.x += mu * delta;
         } else if (mode == kModeMip) {
-            float v = fetch_scalar(tc);
+            float v = scalar_at(tc);
             if (v > best) { best = v; best_tc = tc; }
         } else {
-            float v = fetch_scalar(tc), iso = p.transfer.w;
+            float v = scalar_at(tc), iso = p.transfer.w;
             if (k > first && prev < iso && v >= iso) {
                 // The first crossing from below to at-or-above, refined linearly between its two samples.
                 float w = (iso - prev) / (v - prev);

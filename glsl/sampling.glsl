@@ -29,7 +29,7 @@ vec2 ray_box(Ray r) {
 
 // Explicit level 0: compute shaders have no derivatives, and lavapipe would otherwise
 // work out a level of detail per fetch.
-float fetch_scalar(vec3 tc) { return textureLod(volume_tex, tc, 0.0).r; }
+float scalar_at(vec3 tc) { return textureLod(volume_tex, tc, 0.0).r; }
 vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, tc, 0.0); }
 
 // World mm to normalised texture coordinates, clamped to the voxel centres at the border.
@@ -52,23 +52,4 @@ float jitter_offset(uint seed, uint pixel) {
     return float(x >> 8) / 16777216.0;
 }
 
-// World-space gradient by central differences one voxel apart, clamped at the border.
-vec3 gradient(vec3 tc) {
-    vec3 g;
-    vec3 lo = 0.5 * p.tex_voxel.xyz, hi = vec3(1.0) - lo;
-    for (int a = 0; a < 3; ++a) {
-        vec3 e = vec3(0.0);
-        e[a] = p.tex_voxel[a];
-        vec3 tp = min(tc + e, hi), tm = max(tc - e, lo);
-        float dist = (tp[a] - tm[a]) / p.tex_voxel[a] * p.spacing[a];
-        g[a] = (fetch_scalar(tp) - fetch_scalar(tm)) / dist;
-    }
-    return g;
-}
-
-// Head-light Blinn-Phong, two-sided, as shade() in cpu/raycast.cpp.
-vec3 shade(vec3 colour, vec3 g, vec3 dir) {
-    float len = length(g);
-    float ndotl = len > 0.0 ? abs(dot(g / len, dir)) : 1.0;
-    return colour * (0.1 + 0.7 * ndotl) + 0.2 * pow(ndotl, 32.0);
-}
+#include "shading.glsl"

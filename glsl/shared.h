@@ -50,8 +50,53 @@ struct RaycastParams {
     uvec4 misc;            // x: jitter seed
 };
 
+// Texture slicing (renderer/slicing.cpp, glsl/slice.vert, glsl/slice.frag).
+SC_CONST kSliceBindingParams = 0;
+SC_CONST kSliceBindingVolume = 1;
+SC_CONST kSliceBindingClassified = 2;
+SC_CONST kSliceBindingTransfer = 3;
+SC_CONST kSliceBindingStack = 4;            // 3 sampler2DArray: the object-aligned stacks, x, y, z
+SC_CONST kSliceBindingClassifiedStack = 5;  // 3 sampler2DArray: their pre-classified copies
+SC_CONST kSliceBindingMax = 6;              // input attachment: the maximum of MIP's first subpass
+
+// Which proxy geometry the shaders handle (specialisation constant 2).
+SC_CONST kSliceVa3d = 0;        // view-aligned polygons, texture coordinates from the CPU
+SC_CONST kSliceVa3dClip = 1;    // view-aligned quads clipped by gl_ClipDistance, coordinates from the vertex shader
+SC_CONST kSliceShells = 2;      // spherical shells; the fragment projects onto the sphere
+SC_CONST kSliceOa2d = 3;        // object-aligned stack, bilinear in one layer
+SC_CONST kSliceOa2dTrilinear = 4;  // object-aligned stack, two layers interpolated
+
+SC_CONST kFlagMipSecondPass = 16;  // MIP: the subpass that writes the colour of the maximum
+
+struct SliceParams {
+    vec4 view_proj[4];     // columns of the world-to-clip matrix
+    vec4 eye;              // xyz: camera position; w: 1 for perspective
+    vec4 forward;          // xyz: view direction
+    vec4 box_half;         // xyz: half extent (mm); w: delta (mm), the spacing the table is corrected for
+    vec4 tex_scale;        // texcoord = p * tex_scale + tex_offset
+    vec4 tex_offset;
+    vec4 tex_voxel;        // xyz: 1/n
+    vec4 spacing;          // xyz: voxel spacing (mm); w: distance between slices along the slice normal (mm)
+    vec4 transfer;         // x: lo, y: 1/(hi - lo), z: table size, w: isovalue
+    vec4 xray;             // x: mu_scale, y: mu_offset
+    vec4 iso_colour;       // rgb
+    vec4 slice_normal;     // xyz: the normal slices are perpendicular to; w: stack axis (object-aligned)
+    vec4 slice_u;          // xyz, slice_v xyz: in-plane axes of the clipped quads; w: offset (va3d-clip) or radius (shells) of instance 0
+    vec4 slice_v;          // w: how much each further instance subtracts from that
+    ivec4 config;          // x: image width, y: image height, w: layers in the stack (object-aligned)
+};
+
+// One vertex of the proxy geometry: position.xyz world (mm); attr by geometry: texture
+// coordinate (va3d), direction from the eye (shells), (u, v, layer) in the stack (object-aligned).
+struct SliceVertex {
+    vec4 position;  // w: shell radius (shells)
+    vec4 attr;
+};
+
 #ifdef __cplusplus
 static_assert(sizeof(RaycastParams) == 14 * 16, "RaycastParams must match the std140 block");
+static_assert(sizeof(SliceParams) == 18 * 16, "SliceParams must match the std140 block");
+static_assert(sizeof(SliceVertex) == 32, "SliceVertex is two vec4 vertex attributes");
 }  // namespace sc::shader
 #endif
 #undef SC_CONST

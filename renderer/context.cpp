@@ -155,7 +155,16 @@ void create_context(Context& ctx, int device_index, bool validation) {
     qi.queueFamilyIndex = ctx.queue_family;
     qi.queueCount = 1;
     qi.pQueuePriorities = &priority;
+    // gl_ClipDistance for slices-va3d-clip, where the device has it.
+    VkPhysicalDeviceFeatures supported{}, enabled{};
+    vkGetPhysicalDeviceFeatures(ctx.physical, &supported);
+    enabled.shaderClipDistance = supported.shaderClipDistance;
+    ctx.clip_distance = supported.shaderClipDistance;
+    // Fragment-shader invocation counts for the slicing benchmark, where the device has them.
+    enabled.pipelineStatisticsQuery = supported.pipelineStatisticsQuery;
+    ctx.pipeline_statistics = supported.pipelineStatisticsQuery;
     VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+    di.pEnabledFeatures = &enabled;
     di.queueCreateInfoCount = 1;
     di.pQueueCreateInfos = &qi;
     VK_CHECK(vkCreateDevice(ctx.physical, &di, nullptr, &ctx.device));

@@ -19,6 +19,8 @@ struct Context {
     VkQueue queue = VK_NULL_HANDLE;
     VkCommandPool command_pool = VK_NULL_HANDLE;
     bool validation = false;
+    bool clip_distance = false;        // shaderClipDistance enabled
+    bool pipeline_statistics = false;  // pipelineStatisticsQuery enabled
     std::atomic<int> validation_errors{0};  // messages of error severity seen by the messenger
 };
 

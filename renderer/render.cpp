@@ -4,20 +4,28 @@
 
 namespace sc {
 
+bool is_slicing_method(const std::string& m) { return m != "raycast-cpu" && m != "raycast-gpu"; }
+
 void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index) {
     r.method = scene.render.method;
-    if (r.method == "raycast-gpu") {
-        create_context(r.ctx, device_index);
-        r.has_context = true;
-        init_raycast_gpu(r.ctx, r.gpu, scene, vol);
-    }
+    if (r.method == "raycast-cpu") return;
+    create_context(r.ctx, device_index);
+    r.has_context = true;
+    if (r.method == "raycast-gpu") init_raycast_gpu(r.ctx, r.gpu, scene, vol);
+    else init_slicing(r.ctx, r.slicing, scene, vol);
 }
 
 Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStats* stats) {
     if (r.method == "raycast-gpu") {
         GpuFrameStats g;
         Image img = render_raycast_gpu(r.ctx, r.gpu, scene, vol, &g);
-        if (stats) *stats = {g.samples, g.milliseconds, raycast_gpu_memory(r.gpu)};
+        if (stats) *stats = {g.samples, g.milliseconds, raycast_gpu_memory(r.gpu), 0, 0};
+        return img;
+    }
+    if (is_slicing_method(r.method)) {
+        SliceFrameStats g;
+        Image img = render_slicing(r.ctx, r.slicing, scene, vol, &g);
+        if (stats) *stats = {g.fragments, g.milliseconds, slicing_memory(r.slicing), g.slices, g.fragments};
         return img;
     }
     auto start = std::chrono::steady_clock::now();
@@ -25,13 +33,14 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
     Image img = raycast_cpu(scene, vol, &rs);
     auto end = std::chrono::steady_clock::now();
     uint64_t memory = vol.data.size() * sizeof(float) * (scene.render.pre_classification ? 5 : 1);
-    if (stats) *stats = {rs.samples, std::chrono::duration<double, std::milli>(end - start).count(), memory};
+    if (stats) *stats = {rs.samples, std::chrono::duration<double, std::milli>(end - start).count(), memory, 0, 0};
     return img;
 }
 
 void destroy_renderer(Renderer& r) {
     if (r.has_context) {
-        destroy_raycast_gpu(r.ctx, r.gpu);
+        if (r.method == "raycast-gpu") destroy_raycast_gpu(r.ctx, r.gpu);
+        else destroy_slicing(r.ctx, r.slicing);
         destroy_context(r.ctx);
         r.has_context = false;
     }

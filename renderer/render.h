@@ -4,20 +4,26 @@
 #include "cpu/scene.h"
 #include "cpu/volume.h"
 #include "renderer/raycast_gpu.h"
+#include "renderer/slicing.h"
 
 namespace sc {
+
+bool is_slicing_method(const std::string& method);
 
 struct Renderer {
     std::string method;
     Context ctx;
     bool has_context = false;
     RaycastGpu gpu;
+    SlicingGpu slicing;
 };
 
 struct FrameStats {
     uint64_t samples = 0;
     double milliseconds = 0;
     uint64_t memory_bytes = 0;  // held by the method: textures and buffers, or the CPU copies
+    size_t slices = 0;          // slicing methods: slices drawn
+    uint64_t fragments = 0;     // slicing methods: fragment-shader invocations, where counted
 };
 
 void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index);

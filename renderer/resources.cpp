@@ -50,22 +50,26 @@ bool supports_linear_filter(Context& ctx, VkFormat format) {
 }
 
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
-                       size_t texel_bytes) {
+                       size_t texel_bytes, uint32_t layers, bool array) {
     Texture t;
     t.format = format;
     t.extent = extent;
-    t.bytes = VkDeviceSize(extent.width) * extent.height * extent.depth * texel_bytes;
-    uint32_t limit = type == VK_IMAGE_TYPE_3D ? ctx.properties.limits.maxImageDimension3D : ctx.properties.limits.maxImageDimension1D;
-    if (extent.width > limit || extent.height > limit || extent.depth > limit)
+    t.bytes = VkDeviceSize(extent.width) * extent.height * extent.depth * layers * texel_bytes;
+    const VkPhysicalDeviceLimits& lim = ctx.properties.limits;
+    uint32_t limit = type == VK_IMAGE_TYPE_3D ? lim.maxImageDimension3D
+                     : type == VK_IMAGE_TYPE_2D ? lim.maxImageDimension2D
+                                                : lim.maxImageDimension1D;
+    if (extent.width > limit || extent.height > limit || extent.depth > limit || layers > lim.maxImageArrayLayers)
         throw UserError("vulkan: a " + std::to_string(extent.width) + "x" + std::to_string(extent.height) + "x" +
-                        std::to_string(extent.depth) + " texture exceeds the device limit of " + std::to_string(limit));
+                        std::to_string(extent.depth) + " (" + std::to_string(layers) + " layers) texture exceeds the device limits (" +
+                        std::to_string(limit) + ", " + std::to_string(lim.maxImageArrayLayers) + " layers)");
 
     VkImageCreateInfo ii{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
     ii.imageType = type;
     ii.format = format;
     ii.extent = extent;
     ii.mipLevels = 1;
-    ii.arrayLayers = 1;
+    ii.arrayLayers = layers;
     ii.samples = VK_SAMPLE_COUNT_1_BIT;
     ii.tiling = VK_IMAGE_TILING_OPTIMAL;
     ii.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
@@ -78,9 +82,11 @@ Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent
 
     VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
     vi.image = t.image;
-    vi.viewType = type == VK_IMAGE_TYPE_3D ? VK_IMAGE_VIEW_TYPE_3D : VK_IMAGE_VIEW_TYPE_1D;
+    vi.viewType = type == VK_IMAGE_TYPE_3D ? VK_IMAGE_VIEW_TYPE_3D
+                  : type == VK_IMAGE_TYPE_2D ? (array || layers > 1 ? VK_IMAGE_VIEW_TYPE_2D_ARRAY : VK_IMAGE_VIEW_TYPE_2D)
+                                             : VK_IMAGE_VIEW_TYPE_1D;
     vi.format = format;
-    vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, layers};
     VK_CHECK(vkCreateImageView(ctx.device, &vi, nullptr, &t.view));
 
     Buffer staging = create_host_buffer(ctx, t.bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
@@ -95,7 +101,7 @@ Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent
         b.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
         vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1, &b);
         VkBufferImageCopy copy{};
-        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, layers};
         copy.imageExtent = extent;
         vkCmdCopyBufferToImage(cmd, staging.buffer, t.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
         b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
@@ -107,6 +113,38 @@ Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent
                              nullptr, 1, &b);
     });
     destroy_buffer(ctx, staging);
+    return t;
+}
+
+Texture create_attachment(Context& ctx, VkFormat format, uint32_t width, uint32_t height, VkImageUsageFlags extra_usage) {
+    VkFormatProperties fp;
+    vkGetPhysicalDeviceFormatProperties(ctx.physical, format, &fp);
+    if (!(fp.optimalTilingFeatures & VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BLEND_BIT))
+        throw UserError(std::string("vulkan: ") + ctx.properties.deviceName + " cannot blend into 32-bit float colour targets");
+    Texture t;
+    t.format = format;
+    t.extent = {width, height, 1};
+    VkImageCreateInfo ii{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+    ii.imageType = VK_IMAGE_TYPE_2D;
+    ii.format = format;
+    ii.extent = t.extent;
+    ii.mipLevels = 1;
+    ii.arrayLayers = 1;
+    ii.samples = VK_SAMPLE_COUNT_1_BIT;
+    ii.tiling = VK_IMAGE_TILING_OPTIMAL;
+    ii.usage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | extra_usage;
+    VK_CHECK(vkCreateImage(ctx.device, &ii, nullptr, &t.image));
+    VkMemoryRequirements req;
+    vkGetImageMemoryRequirements(ctx.device, t.image, &req);
+    t.memory = allocate(ctx, req, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    t.bytes = req.size;
+    VK_CHECK(vkBindImageMemory(ctx.device, t.image, t.memory, 0));
+    VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    vi.image = t.image;
+    vi.viewType = VK_IMAGE_VIEW_TYPE_2D;
+    vi.format = format;
+    vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    VK_CHECK(vkCreateImageView(ctx.device, &vi, nullptr, &t.view));
     return t;
 }
 

@@ -25,10 +25,14 @@ struct Texture {
     VkDeviceSize bytes = 0;
 };
 
-// A 1D or 3D sampled image in device-local memory, filled from `texels` through a staging
-// buffer and left in SHADER_READ_ONLY_OPTIMAL. `texel_bytes` is the size of one texel.
+// A 1D, 3D or (layers > 1 or array) 2D-array sampled image in device-local memory, filled
+// from `texels` (layer after layer) through a staging buffer and left in
+// SHADER_READ_ONLY_OPTIMAL. `texel_bytes` is the size of one texel.
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
-                       size_t texel_bytes);
+                       size_t texel_bytes, uint32_t layers = 1, bool array = false);
+
+// A colour attachment that can also be copied from (and read as an input attachment).
+Texture create_attachment(Context& ctx, VkFormat format, uint32_t width, uint32_t height, VkImageUsageFlags extra_usage);
 void destroy_texture(Context& ctx, Texture& t);
 
 // Whether `format` can be sampled with a linear filter from optimal-tiling images.

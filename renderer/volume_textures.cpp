@@ -16,31 +16,33 @@ VkSampler make_sampler(Context& ctx, VkFilter filter) {
     return s;
 }
 
-// The volume and, for pre-classification, its classified copy (recomputed whenever the scene's
-// transfer function, mapping or step changes: init again).
-void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol) {
-    t.volume_sampler = make_sampler(ctx, scene.render.filter == Filter::Nearest ? VK_FILTER_NEAREST : VK_FILTER_LINEAR);
-    t.table_sampler = make_sampler(ctx, VK_FILTER_LINEAR);
-    VkExtent3D extent{uint32_t(vol.dims.x), uint32_t(vol.dims.y), uint32_t(vol.dims.z)};
+std::vector<glm::vec4> classified_voxels(const Scene& scene, const Volume& vol) {
+    Field field = make_field(scene, vol, sample_distance(scene, vol));
+    if (scene.render.mode != Mode::Xray) return std::move(field.classified);
+    std::vector<glm::vec4> out(field.mu.size());
+    for (size_t i = 0; i < field.mu.size(); ++i) out[i] = glm::vec4(field.mu[i], 0, 0, 0);
+    return out;
+}
+
+void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol, bool with_volume) {
     if (!supports_linear_filter(ctx, VK_FORMAT_R32_SFLOAT) || !supports_linear_filter(ctx, VK_FORMAT_R32G32B32A32_SFLOAT))
         throw UserError(std::string("vulkan: ") + ctx.properties.deviceName + " cannot filter 32-bit float textures linearly");
-    t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SFLOAT, extent, vol.data.data(), sizeof(float));
-    std::vector<glm::vec4> classified(1, glm::vec4(0));
-    VkExtent3D cextent{1, 1, 1};
-    if (scene.render.pre_classification) {
-        Field field = make_field(scene, vol, sample_distance(scene, vol));
-        if (scene.render.mode == Mode::Xray) {
-            classified.resize(field.mu.size());
-            for (size_t i = 0; i < field.mu.size(); ++i) classified[i] = glm::vec4(field.mu[i], 0, 0, 0);
-        } else {
-            classified = std::move(field.classified);
-        }
-        cextent = extent;
+    t.volume_sampler = make_sampler(ctx, scene.render.filter == Filter::Nearest ? VK_FILTER_NEAREST : VK_FILTER_LINEAR);
+    t.table_sampler = make_sampler(ctx, VK_FILTER_LINEAR);
+    VkExtent3D extent{uint32_t(vol.dims.x), uint32_t(vol.dims.y), uint32_t(vol.dims.z)}, one{1, 1, 1};
+    const float zero[4] = {0, 0, 0, 0};
+    if (with_volume) t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SFLOAT, extent, vol.data.data(), sizeof(float));
+    else t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SFLOAT, one, zero, sizeof(float));
+    // The classified copy is recomputed whenever the transfer function, mapping or step changes: init again.
+    if (with_volume && scene.render.pre_classification) {
+        std::vector<glm::vec4> classified = classified_voxels(scene, vol);
+        t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, extent, classified.data(), sizeof(glm::vec4));
+    } else {
+        t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, one, zero, sizeof(glm::vec4));
     }
-    t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, cextent, classified.data(), sizeof(glm::vec4));
     TfTable table = resample(scene.tf, kTransferTableSize, classified_kind(scene.render.mode), sample_distance(scene, vol));
     t.transfer = create_texture(ctx, VK_IMAGE_TYPE_1D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(kTransferTableSize), 1, 1},
-                                  table.entries.data(), sizeof(glm::vec4));
+                                table.entries.data(), sizeof(glm::vec4));
 }
 
 void destroy_volume_textures(Context& ctx, VolumeTextures& t) {

@@ -13,9 +13,12 @@ struct VolumeTextures {
     Texture volume, classified, transfer;
 };
 
-void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol);
+// `with_volume` false: 1x1x1 stand-ins for the 3D textures (the object-aligned paths sample stacks).
+void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol, bool with_volume = true);
 void destroy_volume_textures(Context& ctx, VolumeTextures& t);
 uint64_t volume_textures_memory(const VolumeTextures& t);
+// What pre-classification samples, per voxel: classify() for the scene's mode, or (mu, 0, 0, 0) for X-ray.
+std::vector<glm::vec4> classified_voxels(const Scene& scene, const Volume& vol);
 // Clamp-to-edge, no mipmaps.
 VkSampler make_sampler(Context& ctx, VkFilter filter);
 

@@ -1,0 +1,44 @@
+#pragma once
+// The vertices each texture-slicing method draws for one frame, back to front (thesis sections
+// 3.2 and 3.3). Built on the CPU every frame; the renderer only uploads and draws them.
+#include "cpu/scene.h"
+#include "cpu/slicing.h"
+#include "cpu/volume.h"
+
+namespace sc {
+
+enum class SliceGeometry { Va3d, Va3dClip, Shells, Oa2d, Oa2dTrilinear };
+
+// Matches shader::SliceVertex (glsl/shared.h).
+struct SliceVertex {
+    glm::vec4 position;  // xyz world mm; w: shell radius (shells) or fractional layer (object-aligned)
+    glm::vec4 attr;      // texture coordinate (va3d), direction (shells), (u, v, layer) (object-aligned)
+};
+
+struct SliceMesh {
+    std::vector<SliceVertex> vertices;  // a triangle list; for shells one grid reused per shell
+    std::vector<uint32_t> indices;      // shells: the grid's triangles
+    uint32_t instances = 1;             // shells and va3d-clip: one instance per slice
+    size_t slices = 0;
+    double spacing_mm = 0;              // distance between neighbouring slices along their normal
+    glm::dvec3 normal{0};               // the slices' normal (va3d, object-aligned)
+    int stack_axis = -1;                // object-aligned: the stack drawn
+    double first_offset = 0;            // va3d-clip: offset of instance 0; shells: radius of instance 0
+};
+
+// The most slices (or shells) one frame draws: beyond it the vertex data and the blending of a
+// software rasteriser take minutes per frame, and no sampling rate needs more.
+constexpr size_t kMaxSlices = 65536;
+
+// Grid resolution of a shell (vertices per side); a fragment projects onto the sphere, so this
+// decides coverage only, not where samples lie.
+constexpr int kShellGrid = 33;
+
+SliceGeometry slice_geometry(const std::string& method);
+// render.slices (object-aligned trilinear) 0: one slice per voxel layer.
+SliceMesh build_slice_mesh(SliceGeometry g, const Scene& scene, const Volume& vol, const CameraFrame& f);
+
+// Texture coordinate of a world point: (index + 0.5)/n.
+glm::dvec3 texcoord_of(const Volume& vol, glm::dvec3 p);
+
+}  // namespace sc

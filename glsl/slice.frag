@@ -1,0 +1,37 @@
+#version 450
+// One sample per fragment, composited by the fixed-function blender (thesis chapter 3):
+// composite (premultiplied over, back to front), xray (additive), mip (max, first subpass),
+// iso (no blending: the front-most crossing is drawn last and stays).
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+#include "slice_common.glsl"
+#include "slice_sample.glsl"
+#include "shading.glsl"
+
+layout(location = 0) out vec4 out_colour;
+
+void main() {
+    vec3 world, tc;
+    fragment_sample(world, tc);
+    if (kGeometry == kSliceShells && !inside_box(world)) discard;  // clip the shell to the box
+    vec3 dir = ray_dir(world);
+    float spacing = sample_spacing(dir);
+    if (kMode == kModeComposite) {
+        out_colour = correct(kPre ? field_at(tc, true) : classify(scalar_at(tc)), spacing);
+    } else if (kMode == kModeXray) {
+        float mu = kPre ? field_at(tc, true).r : max(0.0, p.xray.x * scalar_at(tc) + p.xray.y);
+        out_colour = vec4(mu * spacing, 0.0, 0.0, 0.0);
+    } else if (kMode == kModeMip) {
+        out_colour = vec4(scalar_at(tc), 0.0, 0.0, 0.0);
+    } else {
+        // Iso: this sample and the one a slice nearer the eye must bracket the isovalue upward.
+        vec3 prev_world = world - spacing * dir;
+        if (!inside_box(prev_world)) discard;
+        float v = scalar_at(tc), prev = scalar_at(to_texcoord(prev_world)), iso = p.transfer.w;
+        if (!(prev < iso && v >= iso)) discard;
+        float w = (iso - prev) / (v - prev);
+        vec3 hit = to_texcoord(world - (1.0 - w) * spacing * dir);
+        vec3 colour = kPre ? field_at(hit, true).rgb : p.iso_colour.rgb;
+        out_colour = vec4(shade(colour, gradient(hit), dir), 1.0);
+    }
+}

@@ -1,0 +1,33 @@
+#version 450
+// Full-size quads on the view-aligned sample planes, clipped to the box by the six
+// gl_ClipDistance planes and given texture coordinates here (thesis section 3.3.8.4).
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+#include "slice_common.glsl"
+
+layout(location = 0) in vec4 in_position;
+layout(location = 1) in vec4 in_attr;
+layout(location = 0) out vec3 v_world;
+layout(location = 1) out vec4 v_attr;
+layout(location = 2) flat out float v_radius;
+
+out gl_PerVertex {
+    vec4 gl_Position;
+    float gl_ClipDistance[6];
+};
+
+void main() {
+    // Instance i lies on the plane dot(n, x) = first - i * delta.
+    float offset = p.slice_u.w - float(gl_InstanceIndex) * p.slice_v.w;
+    vec3 world = offset * p.slice_normal.xyz + in_position.x * p.slice_u.xyz + in_position.y * p.slice_v.xyz;
+    // Signed distances to the six faces: non-negative inside the box. Distances are linear in
+    // position, so clipping each triangle is exact.
+    for (int a = 0; a < 3; ++a) {
+        gl_ClipDistance[2 * a] = p.box_half[a] - world[a];
+        gl_ClipDistance[2 * a + 1] = p.box_half[a] + world[a];
+    }
+    v_world = world;
+    v_attr = vec4(to_texcoord(world), 0.0);
+    v_radius = 0.0;
+    gl_Position = view_proj() * vec4(world, 1.0);
+}

@@ -1,0 +1,10 @@
+// Declarations shared by the slicing shaders: the parameters and the specialisation constants
+// that pick mode, flags and geometry, so each pipeline holds only its own branch.
+layout(constant_id = 0) const int kMode = 0;
+layout(constant_id = 1) const int kFlags = 0;
+layout(constant_id = 2) const int kGeometry = 0;
+
+layout(std140, binding = kSliceBindingParams) uniform Params { SliceParams p; };
+
+mat4 view_proj() { return mat4(p.view_proj[0], p.view_proj[1], p.view_proj[2], p.view_proj[3]); }
+vec3 to_texcoord(vec3 world) { return world * p.tex_scale.xyz + p.tex_offset.xyz; }

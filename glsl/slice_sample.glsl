@@ -1,0 +1,94 @@
+// What a slicing fragment samples, by geometry: the 3D texture (view-aligned, shells) or the
+// object-aligned stack (bilinear in a layer, or two layers interpolated, thesis 3.2.3).
+layout(binding = kSliceBindingVolume) uniform sampler3D volume_tex;
+layout(binding = kSliceBindingClassified) uniform sampler3D classified_tex;
+layout(binding = kSliceBindingTransfer) uniform sampler1D transfer_tex;
+layout(binding = kSliceBindingStack) uniform sampler2DArray stack_tex[3];
+layout(binding = kSliceBindingClassifiedStack) uniform sampler2DArray classified_stack_tex[3];
+
+layout(location = 0) in vec3 v_world;
+layout(location = 1) in vec4 v_attr;
+layout(location = 2) flat in float v_radius;
+
+const bool kPre = (kFlags & kFlagPre) != 0;
+const bool kObjectAligned = kGeometry == kSliceOa2d || kGeometry == kSliceOa2dTrilinear;
+
+// Stack coordinates (u, v, layer) of a texture coordinate on stack `a`: u, v along the next two axes.
+vec3 stack_coord(vec3 tc, int a) {
+    float layer = tc[a] * float(p.config.w) - 0.5;
+    return vec3(tc[(a + 1) % 3], tc[(a + 2) % 3], layer);
+}
+
+vec4 stack_fetch(bool classified, int a, vec3 sc) {
+    // One layer for the bilinear method, two interpolated for the trilinear one.
+    float top = float(p.config.w - 1);
+    if (kGeometry == kSliceOa2d) {
+        vec3 c = vec3(sc.xy, clamp(floor(sc.z + 0.5), 0.0, top));
+        return classified ? textureLod(classified_stack_tex[a], c, 0.0) : textureLod(stack_tex[a], c, 0.0);
+    }
+    float l0 = clamp(floor(sc.z), 0.0, top), l1 = min(l0 + 1.0, top), w = clamp(sc.z - l0, 0.0, 1.0);
+    vec4 s0 = classified ? textureLod(classified_stack_tex[a], vec3(sc.xy, l0), 0.0) : textureLod(stack_tex[a], vec3(sc.xy, l0), 0.0);
+    vec4 s1 = classified ? textureLod(classified_stack_tex[a], vec3(sc.xy, l1), 0.0) : textureLod(stack_tex[a], vec3(sc.xy, l1), 0.0);
+    return mix(s0, s1, w);
+}
+
+// The field at a texture coordinate, through this geometry's textures.
+vec4 field_at(vec3 tc, bool classified) {
+    if (kObjectAligned) {
+        int a = int(p.slice_normal.w);
+        // Unrolled over the three stacks: sampler arrays take only dynamically uniform indices.
+        if (a == 0) return stack_fetch(classified, 0, stack_coord(tc, 0));
+        if (a == 1) return stack_fetch(classified, 1, stack_coord(tc, 1));
+        return stack_fetch(classified, 2, stack_coord(tc, 2));
+    }
+    return classified ? textureLod(classified_tex, tc, 0.0) : textureLod(volume_tex, tc, 0.0);
+}
+float scalar_at(vec3 tc) { return field_at(tc, false).r; }
+
+// This fragment's sample: its world position and texture coordinate.
+void fragment_sample(out vec3 world, out vec3 tc) {
+    if (kGeometry == kSliceShells) {
+        // Projected onto the sphere: the flat facet only decides which pixels the shell covers.
+        world = p.eye.xyz + v_radius * normalize(v_attr.xyz);
+        tc = to_texcoord(world);
+    } else if (kGeometry == kSliceVa3dClip) {
+        world = v_world;
+        tc = v_attr.xyz;
+    } else if (kObjectAligned) {
+        // (u, v) interpolated from the rectangle's corners; the layer exact for the whole slice.
+        world = v_world;
+        int a = int(p.slice_normal.w);
+        tc[a] = (v_attr.z + 0.5) * p.tex_voxel[a];
+        tc[(a + 1) % 3] = v_attr.x;
+        tc[(a + 2) % 3] = v_attr.y;
+    } else {
+        world = v_world;
+        tc = v_attr.xyz;  // from the CPU, interpolated
+    }
+}
+
+vec3 ray_dir(vec3 world) { return p.eye.w > 0.5 ? normalize(world - p.eye.xyz) : p.forward.xyz; }
+
+// Distance along the ray to the neighbouring slice: delta for planes (orthographic) and shells,
+// spacing / cos for planes seen at an angle (perspective, object-aligned).
+float sample_spacing(vec3 dir) {
+    if (kGeometry == kSliceShells) return p.box_half.w;
+    return p.spacing.w / abs(dot(dir, p.slice_normal.xyz));
+}
+
+vec4 classify(float value) {
+    float size = p.transfer.z;
+    float x = clamp((value - p.transfer.x) * p.transfer.y, 0.0, 1.0);
+    return textureLod(transfer_tex, (x * (size - 1.0) + 0.5) / size, 0.0);
+}
+
+// The table holds opacities corrected for delta; a sample standing for `length` of ray gets
+// 1 - (1 - a)^(length/delta) (thesis section 3.2.2), its colour scaled alike.
+vec4 correct(vec4 s, float length) {
+    float f = length / p.box_half.w;
+    if (f == 1.0 || s.a <= 0.0) return s;
+    float a = s.a >= 1.0 ? 1.0 : 1.0 - pow(1.0 - s.a, f);
+    return vec4(s.rgb * (a / s.a), a);
+}
+
+bool inside_box(vec3 world) { return all(lessThanEqual(abs(world), p.box_half.xyz)); }

@@ -1,0 +1,351 @@
+#include "renderer/slicing.h"
+#include "cpu/camera.h"
+#include "cpu/error.h"
+#include "cpu/raycast.h"
+#include "glsl/shared.h"
+#include "renderer/pipeline.h"
+#include "slice.frag.h"
+#include "slice.vert.h"
+#include "slice_clip.vert.h"
+#include "slice_mip.frag.h"
+#include <chrono>
+#include <cfloat>
+#include <cmath>
+#include <cstring>
+
+namespace sc {
+
+static_assert(sizeof(SliceVertex) == sizeof(shader::SliceVertex), "cpu/slice_mesh.h and glsl/shared.h disagree");
+
+// Object-aligned stacks (thesis section 3.2.1): for axis a, n_a layers of n_b x n_c texels,
+// b and c the next two axes. Three copies of the volume, the method's memory price.
+static void create_stacks(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volume& vol) {
+    std::vector<glm::vec4> classified;
+    if (scene.render.pre_classification) classified = classified_voxels(scene, vol);
+    for (int a = 0; a < 3; ++a) {
+        int b = (a + 1) % 3, c = (a + 2) % 3;
+        glm::ivec3 n = vol.dims;
+        std::vector<float> scalars(vol.data.size());
+        std::vector<glm::vec4> rgba(classified.empty() ? 1 : classified.size());
+        size_t o = 0;
+        for (int i = 0; i < n[a]; ++i)
+            for (int jc = 0; jc < n[c]; ++jc)
+                for (int jb = 0; jb < n[b]; ++jb, ++o) {
+                    glm::ivec3 idx;
+                    idx[a] = i, idx[b] = jb, idx[c] = jc;
+                    size_t from = voxel_index(vol, idx.x, idx.y, idx.z);
+                    scalars[o] = vol.data[from];
+                    if (!classified.empty()) rgba[o] = classified[from];
+                }
+        VkExtent3D e{uint32_t(n[b]), uint32_t(n[c]), 1};
+        gpu.stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32_SFLOAT, e, scalars.data(), sizeof(float), uint32_t(n[a]), true);
+        VkExtent3D ce = classified.empty() ? VkExtent3D{1, 1, 1} : e;
+        gpu.classified_stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, ce, rgba.data(),
+                                                  sizeof(glm::vec4), classified.empty() ? 1 : uint32_t(n[a]), true);
+    }
+}
+
+static void create_dummy_stacks(Context& ctx, SlicingGpu& gpu) {
+    const float zero[4] = {0, 0, 0, 0};
+    for (int a = 0; a < 3; ++a) {
+        gpu.stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32_SFLOAT, {1, 1, 1}, zero, sizeof(float), 1, true);
+        gpu.classified_stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {1, 1, 1}, zero, sizeof(zero), 1, true);
+    }
+}
+
+static void write_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
+    VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE};
+    const VkImageLayout ro = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+    VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
+        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, mi{VK_NULL_HANDLE, gpu.max_value.view, ro}, si[3], csi[3];
+    for (int a = 0; a < 3; ++a) {
+        si[a] = {gpu.tex.volume_sampler, gpu.stacks[a].view, ro};
+        csi[a] = {gpu.tex.volume_sampler, gpu.classified_stacks[a].view, ro};
+    }
+    std::vector<VkWriteDescriptorSet> w;
+    auto add = [&](uint32_t binding, VkDescriptorType type, uint32_t count, const VkDescriptorImageInfo* img, const VkDescriptorBufferInfo* buf) {
+        VkWriteDescriptorSet x{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        x.dstSet = gpu.set, x.dstBinding = binding, x.descriptorCount = count, x.descriptorType = type;
+        x.pImageInfo = img, x.pBufferInfo = buf;
+        w.push_back(x);
+    };
+    add(shader::kSliceBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, nullptr, &ub);
+    add(shader::kSliceBindingVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &vi, nullptr);
+    add(shader::kSliceBindingClassified, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ci, nullptr);
+    add(shader::kSliceBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ti, nullptr);
+    add(shader::kSliceBindingStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, si, nullptr);
+    add(shader::kSliceBindingClassifiedStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, csi, nullptr);
+    if (mip) add(shader::kSliceBindingMax, VK_DESCRIPTOR_TYPE_INPUT_ATTACHMENT, 1, &mi, nullptr);
+    vkUpdateDescriptorSets(ctx.device, uint32_t(w.size()), w.data(), 0, nullptr);
+}
+
+static void create_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
+    std::vector<BindingSpec> bindings = {
+        {shader::kSliceBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT},
+        {shader::kSliceBindingVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
+        {shader::kSliceBindingClassified, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
+        {shader::kSliceBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
+        {shader::kSliceBindingStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, VK_SHADER_STAGE_FRAGMENT_BIT},
+        {shader::kSliceBindingClassifiedStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, VK_SHADER_STAGE_FRAGMENT_BIT}};
+    if (mip) bindings.push_back({shader::kSliceBindingMax, VK_DESCRIPTOR_TYPE_INPUT_ATTACHMENT, 1, VK_SHADER_STAGE_FRAGMENT_BIT});
+    create_descriptor_set(ctx, bindings, gpu.set_layout, gpu.pool, gpu.set);
+    gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
+}
+
+static int geometry_constant(SliceGeometry g) {
+    switch (g) {
+        case SliceGeometry::Va3d: return shader::kSliceVa3d;
+        case SliceGeometry::Va3dClip: return shader::kSliceVa3dClip;
+        case SliceGeometry::Shells: return shader::kSliceShells;
+        case SliceGeometry::Oa2d: return shader::kSliceOa2d;
+        case SliceGeometry::Oa2dTrilinear: return shader::kSliceOa2dTrilinear;
+    }
+    return 0;
+}
+
+static void create_pipelines(Context& ctx, SlicingGpu& gpu) {
+    bool clip = gpu.geometry == SliceGeometry::Va3dClip;
+    ShaderCode vert = clip ? ShaderCode{spirv_slice_clip_vert, sizeof(spirv_slice_clip_vert)}
+                           : ShaderCode{spirv_slice_vert, sizeof(spirv_slice_vert)};
+    GraphicsPipelineSpec spec;
+    spec.layout = gpu.pipeline_layout;
+    spec.render_pass = gpu.render_pass;
+    spec.vertex = vert;
+    spec.fragment = {spirv_slice_frag, sizeof(spirv_slice_frag)};
+    spec.constants = {gpu.mode, gpu.flags, geometry_constant(gpu.geometry)};
+    spec.width = gpu.width, spec.height = gpu.height;
+    spec.vertex_stride = sizeof(SliceVertex);
+    switch (gpu.mode) {
+        case shader::kModeComposite: spec.blend = Blend::PremultipliedOver; break;
+        case shader::kModeXray: spec.blend = Blend::Additive; break;
+        case shader::kModeMip: spec.blend = Blend::Max; break;
+        default: spec.blend = Blend::None; break;
+    }
+    gpu.pipeline = create_graphics_pipeline(ctx, spec);
+    if (gpu.mode == shader::kModeMip) {
+        spec.subpass = 1;
+        spec.fragment = {spirv_slice_mip_frag, sizeof(spirv_slice_mip_frag)};
+        spec.constants[1] = gpu.flags | shader::kFlagMipSecondPass;
+        spec.blend = Blend::None;
+        gpu.mip_colour_pipeline = create_graphics_pipeline(ctx, spec);
+    }
+}
+
+void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volume& vol) {
+    if (scene.render.filter == Filter::Tricubic)
+        throw UserError(scene.path + ": render.filter: slicing filters nearest or trilinear (tricubic is raycast-cpu only)");
+    if (scene.render.jitter) throw UserError(scene.path + ": render.jitter: slicing samples on fixed slices; jitter is for ray casting");
+    gpu.geometry = slice_geometry(scene.render.method);
+    if (gpu.geometry == SliceGeometry::Va3dClip && !ctx.clip_distance)
+        throw UserError(std::string("vulkan: ") + ctx.properties.deviceName + " lacks shaderClipDistance, which slices-va3d-clip needs");
+    if (gpu.geometry == SliceGeometry::Shells && !scene.camera.perspective)
+        throw UserError(scene.path + ": camera.projection: shells need a perspective camera");
+    gpu.width = scene.output.width, gpu.height = scene.output.height;
+    gpu.mode = scene.render.mode == Mode::Composite ? shader::kModeComposite
+               : scene.render.mode == Mode::Xray    ? shader::kModeXray
+               : scene.render.mode == Mode::Mip     ? shader::kModeMip
+                                                    : shader::kModeIso;
+    gpu.flags = scene.render.pre_classification ? shader::kFlagPre : 0;
+    bool object_aligned = gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear;
+    create_volume_textures(ctx, gpu.tex, scene, vol, !object_aligned);
+    if (object_aligned) create_stacks(ctx, gpu, scene, vol);
+    else create_dummy_stacks(ctx, gpu);
+    bool mip = gpu.mode == shader::kModeMip;
+    gpu.colour = create_attachment(ctx, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(gpu.width), uint32_t(gpu.height), VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
+    if (mip) gpu.max_value = create_attachment(ctx, VK_FORMAT_R32_SFLOAT, uint32_t(gpu.width), uint32_t(gpu.height), VK_IMAGE_USAGE_INPUT_ATTACHMENT_BIT);
+    gpu.render_pass = mip ? create_max_then_colour_pass(ctx) : create_colour_pass(ctx);
+    std::vector<VkImageView> views = mip ? std::vector<VkImageView>{gpu.max_value.view, gpu.colour.view} : std::vector<VkImageView>{gpu.colour.view};
+    gpu.framebuffer = create_framebuffer(ctx, gpu.render_pass, views, uint32_t(gpu.width), uint32_t(gpu.height));
+    gpu.params = create_host_buffer(ctx, sizeof(shader::SliceParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    gpu.readback = create_host_buffer(ctx, VkDeviceSize(gpu.width) * gpu.height * sizeof(glm::vec4), VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    create_descriptors(ctx, gpu, mip);
+    write_descriptors(ctx, gpu, mip);
+    create_pipelines(ctx, gpu);
+}
+
+// World to clip space for the conventions' camera: x right, image row 0 at the top (Vulkan's
+// y points down), depth in [0, 1] over the box.
+static glm::mat4 view_projection(const CameraFrame& f, const Volume& vol, double delta) {
+    glm::dvec3 half = half_extent(vol);
+    double zmin = INFINITY, zmax = -INFINITY;
+    for (int c = 0; c < 8; ++c) {
+        glm::dvec3 corner((c & 1 ? 1 : -1) * half.x, (c & 2 ? 1 : -1) * half.y, (c & 4 ? 1 : -1) * half.z);
+        double z = glm::dot(corner - f.eye, f.forward);
+        zmin = std::min(zmin, z), zmax = std::max(zmax, z);
+    }
+    double aspect = double(f.width) / f.height, margin = 0.01 * glm::length(half) + delta;
+    glm::dmat4 rows(0.0);  // rows[i] is row i
+    auto set_row = [&](int i, glm::dvec3 axis, double scale, double bias) {
+        rows[i] = glm::dvec4(axis * scale, -glm::dot(axis, f.eye) * scale + bias);
+    };
+    if (f.perspective) {
+        double near = 1e-3 * delta, far = zmax + margin;
+        set_row(0, f.right, 1 / (f.tan_half_fov * aspect), 0);
+        set_row(1, f.up, -1 / f.tan_half_fov, 0);
+        set_row(3, f.forward, 1, 0);
+        rows[2] = rows[3] * (far / (far - near)) - glm::dvec4(0, 0, 0, far * near / (far - near));
+    } else {
+        double near = zmin - margin, far = zmax + margin;
+        set_row(0, f.right, 1 / (f.half_height_mm * aspect), 0);
+        set_row(1, f.up, -1 / f.half_height_mm, 0);
+        set_row(2, f.forward, 1 / (far - near), -near / (far - near));
+        rows[3] = glm::dvec4(0, 0, 0, 1);
+    }
+    return glm::mat4(glm::transpose(rows));
+}
+
+static shader::SliceParams make_params(const SlicingGpu& gpu, const Scene& s, const Volume& vol, const CameraFrame& f,
+                                       const SliceMesh& mesh) {
+    shader::SliceParams p{};
+    double delta = sample_distance(s, vol);
+    glm::mat4 m = view_projection(f, vol, delta);
+    for (int c = 0; c < 4; ++c) p.view_proj[c] = m[c];
+    p.eye = glm::vec4(glm::vec3(f.eye), f.perspective ? 1.f : 0.f);
+    p.forward = glm::vec4(glm::vec3(f.forward), 0);
+    p.box_half = glm::vec4(glm::vec3(half_extent(vol)), float(delta));
+    glm::dvec3 n(vol.dims);
+    p.tex_scale = glm::vec4(glm::vec3(1.0 / (vol.spacing * n)), 0);
+    p.tex_offset = glm::vec4(glm::vec3(((n - 1.0) * 0.5 + 0.5) / n), 0);
+    p.tex_voxel = glm::vec4(glm::vec3(1.0 / n), 0);
+    p.spacing = glm::vec4(glm::vec3(vol.spacing), float(mesh.spacing_mm));
+    double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
+    if (hi <= lo) hi = lo + 1.0;
+    p.transfer = glm::vec4(float(lo), float(1.0 / (hi - lo)), float(kTransferTableSize), float(s.render.isovalue));
+    p.xray = glm::vec4(float(s.xray.mu_scale), float(s.xray.mu_offset), 0, 0);
+    p.iso_colour = glm::vec4(classify(s.tf, s.render.isovalue, Classified::Iso, 1.0));
+    p.slice_normal = glm::vec4(glm::vec3(mesh.normal), float(std::max(mesh.stack_axis, 0)));
+    glm::dvec3 helper = std::abs(mesh.normal.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    glm::dvec3 u = glm::length(mesh.normal) > 0 ? glm::normalize(glm::cross(helper, mesh.normal)) : glm::dvec3(1, 0, 0);
+    glm::dvec3 v = glm::cross(mesh.normal, u);
+    p.slice_u = glm::vec4(glm::vec3(u), float(mesh.first_offset));
+    p.slice_v = glm::vec4(glm::vec3(v), float(delta));
+    int layers = mesh.stack_axis >= 0 ? vol.dims[mesh.stack_axis] : 0;
+    p.config = glm::ivec4(gpu.width, gpu.height, 0, layers);
+    return p;
+}
+
+// Grows a host buffer to hold `bytes`.
+static void ensure_buffer(Context& ctx, Buffer& b, VkDeviceSize bytes, VkBufferUsageFlags usage) {
+    if (b.buffer && b.size >= bytes) return;
+    if (b.buffer) destroy_buffer(ctx, b);
+    b = create_host_buffer(ctx, std::max<VkDeviceSize>(bytes, 256), usage);
+}
+
+static void record_draw(VkCommandBuffer cmd, const SlicingGpu& gpu, const SliceMesh& mesh) {
+    VkDeviceSize zero = 0;
+    vkCmdBindVertexBuffers(cmd, 0, 1, &gpu.vertices.buffer, &zero);
+    if (!mesh.indices.empty()) {
+        vkCmdBindIndexBuffer(cmd, gpu.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+        vkCmdDrawIndexed(cmd, uint32_t(mesh.indices.size()), mesh.instances, 0, 0, 0);
+    } else if (!mesh.vertices.empty()) {
+        vkCmdDraw(cmd, uint32_t(mesh.vertices.size()), mesh.instances, 0, 0);
+    }
+}
+
+Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volume& vol, SliceFrameStats* stats) {
+    auto start = std::chrono::steady_clock::now();
+    CameraFrame f = make_frame(scene.camera, vol, gpu.width, gpu.height);
+    SliceMesh mesh = build_slice_mesh(gpu.geometry, scene, vol, f);
+    if (mesh.instances == 0) mesh.vertices.clear(), mesh.indices.clear();
+    ensure_buffer(ctx, gpu.vertices, mesh.vertices.size() * sizeof(SliceVertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    if (!mesh.vertices.empty()) std::memcpy(gpu.vertices.data, mesh.vertices.data(), mesh.vertices.size() * sizeof(SliceVertex));
+    if (!mesh.indices.empty()) {
+        ensure_buffer(ctx, gpu.indices, mesh.indices.size() * sizeof(uint32_t), VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
+        std::memcpy(gpu.indices.data, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
+    }
+    shader::SliceParams params = make_params(gpu, scene, vol, f, mesh);
+    std::memcpy(gpu.params.data, &params, sizeof params);
+    bool mip = gpu.mode == shader::kModeMip;
+    if (ctx.pipeline_statistics && !gpu.statistics) {
+        VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        qi.queryType = VK_QUERY_TYPE_PIPELINE_STATISTICS;
+        qi.queryCount = 1;
+        qi.pipelineStatistics = VK_QUERY_PIPELINE_STATISTIC_FRAGMENT_SHADER_INVOCATIONS_BIT;
+        VK_CHECK(vkCreateQueryPool(ctx.device, &qi, nullptr, &gpu.statistics));
+    }
+    submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
+        if (gpu.statistics) vkCmdResetQueryPool(cmd, gpu.statistics, 0, 1);
+        VkClearValue clears[2];
+        clears[0].color = {{mip ? -FLT_MAX : 0.0f, 0, 0, 0}};
+        clears[1].color = {{0, 0, 0, 0}};
+        VkRenderPassBeginInfo bi{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
+        bi.renderPass = gpu.render_pass;
+        bi.framebuffer = gpu.framebuffer;
+        bi.renderArea = {{0, 0}, {uint32_t(gpu.width), uint32_t(gpu.height)}};
+        bi.clearValueCount = mip ? 2 : 1;
+        bi.pClearValues = clears;
+        if (gpu.statistics) vkCmdBeginQuery(cmd, gpu.statistics, 0, 0);
+        vkCmdBeginRenderPass(cmd, &bi, VK_SUBPASS_CONTENTS_INLINE);
+        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, gpu.pipeline);
+        record_draw(cmd, gpu, mesh);
+        if (mip) {
+            vkCmdNextSubpass(cmd, VK_SUBPASS_CONTENTS_INLINE);
+            vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, gpu.mip_colour_pipeline);
+            record_draw(cmd, gpu, mesh);
+        }
+        vkCmdEndRenderPass(cmd);
+        if (gpu.statistics) vkCmdEndQuery(cmd, gpu.statistics, 0);
+        VkBufferImageCopy copy{};
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        copy.imageExtent = {uint32_t(gpu.width), uint32_t(gpu.height), 1};
+        vkCmdCopyImageToBuffer(cmd, gpu.colour.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, gpu.readback.buffer, 1, &copy);
+        VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    });
+    auto end = std::chrono::steady_clock::now();
+
+    bool xray = gpu.mode == shader::kModeXray;
+    Image img = make_image(gpu.width, gpu.height, xray ? std::vector<std::string>{"L", "I"} : std::vector<std::string>{"R", "G", "B", "A"});
+    const auto* px = static_cast<const glm::vec4*>(gpu.readback.data);
+    for (size_t i = 0; i < size_t(gpu.width) * gpu.height; ++i) {
+        if (xray) {
+            img.pixels[2 * i] = px[i].r;
+            img.pixels[2 * i + 1] = std::exp(-px[i].r);  // the display image, I = exp(-L)
+        } else {
+            for (int c = 0; c < 4; ++c) img.pixels[4 * i + size_t(c)] = px[i][c];
+        }
+    }
+    if (stats) {
+        stats->milliseconds = std::chrono::duration<double, std::milli>(end - start).count();
+        stats->slices = mesh.slices;
+        stats->fragments = 0;
+        if (gpu.statistics)
+            VK_CHECK(vkGetQueryPoolResults(ctx.device, gpu.statistics, 0, 1, sizeof(uint64_t), &stats->fragments, sizeof(uint64_t),
+                                           VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+    }
+    return img;
+}
+
+uint64_t slicing_stack_memory(const SlicingGpu& gpu) {
+    uint64_t total = 0;
+    for (int a = 0; a < 3; ++a) total += gpu.stacks[a].bytes + gpu.classified_stacks[a].bytes;
+    return gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear ? total : 0;
+}
+
+uint64_t slicing_memory(const SlicingGpu& gpu) {
+    return volume_textures_memory(gpu.tex) + slicing_stack_memory(gpu) + gpu.colour.bytes + gpu.max_value.bytes + gpu.params.size +
+           gpu.vertices.size + gpu.indices.size + gpu.readback.size;
+}
+
+void destroy_slicing(Context& ctx, SlicingGpu& gpu) {
+    vkDeviceWaitIdle(ctx.device);
+    if (gpu.statistics) vkDestroyQueryPool(ctx.device, gpu.statistics, nullptr);
+    for (VkPipeline p : {gpu.pipeline, gpu.mip_colour_pipeline})
+        if (p) vkDestroyPipeline(ctx.device, p, nullptr);
+    if (gpu.pipeline_layout) vkDestroyPipelineLayout(ctx.device, gpu.pipeline_layout, nullptr);
+    if (gpu.pool) vkDestroyDescriptorPool(ctx.device, gpu.pool, nullptr);
+    if (gpu.set_layout) vkDestroyDescriptorSetLayout(ctx.device, gpu.set_layout, nullptr);
+    if (gpu.framebuffer) vkDestroyFramebuffer(ctx.device, gpu.framebuffer, nullptr);
+    if (gpu.render_pass) vkDestroyRenderPass(ctx.device, gpu.render_pass, nullptr);
+    for (Buffer* b : {&gpu.params, &gpu.vertices, &gpu.indices, &gpu.readback}) destroy_buffer(ctx, *b);
+    destroy_texture(ctx, gpu.colour);
+    destroy_texture(ctx, gpu.max_value);
+    for (int a = 0; a < 3; ++a) destroy_texture(ctx, gpu.stacks[a]), destroy_texture(ctx, gpu.classified_stacks[a]);
+    destroy_volume_textures(ctx, gpu.tex);
+    gpu = {};
+}
+
+}  // namespace sc

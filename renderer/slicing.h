@@ -1,0 +1,45 @@
+#pragma once
+// Texture slicing on graphics pipelines with hardware blending into an RGBA32F target
+// (thesis chapter 3): slices-va3d, slices-va3d-clip, shells, slices-oa2d, slices-oa2d-trilinear.
+// init once per scene and volume; render any number of frames (the proxy geometry is rebuilt on
+// the CPU every frame); destroy.
+#include "cpu/image.h"
+#include "cpu/scene.h"
+#include "cpu/slice_mesh.h"
+#include "cpu/volume.h"
+#include "renderer/volume_textures.h"
+
+namespace sc {
+
+struct SlicingGpu {
+    SliceGeometry geometry = SliceGeometry::Va3d;
+    int mode = 0, flags = 0;
+    int width = 0, height = 0;
+    VolumeTextures tex;
+    Texture stacks[3], classified_stacks[3];  // object-aligned: one copy of the volume per axis
+    Texture colour, max_value;                // attachments; max_value for MIP only
+    VkRenderPass render_pass = VK_NULL_HANDLE;
+    VkFramebuffer framebuffer = VK_NULL_HANDLE;
+    VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
+    VkPipelineLayout pipeline_layout = VK_NULL_HANDLE;
+    VkPipeline pipeline = VK_NULL_HANDLE, mip_colour_pipeline = VK_NULL_HANDLE;
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    Buffer params, vertices, indices, readback;
+    VkQueryPool statistics = VK_NULL_HANDLE;  // fragment-shader invocations, where the device counts them
+};
+
+struct SliceFrameStats {
+    double milliseconds = 0;
+    size_t slices = 0;
+    uint64_t fragments = 0;  // fragment-shader invocations (0 where the device cannot count them)
+};
+
+void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volume& vol);
+Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volume& vol, SliceFrameStats* stats = nullptr);
+void destroy_slicing(Context& ctx, SlicingGpu& gpu);
+uint64_t slicing_memory(const SlicingGpu& gpu);
+// Bytes of the three object-aligned stacks (zero for the other methods).
+uint64_t slicing_stack_memory(const SlicingGpu& gpu);
+
+}  // namespace sc

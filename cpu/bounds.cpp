@@ -261,7 +261,7 @@ PixelBound bound_pixel(const Context& k, const Ray& ray, double offset) {
     double t_err = 8 * kUlp * (w.origin_len + std::abs(iv.t1)) / k.delta;
     double ends[2] = {iv.t0 / k.delta - offset, iv.t1 / k.delta - offset};
     for (int e = starts_at_eye ? 1 : 0; e < 2; ++e) flagged |= std::abs(ends[e] - std::round(ends[e])) <= t_err;
-    SampleRange range = sample_range(iv, k.delta, offset);
+    SampleRange range = ray_samples(ray, half_extent(vol), k.delta, offset, k.s.camera.perspective);
     PixelBound out;
     switch (k.s.render.mode) {
         case Mode::Composite: out = bound_composite(w, range); break;

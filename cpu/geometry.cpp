@@ -25,4 +25,13 @@ SampleRange sample_range(Interval iv, double delta, double offset) {
     return {(long long)std::ceil(iv.t0 / delta - offset), (long long)std::floor(iv.t1 / delta - offset)};
 }
 
+SampleRange ray_samples(const Ray& ray, glm::dvec3 half, double delta, double offset, bool perspective) {
+    Interval iv = ray_box(ray, half);
+    if (!perspective) return sample_range(iv, delta, offset);
+    iv.t0 = std::max(iv.t0, 0.0);
+    SampleRange r = sample_range(iv, delta, offset);
+    r.first = std::max(r.first, offset > 0 ? 0LL : 1LL);
+    return r;
+}
+
 }  // namespace sc

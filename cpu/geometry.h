@@ -18,4 +18,9 @@ Interval ray_box(const Ray& ray, glm::dvec3 half);
 struct SampleRange { long long first = 0, last = -1; };
 SampleRange sample_range(Interval iv, double delta, double offset);
 
+// The samples a ray takes (docs/CONVENTIONS.md, "Samples"): orthographic rays are lines through
+// the box; perspective rays start at the eye and take only samples strictly in front of it
+// (k + offset > 0), the spheres a shell renderer can draw.
+SampleRange ray_samples(const Ray& ray, glm::dvec3 half, double delta, double offset, bool perspective);
+
 }  // namespace sc

@@ -26,9 +26,7 @@ struct PixelResult { glm::dvec4 value{0}; uint64_t samples = 0; };
 
 PixelResult trace(const Scene& s, const Field& field, const Ray& ray, double delta, double offset, glm::dvec3 half) {
     PixelResult out;
-    Interval iv = ray_box(ray, half);
-    if (s.camera.perspective) iv.t0 = std::max(iv.t0, 0.0);
-    SampleRange range = sample_range(iv, delta, offset);
+    SampleRange range = ray_samples(ray, half, delta, offset, s.camera.perspective);
     const Mode mode = s.render.mode;
     const bool pre = s.render.pre_classification;
     double prev = 0, best = -std::numeric_limits<double>::infinity();

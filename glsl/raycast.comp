@@ -32,6 +32,8 @@ void main() {
     float delta = p.box_half.w;
     float offset = (flags & kFlagJitter) != 0 ? jitter_offset(p.misc.x, index) : 0.0;
     float first = ceil(span.x / delta - offset), last = floor(span.y / delta - offset);
+    // Perspective: only samples strictly in front of the eye (cpu/geometry.h, ray_samples).
+    if ((flags & kFlagPerspective) != 0) first = max(first, offset > 0.0 ? 0.0 : 1.0);
     if (!(span.y >= span.x)) last = first - 1.0;
 
     vec4 result = vec4(0.0);

@@ -2,56 +2,86 @@
 #include "cpu/bounds.h"
 #include "cpu/loaders.h"
 #include "cpu/raycast.h"
-#include "renderer/raycast_gpu.h"
+#include "renderer/render.h"
 #include <algorithm>
 #include <cmath>
 
 namespace sc {
 
+namespace {
+using nlohmann::json;
+
+json shepp_logan() {
+    return {{"volume", {{"phantom", "shepp-logan"}, {"size", {64, 64, 64}}}},
+            {"camera", {{"azimuth_deg", 30}, {"elevation_deg", 20}, {"distance_mm", 700}}},
+            {"render", {{"step", 0.5}, {"early_termination", false}, {"isovalue", 1.5}}}};
+}
+
+json marschner_lobb() {
+    return {{"volume", {{"phantom", "marschner-lobb"}, {"size", {41, 41, 41}}}},
+            {"camera", {{"azimuth_deg", 35}, {"elevation_deg", 25}, {"distance_mm", 650}}},
+            {"render", {{"step", 0.5}, {"early_termination", false}, {"isovalue", 0.5}}}};
+}
+
+}  // namespace
+
 std::vector<ConformanceCase> conformance_cases(int n) {
-    using nlohmann::json;
     std::vector<ConformanceCase> cases;
-    auto add = [&](const std::string& name, json j) {
+    auto add = [&](const std::string& method, const std::string& name, json j) {
         j["output"] = {{"width", n}, {"height", n}, {"file", "out/conformance.exr"}};
-        j["render"]["method"] = "raycast-gpu";
-        cases.push_back({name, parse_scene(j, "conformance:" + name)});
+        j["render"]["method"] = method;
+        std::string full = method + " " + name;
+        cases.push_back({full, parse_scene(j, "conformance:" + full)});
     };
-    json shepp = {{"volume", {{"phantom", "shepp-logan"}, {"size", {64, 64, 64}}}},
-                  {"camera", {{"azimuth_deg", 30}, {"elevation_deg", 20}, {"distance_mm", 700}}},
-                  {"render", {{"step", 0.5}, {"early_termination", false}, {"isovalue", 1.5}}}};
-    json ml = {{"volume", {{"phantom", "marschner-lobb"}, {"size", {41, 41, 41}}}},
-               {"camera", {{"azimuth_deg", 35}, {"elevation_deg", 25}, {"distance_mm", 650}}},
-               {"render", {{"step", 0.5}, {"early_termination", false}, {"isovalue", 0.5}}}};
-    for (const char* mode : {"composite", "xray", "mip", "iso"})
-        for (const char* cls : {"post", "pre"}) {
-            json j = std::string(mode) == "iso" ? ml : shepp;
-            j["render"]["mode"] = mode;
-            j["render"]["classification"] = cls;
-            add(std::string(mode) + "/" + cls + (std::string(mode) == "iso" ? " (marschner-lobb)" : " (shepp-logan)"), j);
-        }
-    json j = shepp;
+    // Every mode and classification, for each path that samples where the ray caster does:
+    // view-aligned slices under orthographic projection, shells under perspective.
+    for (const char* method : {"raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells"})
+        for (const char* mode : {"composite", "xray", "mip", "iso"})
+            for (const char* cls : {"post", "pre"}) {
+                bool iso = std::string(mode) == "iso";
+                json j = iso ? marschner_lobb() : shepp_logan();
+                j["render"]["mode"] = mode;
+                j["render"]["classification"] = cls;
+                if (std::string(method).rfind("slices-va3d", 0) == 0) j["camera"]["projection"] = "orthographic";
+                add(method, std::string(mode) + "/" + cls + (iso ? " (marschner-lobb)" : " (shepp-logan)"), j);
+            }
+    json j = shepp_logan();
     j["render"]["early_termination"] = true;
-    add("composite/post early-termination", j);
-    j = shepp;
+    add("raycast-gpu", "composite/post early-termination", j);
+    j = shepp_logan();
     j["camera"]["projection"] = "orthographic";
     j["render"]["mode"] = "xray";
-    add("xray/post orthographic", j);
-    j = ml;
+    add("raycast-gpu", "xray/post orthographic", j);
+    j = marschner_lobb();
     j["render"]["mode"] = "composite";
     j["render"]["filter"] = "nearest";
-    add("composite/post nearest (marschner-lobb)", j);
-    j = shepp;
+    add("raycast-gpu", "composite/post nearest (marschner-lobb)", j);
+    j["camera"]["projection"] = "orthographic";
+    add("slices-va3d", "composite/post nearest (marschner-lobb)", j);
+    j = shepp_logan();
     j["camera"]["distance_mm"] = 40;  // inside the box: rays start at the eye
     j["camera"]["fov_deg"] = 70;
-    j["render"]["mode"] = "composite";
-    add("composite/post camera inside the volume", j);
-    j["render"]["mode"] = "xray";
-    add("xray/post camera inside the volume", j);
-    j = shepp;
+    for (const char* method : {"raycast-gpu", "shells"})
+        for (const char* mode : {"composite", "xray"}) {
+            j["render"]["mode"] = mode;
+            add(method, std::string(mode) + "/post camera inside the volume", j);
+        }
+    j = shepp_logan();
     j["render"]["jitter"] = true;
     j["render"]["seed"] = 7;
-    j["render"]["mode"] = "composite";
-    add("composite/post jittered", j);
+    add("raycast-gpu", "composite/post jittered", j);
+    // Views along an axis and exactly through a corner of the box, where slice polygons degenerate.
+    // Step 0.4: 31.5 / 0.4 is no integer, so the box faces are not sample planes (with step 0.5
+    // they would be, and every ray's first and last sample would hang on rounding).
+    j = shepp_logan();
+    j["camera"]["projection"] = "orthographic";
+    j["render"]["step"] = 0.4;
+    for (const char* method : {"slices-va3d", "slices-va3d-clip"}) {
+        j["camera"]["azimuth_deg"] = 0, j["camera"]["elevation_deg"] = 0;
+        add(method, "composite/post along the y axis", j);
+        j["camera"]["azimuth_deg"] = 45, j["camera"]["elevation_deg"] = std::atan(1 / std::sqrt(2.0)) * 180 / M_PI;
+        add(method, "composite/post through a corner", j);
+    }
     return cases;
 }
 

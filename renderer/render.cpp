@@ -37,6 +37,21 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
     return img;
 }
 
+Image render_on(Context& ctx, const Scene& scene, const Volume& vol) {
+    if (scene.render.method == "raycast-gpu") {
+        RaycastGpu gpu;
+        init_raycast_gpu(ctx, gpu, scene, vol);
+        Image img = render_raycast_gpu(ctx, gpu, scene, vol);
+        destroy_raycast_gpu(ctx, gpu);
+        return img;
+    }
+    SlicingGpu gpu;
+    init_slicing(ctx, gpu, scene, vol);
+    Image img = render_slicing(ctx, gpu, scene, vol);
+    destroy_slicing(ctx, gpu);
+    return img;
+}
+
 void destroy_renderer(Renderer& r) {
     if (r.has_context) {
         if (r.method == "raycast-gpu") destroy_raycast_gpu(r.ctx, r.gpu);

@@ -29,6 +29,8 @@ struct FrameStats {
 void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index);
 Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStats* stats = nullptr);
 void destroy_renderer(Renderer& r);
+// One frame of a GPU method on an existing context: init, render, destroy.
+Image render_on(Context& ctx, const Scene& scene, const Volume& vol);
 std::string device_name(const Renderer& r);
 
 // The EXR header attributes of docs/CONVENTIONS.md ("Output").

@@ -30,15 +30,16 @@ TEST_P(Conformance, GpuWithinBoundOfCpu) {
 
 INSTANTIATE_TEST_SUITE_P(AllCases, Conformance, ::testing::Range(0, int(conformance_cases(8).size())));
 
-// The check can fail: a GPU image of a view turned by a quarter of a degree, or with every ray's
-// samples moved by a random fraction of a step (jitter), must not pass as the reference's.
+// The check can fail: a GPU image of a view turned by a quarter of a degree, or (ray casting)
+// with every ray's samples moved by a random fraction of a step (jitter), must not pass as the
+// reference's.
 TEST_F(Conformance, WrongImagesFail) {
     for (const ConformanceCase& c : conformance_cases(48)) {
         if (c.name.find("inside") != std::string::npos) continue;
         Scene turned = c.scene;
         turned.camera.azimuth_deg += 0.25;
         EXPECT_GT(run_conformance_case(ctx, c, "", &turned).failing_pixels, 0) << c.name << " turned";
-        if (c.scene.render.jitter) continue;
+        if (c.scene.render.jitter || c.scene.render.method != "raycast-gpu") continue;  // slicing takes no jitter
         Scene shifted = c.scene;
         shifted.render.jitter = true;
         EXPECT_GT(run_conformance_case(ctx, c, "", &shifted).failing_pixels, 0) << c.name << " jittered";

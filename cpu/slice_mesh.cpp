@@ -1,6 +1,7 @@
 #include "cpu/slice_mesh.h"
 #include "cpu/error.h"
 #include "cpu/raycast.h"
+#include <algorithm>
 #include <cmath>
 
 namespace sc {
@@ -72,20 +73,39 @@ static void object_aligned(SliceMesh& m, const Scene& s, const Volume& vol, cons
 }
 
 // Spherical shells (section 3.2.6): one grid of directions over the screen rectangle the box
-// covers, drawn once per radius (instance), far to near.
+// covers, drawn once per radius (instance), far to near. Fragments outside the box are discarded.
 static void shells(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta) {
     if (!f.perspective) throw UserError(s.path + ": render.method: shells need a perspective camera");
     auto radii = shell_radii(f.eye, half_extent(vol), delta);
     check_count(radii.size(), s);
-    auto dirs = shell_directions(f, kShellGrid, kShellGrid);
+    ScreenRect rect = box_screen_rect(f, half_extent(vol));
+    double pixel = 2.0 / f.height;  // image-plane units per pixel
+    int cols = std::clamp(int(std::ceil((rect.x1 - rect.x0) / pixel / kShellCellPixels)), 1, 256) + 1;
+    int rows = std::clamp(int(std::ceil((rect.y1 - rect.y0) / pixel / kShellCellPixels)), 1, 256) + 1;
+    auto dirs = shell_directions(f, cols, rows, rect);
     // Unit directions: interpolated over a flat facet (perspective-correct), they stay parallel
     // to the point of the facet under the pixel, that is to the pixel's ray.
     for (const glm::dvec3& d : dirs) m.vertices.push_back(vertex(f.eye + glm::normalize(d), 0, glm::normalize(d)));
-    for (int j = 0; j + 1 < kShellGrid; ++j)
-        for (int i = 0; i + 1 < kShellGrid; ++i) {
-            uint32_t v0 = uint32_t(j * kShellGrid + i), v1 = v0 + 1, v2 = v0 + kShellGrid, v3 = v2 + 1;
-            for (uint32_t v : {v0, v2, v1, v1, v2, v3}) m.indices.push_back(v);
-        }
+    // Per radius, only the cells whose patch of the sphere can meet the box: the patch lies in
+    // the ball around its centre point through its farthest corner (a small convex spherical
+    // quad is farthest from its centre at a corner).
+    glm::dvec3 half = half_extent(vol);
+    for (size_t k = 0; k < radii.size(); ++k) {
+        DrawRange draw{uint32_t(m.indices.size()), 0, uint32_t(k)};
+        for (int j = 0; j + 1 < rows; ++j)
+            for (int i = 0; i + 1 < cols; ++i) {
+                uint32_t v0 = uint32_t(j * cols + i), v1 = v0 + 1, v2 = v0 + uint32_t(cols), v3 = v2 + 1;
+                glm::dvec3 c = glm::normalize(glm::normalize(dirs[v0]) + glm::normalize(dirs[v1]) + glm::normalize(dirs[v2]) +
+                                              glm::normalize(dirs[v3]));
+                double reach = 0;
+                for (uint32_t v : {v0, v1, v2, v3}) reach = std::max(reach, glm::length(glm::normalize(dirs[v]) - c));
+                glm::dvec3 centre = f.eye + radii[k] * c;
+                if (glm::length(centre - glm::clamp(centre, -half, half)) > radii[k] * reach * 1.001 + 1e-9) continue;
+                for (uint32_t v : {v0, v2, v1, v1, v2, v3}) m.indices.push_back(v);
+            }
+        draw.index_count = uint32_t(m.indices.size()) - draw.first_index;
+        if (draw.index_count) m.draws.push_back(draw);
+    }
     m.instances = uint32_t(radii.size());
     m.slices = radii.size();
     m.first_offset = radii.empty() ? 0 : radii.front();

@@ -15,9 +15,15 @@ struct SliceVertex {
     glm::vec4 attr;      // texture coordinate (va3d), direction (shells), (u, v, layer) (object-aligned)
 };
 
+// One draw of part of the index list as one instance (shells: the grid cells of one radius).
+struct DrawRange {
+    uint32_t first_index, index_count, instance;
+};
+
 struct SliceMesh {
     std::vector<SliceVertex> vertices;  // a triangle list; for shells one grid reused per shell
-    std::vector<uint32_t> indices;      // shells: the grid's triangles
+    std::vector<uint32_t> indices;      // shells: for each radius, the grid cells that can meet the box
+    std::vector<DrawRange> draws;       // shells: one per radius, far to near
     uint32_t instances = 1;             // shells and va3d-clip: one instance per slice
     size_t slices = 0;
     double spacing_mm = 0;              // distance between neighbouring slices along their normal
@@ -30,9 +36,9 @@ struct SliceMesh {
 // software rasteriser take minutes per frame, and no sampling rate needs more.
 constexpr size_t kMaxSlices = 65536;
 
-// Grid resolution of a shell (vertices per side); a fragment projects onto the sphere, so this
-// decides coverage only, not where samples lie.
-constexpr int kShellGrid = 33;
+// Size of a shell's grid cells in pixels. A fragment projects onto the sphere, so the grid
+// decides coverage only, not where samples lie; small cells only add rasteriser overhead.
+constexpr double kShellCellPixels = 16;
 
 SliceGeometry slice_geometry(const std::string& method);
 // render.slices (object-aligned trilinear) 0: one slice per voxel layer.

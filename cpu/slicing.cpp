@@ -79,13 +79,28 @@ std::vector<double> shell_radii(glm::dvec3 eye, glm::dvec3 half, double delta) {
     return out;
 }
 
-std::vector<glm::dvec3> shell_directions(const CameraFrame& f, int columns, int rows) {
+ScreenRect box_screen_rect(const CameraFrame& f, glm::dvec3 half) {
     double aspect = double(f.width) / f.height;
+    double px = 2.0 * aspect / f.width, py = 2.0 / f.height;  // one pixel
+    ScreenRect full{-aspect - px, aspect + px, -1 - py, 1 + py};
+    bool inside = std::abs(f.eye.x) <= half.x && std::abs(f.eye.y) <= half.y && std::abs(f.eye.z) <= half.z;
+    if (inside) return full;
+    ScreenRect r{INFINITY, -INFINITY, INFINITY, -INFINITY};
+    for (int c = 0; c < 8; ++c) {
+        glm::dvec3 v = glm::dvec3((c & 1 ? 1 : -1) * half.x, (c & 2 ? 1 : -1) * half.y, (c & 4 ? 1 : -1) * half.z) - f.eye;
+        double z = glm::dot(v, f.forward);
+        if (z <= 0) return full;  // a corner behind the eye: its projection is unbounded
+        double x = glm::dot(v, f.right) / (z * f.tan_half_fov), y = glm::dot(v, f.up) / (z * f.tan_half_fov);
+        r = {std::min(r.x0, x), std::max(r.x1, x), std::min(r.y0, y), std::max(r.y1, y)};
+    }
+    return {std::max(r.x0 - px, full.x0), std::min(r.x1 + px, full.x1), std::max(r.y0 - py, full.y0), std::min(r.y1 + py, full.y1)};
+}
+
+std::vector<glm::dvec3> shell_directions(const CameraFrame& f, int columns, int rows, ScreenRect rect) {
     std::vector<glm::dvec3> dirs;
     for (int j = 0; j < rows; ++j)
         for (int i = 0; i < columns; ++i) {
-            // Slightly beyond the screen edge so border pixel centres lie strictly inside.
-            double x = (2.0 * i / (columns - 1) - 1.0) * aspect * 1.001, y = (1.0 - 2.0 * j / (rows - 1)) * 1.001;
+            double x = rect.x0 + (rect.x1 - rect.x0) * i / (columns - 1), y = rect.y1 - (rect.y1 - rect.y0) * j / (rows - 1);
             dirs.push_back(f.forward + f.tan_half_fov * (x * f.right + y * f.up));
         }
     return dirs;

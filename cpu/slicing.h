@@ -33,11 +33,17 @@ StackChoice choose_stack(glm::dvec3 view_dir);
 // largest to the smallest (back to front), k >= 1.
 std::vector<double> shell_radii(glm::dvec3 eye, glm::dvec3 half, double delta);
 
-// A grid of directions over the image (columns x rows vertices) whose triangles, placed on a
-// shell, cover exactly the pixels of the screen rectangle [x0,x1] x [y0,y1] (image-plane units:
-// pixel u maps to 2(u+0.5)/W - 1 times the aspect, as in pixel_ray). Unnormalised; the mesh
-// stores them normalised and the fragment normalises the interpolated one, so every sample
-// lies on the sphere, on the pixel's ray, not on the flat facet.
-std::vector<glm::dvec3> shell_directions(const CameraFrame& f, int columns, int rows);
+// A rectangle of the image plane in the units of pixel_ray: x in [-aspect, aspect], y in [-1, 1].
+struct ScreenRect {
+    double x0, x1, y0, y1;
+};
+// The part of the screen the box can cover, one pixel wider on each side: the projected box
+// corners' bounds when the eye is outside the box, else the whole screen.
+ScreenRect box_screen_rect(const CameraFrame& f, glm::dvec3 half);
+
+// A grid of unnormalised directions (columns x rows) over `rect`. The mesh stores them
+// normalised and the fragment normalises the interpolated one, so every sample lies on the
+// sphere and on the pixel's ray, not on the flat facet; the grid only decides coverage.
+std::vector<glm::dvec3> shell_directions(const CameraFrame& f, int columns, int rows, ScreenRect rect);
 
 }  // namespace sc

@@ -235,8 +235,9 @@ static void record_draw(VkCommandBuffer cmd, const SlicingGpu& gpu, const SliceM
     VkDeviceSize zero = 0;
     vkCmdBindVertexBuffers(cmd, 0, 1, &gpu.vertices.buffer, &zero);
     if (!mesh.indices.empty()) {
+        // The instance index picks the radius in glsl/slice.vert.
         vkCmdBindIndexBuffer(cmd, gpu.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
-        vkCmdDrawIndexed(cmd, uint32_t(mesh.indices.size()), mesh.instances, 0, 0, 0);
+        for (const DrawRange& d : mesh.draws) vkCmdDrawIndexed(cmd, d.index_count, 1, d.first_index, 0, d.instance);
     } else if (!mesh.vertices.empty()) {
         vkCmdDraw(cmd, uint32_t(mesh.vertices.size()), mesh.instances, 0, 0);
     }

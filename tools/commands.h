@@ -12,13 +12,14 @@ int cmd_devices(const std::vector<std::string>& args);
 int cmd_bench(const std::vector<std::string>& args);
 int cmd_conformance(const std::vector<std::string>& args);
 
-// Options shared by render and bench: SCENE.json, -o, --set, --device, --frames, --no-preview.
+// Options shared by render and bench: SCENE.json, -o, --set, --device, --frames, --vary, --no-preview.
 struct SceneArgs {
     std::string scene, output;
     std::vector<std::string> overrides;
     int device = -1;
     int frames = 10;
     bool preview = true;
+    std::vector<std::string> vary;  // bench: key=v1,v2,... (several: every combination)
 };
 SceneArgs parse_scene_args(const std::string& command, const std::vector<std::string>& args);
 

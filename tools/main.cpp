@@ -12,7 +12,7 @@ static const char* kUsage =
     "  info FILE                      dimensions, spacing, voxel type, value range, memory\n"
     "  diff A.exr B.exr [--max-abs X] [--rmse X]\n"
     "  devices                        list Vulkan devices\n"
-    "  bench SCENE.json [--frames N] [--set ...] [--device N]\n"
+    "  bench SCENE.json [--frames N] [--set ...] [--vary key=v1,v2,...] [--device N]\n"
     "  conformance [--device N] [--size N]  raycast-gpu against raycast-cpu, every mode\n";
 
 int main(int argc, char** argv) {

@@ -1,4 +1,7 @@
 #include "cpu/geometry.h"
+#include "cpu/phantom.h"
+#include "cpu/raycast.h"
+#include "cpu/slice_mesh.h"
 #include "cpu/slicing.h"
 #include <gtest/gtest.h>
 #include <cmath>
@@ -130,4 +133,49 @@ TEST(Slicing, StackChoiceAndShells) {
     EXPECT_DOUBLE_EQ(radii.back(), 9.0);
     // Eye inside: shells start at radius delta.
     EXPECT_DOUBLE_EQ(shell_radii({0, 0, 0}, {1, 1, 1}, 0.25).back(), 0.25);
+}
+
+// The shell tessellation covers every sample of the perspective ray caster: for random pixels,
+// each sample inside the box lies on a shell whose draw includes the grid cell under the pixel.
+TEST(Slicing, ShellCellsCoverTheRayCastersSamples) {
+    nlohmann::json j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {32, 32, 32}}}},
+                        {"camera", {{"azimuth_deg", 30}, {"elevation_deg", 20}, {"distance_mm", 500}, {"fov_deg", 40}}},
+                        {"render", {{"method", "shells"}, {"step", 1.0}}},
+                        {"output", {{"width", 96}, {"height", 64}}}};
+    Scene s = parse_scene(j, "test");
+    Volume vol = make_phantom("shepp-logan", s.volume.size, 256);
+    CameraFrame f = make_frame(s.camera, vol, 96, 64);
+    SliceMesh m = build_slice_mesh(SliceGeometry::Shells, s, vol, f);
+    ASSERT_FALSE(m.draws.empty());
+    auto screen = [&](glm::dvec3 d) {  // image-plane coordinates of a direction
+        double z = glm::dot(d, f.forward);
+        return glm::dvec2(glm::dot(d, f.right) / (z * f.tan_half_fov), glm::dot(d, f.up) / (z * f.tan_half_fov));
+    };
+    double delta = sample_distance(s, vol);
+    std::mt19937 rng(11);
+    int checked = 0;
+    for (int trial = 0; trial < 300; ++trial) {
+        int u = int(rng() % 96), v = int(rng() % 64);
+        Ray ray = pixel_ray(f, u, v);
+        glm::dvec2 q = screen(ray.dir);
+        SampleRange range = ray_samples(ray, half_extent(vol), delta, 0, true);
+        for (long long k = range.first; k <= range.last; ++k) {
+            double r = double(k) * delta;
+            auto draw = std::find_if(m.draws.begin(), m.draws.end(), [&](const DrawRange& d) {
+                return std::abs(m.first_offset - d.instance * delta - r) < 1e-6;
+            });
+            ASSERT_NE(draw, m.draws.end()) << "no shell of radius " << r;
+            bool covered = false;
+            for (uint32_t t = draw->first_index; t < draw->first_index + draw->index_count && !covered; t += 3) {
+                glm::dvec2 a = screen(glm::dvec3(m.vertices[m.indices[t]].attr)), b = screen(glm::dvec3(m.vertices[m.indices[t + 1]].attr)),
+                           c = screen(glm::dvec3(m.vertices[m.indices[t + 2]].attr));
+                auto edge = [](glm::dvec2 p0, glm::dvec2 p1, glm::dvec2 p) { return (p1.x - p0.x) * (p.y - p0.y) - (p1.y - p0.y) * (p.x - p0.x); };
+                double e0 = edge(a, b, q), e1 = edge(b, c, q), e2 = edge(c, a, q);
+                covered = (e0 >= -1e-12 && e1 >= -1e-12 && e2 >= -1e-12) || (e0 <= 1e-12 && e1 <= 1e-12 && e2 <= 1e-12);
+            }
+            EXPECT_TRUE(covered) << "pixel (" << u << ", " << v << ") sample " << k << " not covered by its shell";
+            ++checked;
+        }
+    }
+    EXPECT_GT(checked, 1000);
 }

@@ -1,0 +1,120 @@
+// slicecast bench: the protocol of docs/BENCHMARKS.md. With --vary, several variants of the
+// scene are measured interleaved (A B A B ...) in one run, and compared as ratios.
+#include "cpu/error.h"
+#include "cpu/loaders.h"
+#include "renderer/render.h"
+#include "tools/commands.h"
+#include "tools/machine_load.h"
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+namespace sc {
+namespace {
+
+struct Variant {
+    std::string label;  // the --vary assignments, or the method
+    Scene scene;
+    Volume vol;
+    Renderer r;
+    double first_ms = 0;
+    std::vector<double> ms;
+    FrameStats stats;
+};
+
+// Every combination of the --vary values, as lists of extra --set assignments.
+std::vector<std::vector<std::string>> combinations(const std::vector<std::string>& vary) {
+    std::vector<std::vector<std::string>> out = {{}};
+    for (const std::string& v : vary) {
+        size_t eq = v.find('=');
+        if (eq == std::string::npos || eq == 0 || eq + 1 == v.size()) throw UserError("--vary " + v + ": expected key=v1,v2,...");
+        std::vector<std::vector<std::string>> next;
+        for (const auto& prefix : out) {
+            size_t start = eq + 1;
+            while (start <= v.size()) {
+                size_t comma = v.find(',', start);
+                std::string value = v.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+                if (value.empty()) throw UserError("--vary " + v + ": empty value");
+                auto c = prefix;
+                c.push_back(v.substr(0, eq) + "=" + value);
+                next.push_back(c);
+                if (comma == std::string::npos) break;
+                start = comma + 1;
+            }
+        }
+        out = next;
+    }
+    return out;
+}
+
+double median_of(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+}  // namespace
+
+int cmd_bench(const std::vector<std::string>& args) {
+    SceneArgs a = parse_scene_args("bench", args);
+    std::vector<std::unique_ptr<Variant>> variants;
+    for (const auto& extra : combinations(a.vary)) {
+        auto v = std::make_unique<Variant>();
+        std::vector<std::string> overrides = a.overrides;
+        overrides.insert(overrides.end(), extra.begin(), extra.end());
+        v->scene = load_scene(a.scene, overrides);
+        for (const std::string& e : extra) v->label += (v->label.empty() ? "" : " ") + e;
+        if (v->label.empty()) v->label = v->scene.render.method;
+        variants.push_back(std::move(v));
+    }
+    // First frame: volume upload, pipeline creation, lazy shader compilation, and the frame itself.
+    for (auto& v : variants) {
+        v->vol = load_scene_volume(v->scene.volume);
+        auto t0 = std::chrono::steady_clock::now();
+        init_renderer(v->r, v->scene, v->vol, a.device);
+        render_frame(v->r, v->scene, v->vol, &v->stats);
+        v->first_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        for (int i = 0; i < 2; ++i) render_frame(v->r, v->scene, v->vol, &v->stats);  // warm-up
+    }
+    // Interleaved rounds; a run during which other processes kept more than a quarter of a core
+    // busy is disturbed: reported, kept in the log, and measured again, 3 times at most.
+    double others = 0;
+    for (int attempt = 1; attempt <= 3; ++attempt) {
+        for (auto& v : variants) v->ms.clear();
+        LoadSample before = sample_machine_load();
+        for (int i = 0; i < a.frames; ++i)
+            for (auto& v : variants) {
+                render_frame(v->r, v->scene, v->vol, &v->stats);
+                v->ms.push_back(v->stats.milliseconds);
+            }
+        others = other_process_cores(before, sample_machine_load());
+        if (others <= kDisturbedCores) break;
+        std::printf("rejected run %d:", attempt);
+        for (auto& v : variants) std::printf(" %s %.1f ms;", v->label.c_str(), median_of(v->ms));
+        std::printf(" %.2f cores of other load\n", others);
+    }
+    const Scene& s0 = variants[0]->scene;
+    std::printf("scene       %s (%s, %s, %s-classification, step %g)\n", a.scene.c_str(), mode_name(s0.render.mode),
+                filter_name(s0.render.filter), s0.render.pre_classification ? "pre" : "post", s0.render.step);
+    std::printf("device      %s\n", device_name(variants[0]->r).c_str());
+    std::printf("volume      %dx%dx%d, image %dx%d; %d frames each after 2 warm-up%s\n", variants[0]->vol.dims.x,
+                variants[0]->vol.dims.y, variants[0]->vol.dims.z, s0.output.width, s0.output.height, a.frames,
+                variants.size() > 1 ? ", interleaved" : "");
+    std::printf("%-44s %9s %9s %9s %9s %9s %10s %8s %9s %7s\n", "variant", "first ms", "median", "min", "max", "slices",
+                "M work/f", "M/s", "MiB", "ratio");
+    double base = median_of(variants[0]->ms);
+    for (auto& v : variants) {
+        double med = median_of(v->ms);
+        auto [lo, hi] = std::minmax_element(v->ms.begin(), v->ms.end());
+        // Work: samples actually taken (ray casting) or fragment-shader invocations (slicing).
+        std::printf("%-44s %9.1f %9.1f %9.1f %9.1f %9zu %10.2f %8.1f %9.1f %7.3f\n", v->label.c_str(), v->first_ms, med, *lo, *hi,
+                    v->stats.slices, v->stats.samples / 1e6, v->stats.samples / 1e3 / med, v->stats.memory_bytes / 1048576.0,
+                    med / base);
+    }
+    std::printf("other load  %.2f cores used by other processes during the measured frames%s\n", others,
+                others > kDisturbedCores ? "  (DISTURBED after 3 tries: do not quote)" : "");
+    for (auto& v : variants) destroy_renderer(v->r);
+    return 0;
+}
+
+}  // namespace sc

@@ -78,7 +78,7 @@ struct SliceParams {
     vec4 tex_voxel;        // xyz: 1/n
     vec4 spacing;          // xyz: voxel spacing (mm); w: distance between slices along the slice normal (mm)
     vec4 transfer;         // x: lo, y: 1/(hi - lo), z: table size, w: isovalue
-    vec4 xray;             // x: mu_scale, y: mu_offset
+    vec4 xray;             // x: mu_scale, y: mu_offset, z: the length of ray the table's opacities are corrected for (mm)
     vec4 iso_colour;       // rgb
     vec4 slice_normal;     // xyz: the normal slices are perpendicular to; w: stack axis (object-aligned)
     vec4 slice_u;          // xyz, slice_v xyz: in-plane axes of the clipped quads; w: offset (va3d-clip) or radius (shells) of instance 0

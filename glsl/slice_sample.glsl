@@ -11,6 +11,7 @@ layout(location = 1) in vec4 v_attr;
 layout(location = 2) flat in float v_radius;
 
 const bool kPre = (kFlags & kFlagPre) != 0;
+const bool kPerspective = (kFlags & kFlagPerspective) != 0;
 const bool kObjectAligned = kGeometry == kSliceOa2d || kGeometry == kSliceOa2dTrilinear;
 
 // Stack coordinates (u, v, layer) of a texture coordinate on stack `a`: u, v along the next two axes.
@@ -67,12 +68,14 @@ void fragment_sample(out vec3 world, out vec3 tc) {
     }
 }
 
-vec3 ray_dir(vec3 world) { return p.eye.w > 0.5 ? normalize(world - p.eye.xyz) : p.forward.xyz; }
+vec3 ray_dir(vec3 world) { return kPerspective ? normalize(world - p.eye.xyz) : p.forward.xyz; }
 
-// Distance along the ray to the neighbouring slice: delta for planes (orthographic) and shells,
-// spacing / cos for planes seen at an angle (perspective, object-aligned).
+// Distance along the ray to the neighbouring slice: exactly delta for shells and for
+// view-aligned planes under orthographic projection (no correction needed), spacing / cos for
+// planes seen at an angle (perspective, object-aligned).
 float sample_spacing(vec3 dir) {
-    if (kGeometry == kSliceShells) return p.box_half.w;
+    bool view_aligned = kGeometry == kSliceVa3d || kGeometry == kSliceVa3dClip;
+    if (kGeometry == kSliceShells || (view_aligned && !kPerspective)) return p.box_half.w;
     return p.spacing.w / abs(dot(dir, p.slice_normal.xyz));
 }
 
@@ -82,10 +85,11 @@ vec4 classify(float value) {
     return textureLod(transfer_tex, (x * (size - 1.0) + 0.5) / size, 0.0);
 }
 
-// The table holds opacities corrected for delta; a sample standing for `length` of ray gets
-// 1 - (1 - a)^(length/delta) (thesis section 3.2.2), its colour scaled alike.
+// The table holds opacities corrected for p.xray.z of ray (delta, or the frame's slice spacing
+// along the view for object-aligned stacks under orthographic projection); a sample standing for
+// `length` of ray gets 1 - (1 - a)^(length/p.xray.z) (thesis section 3.2.2), its colour alike.
 vec4 correct(vec4 s, float length) {
-    float f = length / p.box_half.w;
+    float f = length / p.xray.z;
     if (f == 1.0 || s.a <= 0.0) return s;
     float a = s.a >= 1.0 ? 1.0 : 1.0 - pow(1.0 - s.a, f);
     return vec4(s.rgb * (a / s.a), a);

@@ -89,20 +89,29 @@ Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent
     vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, layers};
     VK_CHECK(vkCreateImageView(ctx.device, &vi, nullptr, &t.view));
 
+    t.layers = layers;
+    upload_texture(ctx, t, texels);
+    return t;
+}
+
+void upload_texture(Context& ctx, const Texture& t, const void* texels) {
     Buffer staging = create_host_buffer(ctx, t.bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
     std::memcpy(staging.data, texels, t.bytes);
     submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
+        // Whatever the image held is replaced: from UNDEFINED, through TRANSFER_DST, to SHADER_READ_ONLY.
         VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
         b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
         b.image = t.image;
-        b.subresourceRange = vi.subresourceRange;
+        b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, t.layers};
         b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
         b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        b.srcAccessMask = VK_ACCESS_SHADER_READ_BIT;
         b.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1, &b);
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
+                             VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1, &b);
         VkBufferImageCopy copy{};
-        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, layers};
-        copy.imageExtent = extent;
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, t.layers};
+        copy.imageExtent = t.extent;
         vkCmdCopyBufferToImage(cmd, staging.buffer, t.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
         b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
         b.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
@@ -113,7 +122,6 @@ Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent
                              nullptr, 1, &b);
     });
     destroy_buffer(ctx, staging);
-    return t;
 }
 
 Texture create_attachment(Context& ctx, VkFormat format, uint32_t width, uint32_t height, VkImageUsageFlags extra_usage) {

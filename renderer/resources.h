@@ -22,6 +22,7 @@ struct Texture {
     VkImageView view = VK_NULL_HANDLE;
     VkFormat format = VK_FORMAT_UNDEFINED;
     VkExtent3D extent{};
+    uint32_t layers = 1;
     VkDeviceSize bytes = 0;
 };
 
@@ -30,6 +31,9 @@ struct Texture {
 // SHADER_READ_ONLY_OPTIMAL. `texel_bytes` is the size of one texel.
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
                        size_t texel_bytes, uint32_t layers = 1, bool array = false);
+
+// Replaces all texels of a sampled texture (same size), waiting for the queue.
+void upload_texture(Context& ctx, const Texture& t, const void* texels);
 
 // A colour attachment that can also be copied from (and read as an input attachment).
 Texture create_attachment(Context& ctx, VkFormat format, uint32_t width, uint32_t height, VkImageUsageFlags extra_usage);

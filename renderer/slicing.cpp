@@ -145,9 +145,10 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
                : scene.render.mode == Mode::Xray    ? shader::kModeXray
                : scene.render.mode == Mode::Mip     ? shader::kModeMip
                                                     : shader::kModeIso;
-    gpu.flags = scene.render.pre_classification ? shader::kFlagPre : 0;
+    gpu.flags = (scene.render.pre_classification ? shader::kFlagPre : 0) | (scene.camera.perspective ? shader::kFlagPerspective : 0);
     bool object_aligned = gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear;
     create_volume_textures(ctx, gpu.tex, scene, vol, !object_aligned);
+    gpu.table_delta = sample_distance(scene, vol);
     if (object_aligned) create_stacks(ctx, gpu, scene, vol);
     else create_dummy_stacks(ctx, gpu);
     bool mip = gpu.mode == shader::kModeMip;
@@ -211,7 +212,7 @@ static shader::SliceParams make_params(const SlicingGpu& gpu, const Scene& s, co
     double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
     if (hi <= lo) hi = lo + 1.0;
     p.transfer = glm::vec4(float(lo), float(1.0 / (hi - lo)), float(kTransferTableSize), float(s.render.isovalue));
-    p.xray = glm::vec4(float(s.xray.mu_scale), float(s.xray.mu_offset), 0, 0);
+    p.xray = glm::vec4(float(s.xray.mu_scale), float(s.xray.mu_offset), float(gpu.table_delta), 0);
     p.iso_colour = glm::vec4(classify(s.tf, s.render.isovalue, Classified::Iso, 1.0));
     p.slice_normal = glm::vec4(glm::vec3(mesh.normal), float(std::max(mesh.stack_axis, 0)));
     glm::dvec3 helper = std::abs(mesh.normal.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
@@ -222,6 +223,19 @@ static shader::SliceParams make_params(const SlicingGpu& gpu, const Scene& s, co
     int layers = mesh.stack_axis >= 0 ? vol.dims[mesh.stack_axis] : 0;
     p.config = glm::ivec4(gpu.width, gpu.height, 0, layers);
     return p;
+}
+
+// Object-aligned stacks under orthographic projection: every sample of the frame stands for the
+// same length of ray, spacing / |cos|, so the table is corrected for it once per frame, as the
+// thesis does (section 3.2.2), instead of per fragment. (Pre-classified stacks keep delta.)
+static void retune_table(Context& ctx, SlicingGpu& gpu, const Scene& s, const CameraFrame& f, const SliceMesh& mesh) {
+    bool object_aligned = gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear;
+    if (!object_aligned || f.perspective || s.render.pre_classification || s.render.mode != Mode::Composite) return;
+    double length = mesh.spacing_mm / std::abs(glm::dot(f.forward, mesh.normal));
+    if (float(length) == float(gpu.table_delta)) return;
+    TfTable table = resample(s.tf, kTransferTableSize, Classified::Composite, length);
+    upload_texture(ctx, gpu.tex.transfer, table.entries.data());
+    gpu.table_delta = length;
 }
 
 // Grows a host buffer to hold `bytes`.
@@ -244,6 +258,9 @@ static void record_draw(VkCommandBuffer cmd, const SlicingGpu& gpu, const SliceM
 }
 
 Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volume& vol, SliceFrameStats* stats) {
+    if (scene.output.width != gpu.width || scene.output.height != gpu.height ||
+        scene.camera.perspective != bool(gpu.flags & shader::kFlagPerspective))
+        throw UserError("slicing: the image size or projection changed since init");
     auto start = std::chrono::steady_clock::now();
     CameraFrame f = make_frame(scene.camera, vol, gpu.width, gpu.height);
     SliceMesh mesh = build_slice_mesh(gpu.geometry, scene, vol, f);
@@ -254,6 +271,7 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
         ensure_buffer(ctx, gpu.indices, mesh.indices.size() * sizeof(uint32_t), VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
         std::memcpy(gpu.indices.data, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
     }
+    retune_table(ctx, gpu, scene, f, mesh);
     shader::SliceParams params = make_params(gpu, scene, vol, f, mesh);
     std::memcpy(gpu.params.data, &params, sizeof params);
     bool mip = gpu.mode == shader::kModeMip;

@@ -15,6 +15,7 @@ struct SlicingGpu {
     SliceGeometry geometry = SliceGeometry::Va3d;
     int mode = 0, flags = 0;
     int width = 0, height = 0;
+    double table_delta = 0;  // the length of ray the transfer table's opacities are corrected for
     VolumeTextures tex;
     Texture stacks[3], classified_stacks[3];  // object-aligned: one copy of the volume per axis
     Texture colour, max_value;                // attachments; max_value for MIP only

@@ -257,6 +257,22 @@ static void record_draw(VkCommandBuffer cmd, const SlicingGpu& gpu, const SliceM
     }
 }
 
+// The colour target as an image: RGBA, or for X-ray L and the display image I = exp(-L).
+static Image read_back(const SlicingGpu& gpu) {
+    bool xray = gpu.mode == shader::kModeXray;
+    Image img = make_image(gpu.width, gpu.height, xray ? std::vector<std::string>{"L", "I"} : std::vector<std::string>{"R", "G", "B", "A"});
+    const auto* px = static_cast<const glm::vec4*>(gpu.readback.data);
+    for (size_t i = 0; i < size_t(gpu.width) * gpu.height; ++i) {
+        if (xray) {
+            img.pixels[2 * i] = px[i].r;
+            img.pixels[2 * i + 1] = std::exp(-px[i].r);  // the display image, I = exp(-L)
+        } else {
+            for (int c = 0; c < 4; ++c) img.pixels[4 * i + size_t(c)] = px[i][c];
+        }
+    }
+    return img;
+}
+
 Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volume& vol, SliceFrameStats* stats) {
     if (scene.output.width != gpu.width || scene.output.height != gpu.height ||
         scene.camera.perspective != bool(gpu.flags & shader::kFlagPerspective))
@@ -316,17 +332,7 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
     });
     auto end = std::chrono::steady_clock::now();
 
-    bool xray = gpu.mode == shader::kModeXray;
-    Image img = make_image(gpu.width, gpu.height, xray ? std::vector<std::string>{"L", "I"} : std::vector<std::string>{"R", "G", "B", "A"});
-    const auto* px = static_cast<const glm::vec4*>(gpu.readback.data);
-    for (size_t i = 0; i < size_t(gpu.width) * gpu.height; ++i) {
-        if (xray) {
-            img.pixels[2 * i] = px[i].r;
-            img.pixels[2 * i + 1] = std::exp(-px[i].r);  // the display image, I = exp(-L)
-        } else {
-            for (int c = 0; c < 4; ++c) img.pixels[4 * i + size_t(c)] = px[i][c];
-        }
-    }
+    Image img = read_back(gpu);
     if (stats) {
         stats->milliseconds = std::chrono::duration<double, std::milli>(end - start).count();
         stats->slices = mesh.slices;

@@ -20,6 +20,11 @@ Interval ray_box(const Ray& ray, glm::dvec3 half) {
     return iv;
 }
 
+Interval ray_aabb(const Ray& ray, glm::dvec3 lo, glm::dvec3 hi) {
+    glm::dvec3 centre = 0.5 * (lo + hi);
+    return ray_box({ray.origin - centre, ray.dir}, 0.5 * (hi - lo));
+}
+
 SampleRange sample_range(Interval iv, double delta, double offset) {
     if (iv.empty()) return {};
     return {(long long)std::ceil(iv.t0 / delta - offset), (long long)std::floor(iv.t1 / delta - offset)};

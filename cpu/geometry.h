@@ -14,6 +14,9 @@ struct Interval {
 // A ray that only touches an edge or a corner gets t0 == t1.
 Interval ray_box(const Ray& ray, glm::dvec3 half);
 
+// The same for the box lo <= p <= hi.
+Interval ray_aabb(const Ray& ray, glm::dvec3 lo, glm::dvec3 hi);
+
 // The sample indices k with t_k = (k + offset)*delta in [t0, t1], offset in [0, 1) (jitter).
 struct SampleRange { long long first = 0, last = -1; };
 SampleRange sample_range(Interval iv, double delta, double offset);

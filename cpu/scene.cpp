@@ -136,6 +136,13 @@ TransferFunction parse_tf(const Section& t) {
 
 namespace {
 
+// A relative path in a scene is relative to the scene file.
+std::string relative_to_scene(const std::string& scene_path, const std::string& file) {
+    if (file.empty() || file[0] == '/') return file;
+    size_t slash = scene_path.find_last_of('/');
+    return slash == std::string::npos ? file : scene_path.substr(0, slash + 1) + file;
+}
+
 VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
     v.only({"file", "phantom", "size", "extent_mm"});
     if (v.has("file") == v.has("phantom")) throw UserError(v.where("file") + ": give either file or phantom");
@@ -150,11 +157,7 @@ VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
             throw UserError(v.where("size") + ": each must be an integer from 2 to 4096");
     spec.size = glm::ivec3(size);
     spec.extent_mm = v.positive("extent_mm", 256.0);
-    // A relative volume path is relative to the scene file.
-    if (!spec.file.empty() && spec.file[0] != '/') {
-        size_t slash = scene_path.find_last_of('/');
-        if (slash != std::string::npos) spec.file = scene_path.substr(0, slash + 1) + spec.file;
-    }
+    spec.file = relative_to_scene(scene_path, spec.file);
     return spec;
 }
 
@@ -175,10 +178,10 @@ Camera parse_camera(const Section& c) {
 }
 
 RenderSettings parse_render(const Section& r) {
-    r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices"});
+    r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
-                                                 "slices-oa2d", "slices-oa2d-trilinear"});
+                                                 "slices-oa2d", "slices-oa2d-trilinear", "fli"});
     std::string mode = r.choice("mode", "composite", {"composite", "xray", "mip", "iso"});
     out.mode = mode == "composite" ? Mode::Composite : mode == "xray" ? Mode::Xray : mode == "mip" ? Mode::Mip : Mode::Iso;
     out.step = r.positive("step", out.step);
@@ -193,6 +196,19 @@ RenderSettings parse_render(const Section& r) {
     out.slices = r.integer("slices", 0, 2, 65536);
     if (r.has("slices") && out.method != "slices-oa2d-trilinear")
         throw UserError(r.where("slices") + ": only slices-oa2d-trilinear takes a slice count (the others follow render.step)");
+    if (r.has("fli") != (out.method == "fli")) throw UserError(r.where("fli") + ": belongs with render.method fli, and fli needs it");
+    if (out.method == "fli") {
+        Section f = r.sub("fli");
+        f.only({"database", "direction_filter", "position_filter"});
+        out.fli.database = f.string("database", "");
+        if (out.fli.database.empty()) throw UserError(f.where("database") + ": missing");
+        out.fli.direction = f.choice("direction_filter", "bilinear", {"nearest", "bilinear"}) == "nearest" ? FliDirectionFilter::Nearest
+                                                                                                          : FliDirectionFilter::Bilinear;
+        std::string pos = f.choice("position_filter", "trilinear", {"nearest", "trilinear", "bilinear-major-axis"});
+        out.fli.position = pos == "nearest" ? FliPositionFilter::Nearest : pos == "trilinear" ? FliPositionFilter::Trilinear
+                                                                                             : FliPositionFilter::BilinearMajorAxis;
+        if (out.mode != Mode::Xray) throw UserError(r.where("mode") + ": fli renders X-ray images only (mode xray)");
+    }
     return out;
 }
 
@@ -220,6 +236,7 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
     s.path = path;
     s.volume = parse_volume(root.sub("volume"), path);
     s.render = parse_render(root.sub("render"));
+    s.render.fli.database = relative_to_scene(path, s.render.fli.database);
     if (root.has("transfer_function")) {
         s.tf = parse_tf(root.sub("transfer_function"));
     } else if (s.volume.file.empty()) {

@@ -34,8 +34,17 @@ struct Camera {
 enum class Mode { Composite, Xray, Mip, Iso };
 enum class Filter { Nearest, Trilinear, Tricubic };
 
+// render.fli: how the fragmented-line renderer reads its database (thesis section 4.2.3).
+enum class FliDirectionFilter { Nearest, Bilinear };
+enum class FliPositionFilter { Nearest, Trilinear, BilinearMajorAxis };
+struct FliSettings {
+    std::string database;  // relative to the scene file
+    FliDirectionFilter direction = FliDirectionFilter::Bilinear;
+    FliPositionFilter position = FliPositionFilter::Trilinear;
+};
+
 struct RenderSettings {
-    std::string method = "raycast-gpu";  // raycast-cpu, raycast-gpu, slices-va3d, slices-va3d-clip, shells, slices-oa2d, slices-oa2d-trilinear
+    std::string method = "raycast-gpu";  // raycast-cpu, raycast-gpu, slices-va3d, slices-va3d-clip, shells, slices-oa2d, slices-oa2d-trilinear, fli
     Mode mode = Mode::Composite;
     double step = 0.5;  // voxels of the finest axis
     Filter filter = Filter::Trilinear;
@@ -45,6 +54,7 @@ struct RenderSettings {
     bool jitter = false;
     uint32_t seed = 0;
     long long slices = 0;  // slices-oa2d-trilinear: how many; 0 (absent): one per voxel layer
+    FliSettings fli;       // method fli
 };
 
 struct Output {

@@ -1,14 +1,21 @@
 #include "renderer/render.h"
+#include "cpu/fli_file.h"
+#include "cpu/fli_render.h"
 #include "cpu/raycast.h"
 #include <chrono>
 
 namespace sc {
 
-bool is_slicing_method(const std::string& m) { return m != "raycast-cpu" && m != "raycast-gpu"; }
+bool is_slicing_method(const std::string& m) { return m != "raycast-cpu" && m != "raycast-gpu" && m != "fli"; }
 
 void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index) {
     r.method = scene.render.method;
     if (r.method == "raycast-cpu") return;
+    if (r.method == "fli") {
+        r.fli = read_fli(scene.render.fli.database);
+        check_fli_matches(r.fli, vol, scene.xray, scene.render.fli.database);
+        return;
+    }
     create_context(r.ctx, device_index);
     r.has_context = true;
     if (r.method == "raycast-gpu") init_raycast_gpu(r.ctx, r.gpu, scene, vol);
@@ -29,6 +36,14 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
         return img;
     }
     auto start = std::chrono::steady_clock::now();
+    if (r.method == "fli") {
+        FliRenderStats fs;
+        Image img = render_fli(scene, r.fli, &fs);
+        double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+        uint64_t bytes = (r.fli.means.size() + r.fli.slot.size() + r.fli.values.size()) * 4;
+        if (stats) *stats = {fs.lookups, ms, bytes, 0, 0};
+        return img;
+    }
     RaycastStats rs;
     Image img = raycast_cpu(scene, vol, &rs);
     auto end = std::chrono::steady_clock::now();
@@ -62,7 +77,8 @@ void destroy_renderer(Renderer& r) {
 }
 
 std::string device_name(const Renderer& r) {
-    return r.has_context ? std::string(r.ctx.properties.deviceName) : std::string("CPU reference");
+    if (r.has_context) return r.ctx.properties.deviceName;
+    return r.method == "fli" ? "CPU (fragmented-line database)" : "CPU reference";
 }
 
 ImageAttributes frame_attributes(const Scene& s, const std::string& device, double milliseconds) {

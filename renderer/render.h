@@ -1,5 +1,6 @@
 #pragma once
 // Renders a scene with the method it names. The Vulkan context is created only for GPU methods.
+#include "cpu/fli.h"
 #include "cpu/image.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"
@@ -16,6 +17,7 @@ struct Renderer {
     bool has_context = false;
     RaycastGpu gpu;
     SlicingGpu slicing;
+    FliDatabase fli;  // method fli: read once at init
 };
 
 struct FrameStats {

@@ -11,6 +11,7 @@ int cmd_diff(const std::vector<std::string>& args);
 int cmd_devices(const std::vector<std::string>& args);
 int cmd_bench(const std::vector<std::string>& args);
 int cmd_conformance(const std::vector<std::string>& args);
+int cmd_fli(const std::vector<std::string>& args);
 
 // Options shared by render and bench: SCENE.json, -o, --set, --device, --frames, --vary, --no-preview.
 struct SceneArgs {

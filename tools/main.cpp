@@ -13,7 +13,10 @@ static const char* kUsage =
     "  diff A.exr B.exr [--max-abs X] [--rmse X]\n"
     "  devices                        list Vulkan devices\n"
     "  bench SCENE.json [--frames N] [--set ...] [--vary key=v1,v2,...] [--device N]\n"
-    "  conformance [--device N] [--size N]  raycast-gpu against raycast-cpu, every mode\n";
+    "  conformance [--device N] [--size N]  the GPU paths against raycast-cpu, every mode\n"
+    "  fli build SCENE_OR_VOLUME -o DB [--block c] [--overlap o] [--theta N] [--phi N] [--threshold t]\n"
+    "            [--layout direction-first|position-first] [--filter trilinear|tricubic] [--memory-budget MB]\n"
+    "            [--mu-scale x] [--mu-offset y]\n";
 
 int main(int argc, char** argv) {
     if (argc < 2 || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "--help")) {
@@ -29,6 +32,7 @@ int main(int argc, char** argv) {
         if (command == "devices") return sc::cmd_devices(args);
         if (command == "bench") return sc::cmd_bench(args);
         if (command == "conformance") return sc::cmd_conformance(args);
+        if (command == "fli") return sc::cmd_fli(args);
         std::fprintf(stderr, "slicecast: unknown command '%s'\n%s", command.c_str(), kUsage);
         return 2;
     } catch (const sc::UserError& e) {

@@ -1,0 +1,63 @@
+#include "cpu/fli.h"
+#include "cpu/error.h"
+#include <zlib.h>
+#include <cmath>
+#include <numbers>
+
+namespace sc {
+
+FliGrid fli_grid(const FliParams& p, glm::ivec3 dims) {
+    FliGrid g;
+    g.stride = p.block - p.overlap;
+    for (int a = 0; a < 3; ++a) g.blocks[a] = dims[a] / g.stride + 1;
+    return g;
+}
+
+void check_fli_params(const FliParams& p, glm::ivec3 dims) {
+    if (p.block < 2) fail("--block", "must be at least 2 voxels, got " + std::to_string(p.block));
+    if (p.overlap < 0 || p.overlap >= p.block)
+        fail("--overlap", "must lie in [0, block) (" + std::to_string(p.block) + "), got " + std::to_string(p.overlap));
+    if (p.res_theta < 2) fail("--theta", "needs at least 2 directions (both poles), got " + std::to_string(p.res_theta));
+    if (p.res_phi < 1) fail("--phi", "needs at least 1 direction, got " + std::to_string(p.res_phi));
+    if (p.res_theta > 100000 || p.res_phi > 100000) fail("--theta", "resolution beyond 100000");
+    if (!(p.threshold >= 0) || !std::isfinite(p.threshold)) fail("--threshold", "must be a non-negative number");
+    for (int a = 0; a < 3; ++a)
+        if (p.block > dims[a])
+            fail("--block", std::to_string(p.block) + " voxels is larger than the volume (" + std::to_string(dims.x) + "x" +
+                                std::to_string(dims.y) + "x" + std::to_string(dims.z) + ")");
+}
+
+size_t fli_direction_count(const FliParams& p) { return size_t(p.res_theta) * size_t(p.res_phi); }
+
+glm::dvec3 fli_direction(const FliParams& p, int i, int j) {
+    // Spherical coordinates as in eq. 4.6: x = sin(theta) cos(phi), y = sin(theta) sin(phi), z = cos(theta).
+    double theta = i * std::numbers::pi / (p.res_theta - 1), phi = j * std::numbers::pi / p.res_phi;
+    return {std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)};
+}
+
+FliEstimate fli_estimate(const FliParams& p, glm::ivec3 dims, double sample_spacing_voxels) {
+    FliGrid g = fli_grid(p, dims);
+    FliEstimate e;
+    e.chords = uint64_t(g.block_count()) * fli_direction_count(p);
+    // A chord through a c^3 block is at most c sqrt(3) voxels long, at least c; take the mean of
+    // a chord through a cube's centre over all directions, about 1.21 c (numerically, for a cube).
+    double per_chord = std::ceil(1.21 * p.block / sample_spacing_voxels);
+    e.samples = uint64_t(double(e.chords) * per_chord);
+    e.bytes = e.chords * sizeof(float);
+    return e;
+}
+
+uint32_t volume_checksum(const Volume& vol) {
+    uLong crc = crc32(0L, Z_NULL, 0);
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(&vol.dims), sizeof vol.dims);
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(&vol.spacing), sizeof vol.spacing);
+    // zlib takes lengths of 32 bits: feed the voxels in chunks.
+    const auto* bytes = reinterpret_cast<const Bytef*>(vol.data.data());
+    size_t n = vol.data.size() * sizeof(float);
+    for (size_t at = 0; at < n; at += size_t(1) << 30) crc = crc32(crc, bytes + at, uInt(std::min(n - at, size_t(1) << 30)));
+    return uint32_t(crc);
+}
+
+const char* layout_name(FliLayout l) { return l == FliLayout::PositionFirst ? "position-first" : "direction-first"; }
+
+}  // namespace sc

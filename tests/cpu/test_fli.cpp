@@ -1,0 +1,219 @@
+#include "cpu/camera.h"
+#include "cpu/error.h"
+#include "cpu/fli_build.h"
+#include "cpu/fli_file.h"
+#include "cpu/fli_render.h"
+#include "cpu/geometry.h"
+#include "cpu/phantom.h"
+#include "cpu/raycast.h"
+#include <gtest/gtest.h>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+using namespace sc;
+namespace fs = std::filesystem;
+
+static Volume constant_volume(glm::ivec3 n, glm::dvec3 spacing, float value) {
+    Volume v;
+    v.dims = n;
+    v.spacing = spacing;
+    v.data.assign(size_t(n.x) * n.y * n.z, value);
+    return v;
+}
+
+static Scene fli_scene(const std::string& db, bool perspective, const char* dir, const char* pos, int size = 24) {
+    nlohmann::json j = {{"volume", {{"phantom", "shepp-logan"}}},
+                        {"xray", {{"mu_scale", 0.01}}},
+                        {"camera", {{"projection", perspective ? "perspective" : "orthographic"}, {"azimuth_deg", 37}, {"elevation_deg", 23}}},
+                        {"render", {{"method", "fli"}, {"mode", "xray"}, {"step", 1.5},
+                                    {"fli", {{"database", db}, {"direction_filter", dir}, {"position_filter", pos}}}}},
+                        {"output", {{"width", size}, {"height", size}}}};
+    return parse_scene(j, "test");
+}
+
+// On a constant volume every block's mean mu is the density in every direction, so every ray's
+// value is the density times its path through the box: the normalisation counts each stretch of
+// ray once, whatever the overlap. Float storage of entries and the float image: 1e-6 relative.
+TEST(Fli, ConstantVolumeGivesDensityTimesPathLength) {
+    Volume vol = constant_volume({20, 16, 12}, {1.0, 1.5, 2.0}, 50.0f);
+    XrayMapping xray{0.01, 0.0};
+    for (FliLayout layout : {FliLayout::DirectionFirst, FliLayout::PositionFirst})
+        for (double threshold : {0.0, 1e-9}) {
+            FliParams p;
+            p.block = 4, p.overlap = 2, p.res_theta = 7, p.res_phi = 6, p.layout = layout, p.threshold = threshold;
+            FliDatabase db = build_fli(vol, xray, p, nullptr, nullptr);
+            if (threshold > 0) EXPECT_EQ(db.stored_blocks, 0u) << "a constant volume compresses to means";
+            for (bool persp : {false, true})
+                for (const char* dir : {"nearest", "bilinear"})
+                    for (const char* pos : {"nearest", "trilinear", "bilinear-major-axis"}) {
+                        Scene s = fli_scene("unused", persp, dir, pos);
+                        Image img = render_fli(s, db);
+                        CameraFrame f = make_frame(s.camera, vol, 24, 24);
+                        int hit = 0;
+                        for (int v = 0; v < 24; ++v)
+                            for (int u = 0; u < 24; ++u) {
+                                Ray r = pixel_ray(f, u, v);
+                                Interval iv = ray_box(r, half_extent(vol));
+                                if (persp) iv.t0 = std::max(iv.t0, 0.0);
+                                double expected = iv.empty() ? 0.0 : 0.5 * (iv.t1 - iv.t0);
+                                hit += expected > 0;
+                                ASSERT_NEAR(img.at(u, v, 0), expected, 1e-6 * std::max(1.0, expected))
+                                    << layout_name(layout) << " " << dir << " " << pos << (persp ? " perspective" : "") << " pixel " << u << "," << v;
+                            }
+                        EXPECT_GT(hit, 100);
+                    }
+        }
+}
+
+static fs::path temp_file(const std::string& name) {
+    return fs::temp_directory_path() / ("slicecast-fli-" + std::to_string(getpid()) + "-" + name);
+}
+
+TEST(Fli, FileRoundTripAndBothLayoutsRenderAlike) {
+    Volume vol = make_phantom("shepp-logan", {24, 24, 24}, 256);
+    XrayMapping xray{0.01, 0.0};
+    FliParams p;
+    p.res_theta = 9, p.res_phi = 8;
+    FliDatabase df = build_fli(vol, xray, p, nullptr, nullptr);
+    p.layout = FliLayout::PositionFirst;
+    FliDatabase pf = build_fli(vol, xray, p, nullptr, nullptr);
+    fs::path path = temp_file("rt.fli");
+    write_fli(pf, path.string());
+    FliDatabase back = read_fli(path.string());
+    EXPECT_EQ(back.values, pf.values);
+    EXPECT_EQ(back.means, pf.means);
+    EXPECT_EQ(back.slot, pf.slot);
+    EXPECT_NO_THROW(check_fli_matches(back, vol, xray, "db"));
+    Scene s = fli_scene(path.string(), true, "bilinear", "trilinear");
+    Image a = render_fli(s, df), b = render_fli(s, back);
+    EXPECT_EQ(diff_images(a, b).max_abs, 0.0) << "the layout changes where entries sit, not their values";
+    fs::remove(path);
+}
+
+// Bad databases: not one, another version, truncated, corrupt, another volume or mapping.
+TEST(Fli, BadDatabasesAreRefused) {
+    Volume vol = make_phantom("shepp-logan", {16, 16, 16}, 256);
+    XrayMapping xray{0.01, 0.0};
+    FliParams p;
+    p.res_theta = 4, p.res_phi = 4;
+    fs::path path = temp_file("bad.fli");
+    write_fli(build_fli(vol, xray, p, nullptr, nullptr), path.string());
+    std::string good;
+    {
+        std::ifstream f(path, std::ios::binary);
+        good.assign(std::istreambuf_iterator<char>(f), {});
+    }
+    auto expect_refused = [&](const std::string& bytes, const std::string& what) {
+        {
+            std::ofstream(path, std::ios::binary) << bytes;
+        }
+        try {
+            read_fli(path.string());
+            ADD_FAILURE() << what << ": accepted";
+        } catch (const UserError& e) {
+            EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+        }
+    };
+    expect_refused("not a database at all", "garbage");
+    expect_refused(good.substr(0, good.size() / 2), "truncated");
+    std::string v2 = good;
+    v2[8] = 2;
+    expect_refused(v2, "version 2");
+    std::string flipped = good;
+    flipped[flipped.size() - 100] ^= 0x40;
+    expect_refused(flipped, "corrupt");
+    {
+        std::ofstream(path, std::ios::binary) << good;
+    }
+    FliDatabase db = read_fli(path.string());
+    Volume other = vol;
+    other.data[100] += 1;
+    EXPECT_THROW(check_fli_matches(db, other, xray, "db"), UserError);
+    EXPECT_THROW(check_fli_matches(db, vol, {0.02, 0.0}, "db"), UserError);
+    fs::remove(path);
+}
+
+TEST(Fli, ParametersThatMakeNoSenseAreRefused) {
+    glm::ivec3 dims(16);
+    auto refused = [&](FliParams p) {
+        try {
+            check_fli_params(p, dims);
+        } catch (const UserError&) {
+            return true;
+        }
+        return false;
+    };
+    FliParams p;
+    EXPECT_FALSE(refused(p));
+    p.overlap = 4;  // o >= c
+    EXPECT_TRUE(refused(p));
+    p = {}, p.res_theta = 0;
+    EXPECT_TRUE(refused(p));
+    p = {}, p.res_phi = 0;
+    EXPECT_TRUE(refused(p));
+    p = {}, p.block = 17;  // larger than the volume
+    EXPECT_TRUE(refused(p));
+    p = {}, p.threshold = -1;
+    EXPECT_TRUE(refused(p));
+}
+
+// The thesis's size formulas (sections 4.2.1, 4.2.2): 512 x 512 x 209, c = 4, o = 2, 90 x 90
+// directions: 257 x 257 x 105 blocks, 56,174,674,500 chords, 214,289 MB of floats.
+TEST(Fli, EstimatesMatchTheThesis) {
+    FliParams p;
+    p.res_theta = 90, p.res_phi = 90;
+    FliGrid g = fli_grid(p, {512, 512, 209});
+    EXPECT_EQ(g.blocks, glm::ivec3(257, 257, 105));
+    FliEstimate e = fli_estimate(p, {512, 512, 209}, 0.25);
+    EXPECT_EQ(e.chords, 56174674500ull);
+    EXPECT_EQ(e.bytes / 1000000, 224698ull);  // 224,698 MB = 214,289 MiB, the thesis's "MB"
+    EXPECT_EQ(e.bytes >> 20, 214289ull);
+}
+
+// X-ray images of the Shepp-Logan phantom from the database against the exact line integrals,
+// orthographic, bilinear in direction and trilinear in position. Measured (32^3 phantom, c = 4,
+// o = 2, step 1.5 voxels): relative L1 error 7.53% with 5 x 4 directions, 7.00% with 9 x 8,
+// 6.97% with 17 x 16; the direct ray caster at step 0.5 has 5.07% on the same image. The floor is
+// the blocks' averaging across c voxels, not the directions. Asserted: each resolution beats the
+// one before, and 17 x 16 stays under 1.25 x its measurement.
+TEST(Fli, SheppLoganErrorFallsWithAngularResolution) {
+    Volume vol = make_phantom("shepp-logan", {32, 32, 32}, 256);
+    XrayMapping xray{0.01, 0.0};
+    std::vector<double> errors;
+    for (int res : {4, 8, 16}) {
+        FliParams p;
+        p.res_theta = res + 1, p.res_phi = res;
+        FliDatabase db = build_fli(vol, xray, p, nullptr, nullptr);
+        Scene s = fli_scene("unused", false, "bilinear", "trilinear", 32);
+        Image img = render_fli(s, db);
+        CameraFrame f = make_frame(s.camera, vol, 32, 32);
+        double err = 0, total = 0;
+        for (int v = 0; v < 32; ++v)
+            for (int u = 0; u < 32; ++u) {
+                Ray r = pixel_ray(f, u, v);
+                double exact = 0.01 * shepp_logan_line_integral(r.origin, r.dir, -1e9, 1e9, 256);
+                err += std::abs(img.at(u, v, 0) - exact);
+                total += exact;
+            }
+        errors.push_back(err / total);
+        std::printf("fli %d x %d directions: relative L1 error %.4g\n", res + 1, res, err / total);
+    }
+    EXPECT_LT(errors[1], errors[0]);
+    EXPECT_LT(errors[2], errors[1]);
+    EXPECT_LT(errors[2], 1.25 * 0.0697);
+    Scene direct = fli_scene("unused", false, "bilinear", "trilinear", 32);
+    direct.render.method = "raycast-cpu";
+    direct.render.step = 0.5;
+    Image ref = raycast_cpu(direct, vol);
+    CameraFrame f = make_frame(direct.camera, vol, 32, 32);
+    double err = 0, total = 0;
+    for (int v = 0; v < 32; ++v)
+        for (int u = 0; u < 32; ++u) {
+            Ray r = pixel_ray(f, u, v);
+            double exact = 0.01 * shepp_logan_line_integral(r.origin, r.dir, -1e9, 1e9, 256);
+            err += std::abs(ref.at(u, v, 0) - exact), total += exact;
+        }
+    std::printf("direct ray caster: relative L1 error %.4g\n", err / total);
+}

@@ -217,3 +217,93 @@ TEST(Fli, SheppLoganErrorFallsWithAngularResolution) {
         }
     std::printf("direct ray caster: relative L1 error %.4g\n", err / total);
 }
+
+// Failure signatures of section 5.2.2. Error image: the database's X-ray image minus the direct
+// ray caster's (same camera, step 0.5).
+static Image fli_error(const Volume& vol, const FliDatabase& db, const Scene& s) {
+    Image img = render_fli(s, db);
+    Scene direct = s;
+    direct.render.method = "raycast-cpu";
+    direct.render.step = 0.5;
+    Image ref = raycast_cpu(direct, vol);
+    for (size_t i = 0; i < img.pixels.size(); ++i) img.pixels[i] -= ref.pixels[i];
+    return img;
+}
+
+// Blockiness: with nearest-direction lookup, neighbouring pixels whose rays fall into the same
+// direction bin read the same chords, and the error jumps where the bin changes. Measure: the
+// mean jump of the error image between horizontal neighbours across a bin boundary, over the
+// mean jump within a bin (32^3 phantom, blocks of 16 overlapping by 8, whose long chords make
+// their direction matter; 9 x 8 directions; 96 x 96, 60 degree field of view). Measured: 1.87
+// with nearest directions, 1.31 with bilinear. Asserted: nearest over 1.5, bilinear below it.
+TEST(Fli, NearestDirectionsShowAsBlocks) {
+    Volume vol = make_phantom("shepp-logan", {32, 32, 32}, 256);
+    XrayMapping xray{0.01, 0.0};
+    FliParams p;
+    p.block = 16, p.overlap = 8, p.res_theta = 9, p.res_phi = 8;  // long chords: their direction matters
+    FliDatabase db = build_fli(vol, xray, p, nullptr, nullptr);
+    double ratio[2];
+    for (int k = 0; k < 2; ++k) {
+        Scene s = fli_scene("unused", true, k == 0 ? "nearest" : "bilinear", "trilinear", 96);
+        s.camera.fov_deg = 60;
+        s.camera.distance_mm = 350;
+        Image e = fli_error(vol, db, s);
+        CameraFrame f = make_frame(s.camera, vol, 96, 96);
+        auto bin = [&](int u, int v) {
+            glm::dvec3 d = pixel_ray(f, u, v).dir;
+            double theta = std::acos(d.z), phi = std::atan2(d.y, d.x);
+            if (phi < 0) phi += M_PI, theta = M_PI - theta;
+            return std::make_pair(int(std::floor(theta / M_PI * (p.res_theta - 1) + 0.5)), int(std::floor(phi / M_PI * p.res_phi + 0.5)) % p.res_phi);
+        };
+        double across = 0, within = 0;
+        int n_across = 0, n_within = 0;
+        for (int v = 0; v < 96; ++v)
+            for (int u = 0; u + 1 < 96; ++u) {
+                if (e.at(u, v, 0) == 0 && e.at(u + 1, v, 0) == 0) continue;  // outside the volume
+                double jump = std::abs(e.at(u + 1, v, 0) - e.at(u, v, 0));
+                if (bin(u, v) != bin(u + 1, v)) across += jump, ++n_across;
+                else within += jump, ++n_within;
+            }
+        ratio[k] = (across / n_across) / (within / n_within);
+        std::printf("%s directions: error jump across bins / within bins = %.2f (%d, %d pairs)\n", k == 0 ? "nearest" : "bilinear",
+                    ratio[k], n_across, n_within);
+    }
+    EXPECT_GT(ratio[0], 1.5);
+    EXPECT_LT(ratio[1], ratio[0]);
+}
+
+// Seams: without overlap a ray along the border between two blocks is read from chords half a
+// block away, so the error concentrates on block borders; overlapping blocks by c/2 puts a chord
+// there. View along the y axis, nearest position: the mean |error| of the pixel columns that lie
+// between block centres of the overlap-free grid, against its columns on block centres, and
+// against the same columns with overlap 2 (48^3 phantom, c = 4, 5 x 4 directions). Measured:
+// without overlap 0.184 on the seam columns against 0.091 on the centre columns; with overlap 2
+// the seam columns err 0.060. Asserted: seams over 1.5 x centres without overlap, and over 1.5 x
+// the same columns with overlap.
+TEST(Fli, NoOverlapShowsSeamsAtBlockBorders) {
+    Volume vol = make_phantom("shepp-logan", {48, 48, 48}, 256);
+    XrayMapping xray{0.01, 0.0};
+    double border[2] = {0, 0}, centre[2] = {0, 0};
+    for (int k = 0; k < 2; ++k) {
+        FliParams p;
+        p.block = 4, p.overlap = k == 0 ? 0 : 2, p.res_theta = 5, p.res_phi = 4;
+        FliDatabase db = build_fli(vol, xray, p, nullptr, nullptr);
+        Scene s = fli_scene("unused", false, "nearest", "nearest", 94);
+        s.camera.azimuth_deg = 0, s.camera.elevation_deg = 0, s.camera.height_mm = 256 * 94.0 / 92.0;
+        Image e = fli_error(vol, db, s);
+        CameraFrame f = make_frame(s.camera, vol, 94, 94);
+        int nb = 0, nc = 0;
+        for (int v = 0; v < 94; ++v)
+            for (int u = 0; u < 94; ++u) {
+                double x = world_to_index(vol, pixel_ray(f, u, v).origin).x;  // voxel coordinate across the view
+                if (x < 2 || x > 45) continue;
+                double frac = x / 4 - std::floor(x / 4);  // on the overlap-free grid: 0 centre, 0.5 border
+                if (std::abs(frac - 0.5) < 0.15) border[k] += std::abs(e.at(u, v, 0)), ++nb;
+                if (frac < 0.15 || frac > 0.85) centre[k] += std::abs(e.at(u, v, 0)), ++nc;
+            }
+        border[k] /= nb, centre[k] /= nc;
+        std::printf("overlap %d: mean |error| on the seam columns %.4g, on the centre columns %.4g\n", p.overlap, border[k], centre[k]);
+    }
+    EXPECT_GT(border[0], 1.5 * centre[0]) << "the seams must show without overlap";
+    EXPECT_GT(border[0], 1.5 * border[1]) << "overlap must remove them";
+}

@@ -111,6 +111,9 @@ int cmd_bench(const std::vector<std::string>& args) {
                     v->stats.slices, v->stats.samples / 1e6, v->stats.samples / 1e3 / med, v->stats.memory_bytes / 1048576.0,
                     med / base);
     }
+    for (auto& v : variants)
+        if (uint64_t stacks = v->r.method.rfind("slices-oa2d", 0) == 0 ? slicing_stack_memory(v->r.slicing) : 0)
+            std::printf("stacks      %s: the three object-aligned copies of the volume hold %.1f MiB\n", v->label.c_str(), stacks / 1048576.0);
     std::printf("other load  %.2f cores used by other processes during the measured frames%s\n", others,
                 others > kDisturbedCores ? "  (DISTURBED after 3 tries: do not quote)" : "");
     for (auto& v : variants) destroy_renderer(v->r);

@@ -55,6 +55,8 @@ int cmd_render(const std::vector<std::string>& args) {
     FrameStats stats;
     Image img = render_frame(r, scene, vol, &stats);
     std::string device = device_name(r);
+    if (r.method.rfind("slices-oa2d", 0) == 0)
+        std::printf("the three object-aligned stacks hold %.1f MiB\n", slicing_stack_memory(r.slicing) / 1048576.0);
     destroy_renderer(r);
     write_exr(img, scene.output.file, frame_attributes(scene, device, stats.milliseconds));
     if (a.preview) write_png_preview(img, preview_path(scene.output.file));

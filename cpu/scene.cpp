@@ -181,7 +181,7 @@ RenderSettings parse_render(const Section& r) {
     r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
-                                                 "slices-oa2d", "slices-oa2d-trilinear", "fli"});
+                                                 "slices-oa2d", "slices-oa2d-trilinear", "fli", "analytic"});
     std::string mode = r.choice("mode", "composite", {"composite", "xray", "mip", "iso"});
     out.mode = mode == "composite" ? Mode::Composite : mode == "xray" ? Mode::Xray : mode == "mip" ? Mode::Mip : Mode::Iso;
     out.step = r.positive("step", out.step);

@@ -1,16 +1,17 @@
 #include "renderer/render.h"
 #include "cpu/fli_file.h"
 #include "cpu/fli_render.h"
+#include "cpu/phantom.h"
 #include "cpu/raycast.h"
 #include <chrono>
 
 namespace sc {
 
-bool is_slicing_method(const std::string& m) { return m != "raycast-cpu" && m != "raycast-gpu" && m != "fli"; }
+bool is_slicing_method(const std::string& m) { return m.rfind("slices-", 0) == 0 || m == "shells"; }
 
 void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index) {
     r.method = scene.render.method;
-    if (r.method == "raycast-cpu") return;
+    if (r.method == "raycast-cpu" || r.method == "analytic") return;
     if (r.method == "fli") {
         r.fli = read_fli(scene.render.fli.database);
         check_fli_matches(r.fli, vol, scene.xray, scene.render.fli.database);
@@ -36,6 +37,12 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
         return img;
     }
     auto start = std::chrono::steady_clock::now();
+    if (r.method == "analytic") {
+        Image img = shepp_logan_xray_image(scene);
+        double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+        if (stats) *stats = {0, ms, 0, 0, 0};
+        return img;
+    }
     if (r.method == "fli") {
         FliRenderStats fs;
         Image img = render_fli(scene, r.fli, &fs);
@@ -78,7 +85,8 @@ void destroy_renderer(Renderer& r) {
 
 std::string device_name(const Renderer& r) {
     if (r.has_context) return r.ctx.properties.deviceName;
-    return r.method == "fli" ? "CPU (fragmented-line database)" : "CPU reference";
+    if (r.method == "fli") return "CPU (fragmented-line database)";
+    return r.method == "analytic" ? "CPU (exact line integrals)" : "CPU reference";
 }
 
 ImageAttributes frame_attributes(const Scene& s, const std::string& device, double milliseconds) {

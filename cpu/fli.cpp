@@ -1,6 +1,7 @@
 #include "cpu/fli.h"
 #include "cpu/error.h"
 #include <zlib.h>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -19,6 +20,8 @@ void check_fli_params(const FliParams& p, glm::ivec3 dims) {
         fail("--overlap", "must lie in [0, block) (" + std::to_string(p.block) + "), got " + std::to_string(p.overlap));
     if (p.res_theta < 2) fail("--theta", "needs at least 2 directions (both poles), got " + std::to_string(p.res_theta));
     if (p.res_phi < 1) fail("--phi", "needs at least 1 direction, got " + std::to_string(p.res_phi));
+    if (p.directions == FliDirections::Octahedral && p.res_phi < 2)
+        fail("--phi", "the octahedral grid needs at least 2 points per side, got " + std::to_string(p.res_phi));
     if (p.res_theta > 100000 || p.res_phi > 100000) fail("--theta", "resolution beyond 100000");
     if (!(p.threshold >= 0) || !std::isfinite(p.threshold)) fail("--threshold", "must be a non-negative number");
     for (int a = 0; a < 3; ++a)
@@ -30,9 +33,28 @@ void check_fli_params(const FliParams& p, glm::ivec3 dims) {
 size_t fli_direction_count(const FliParams& p) { return size_t(p.res_theta) * size_t(p.res_phi); }
 
 glm::dvec3 fli_direction(const FliParams& p, int i, int j) {
+    if (p.directions == FliDirections::Octahedral) {
+        // The square [-1,1]^2, turned 45 degrees, is the diamond |x| + |y| <= 1 of the octahedron's
+        // upper half; z = 1 - |x| - |y| lifts it onto the octahedron, normalising onto the sphere.
+        double s = 2.0 * i / (p.res_theta - 1) - 1, t = 2.0 * j / (p.res_phi - 1) - 1;
+        double x = 0.5 * (s + t), y = 0.5 * (s - t);
+        return glm::normalize(glm::dvec3(x, y, 1 - std::abs(x) - std::abs(y)));
+    }
     // Spherical coordinates as in eq. 4.6: x = sin(theta) cos(phi), y = sin(theta) sin(phi), z = cos(theta).
     double theta = i * std::numbers::pi / (p.res_theta - 1), phi = j * std::numbers::pi / p.res_phi;
     return {std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)};
+}
+
+glm::dvec2 fli_grid_coordinates(const FliParams& p, glm::dvec3 d) {
+    if (p.directions == FliDirections::Octahedral) {
+        if (d.z < 0) d = -d;
+        glm::dvec3 q = d / (std::abs(d.x) + std::abs(d.y) + d.z);
+        double s = q.x + q.y, t = q.x - q.y;
+        return {(s + 1) * 0.5 * (p.res_theta - 1), (t + 1) * 0.5 * (p.res_phi - 1)};
+    }
+    double theta = std::acos(std::clamp(d.z, -1.0, 1.0)), phi = std::atan2(d.y, d.x);
+    if (phi < 0) phi += std::numbers::pi, theta = std::numbers::pi - theta;
+    return {theta / std::numbers::pi * (p.res_theta - 1), phi / std::numbers::pi * p.res_phi};
 }
 
 FliEstimate fli_estimate(const FliParams& p, glm::ivec3 dims, double sample_spacing_voxels) {

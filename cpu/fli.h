@@ -12,6 +12,12 @@ namespace sc {
 
 enum class FliLayout { DirectionFirst, PositionFirst };
 
+// How directions are gridded. ThetaPhi: the thesis's spherical coordinates (section 4.2.1),
+// dense at the poles. Octahedral: the hemisphere z >= 0 folded onto a square (the octahedral map
+// of Praun & Hoppe 2003, as used for normal encoding by Cigolle et al. 2014), nearly uniform in
+// solid angle; res_theta x res_phi grid points over the square, edges included.
+enum class FliDirections { ThetaPhi, Octahedral };
+
 struct FliParams {
     int block = 4;        // c: block edge in voxels
     int overlap = 2;      // o: voxels shared by neighbouring blocks; stride c - o
@@ -20,6 +26,7 @@ struct FliParams {
     double threshold = 0; // variance below which a block keeps only its mean (eq. 4.13); 0: off
     FliLayout layout = FliLayout::DirectionFirst;
     Filter filter = Filter::Trilinear;  // reconstruction along each chord
+    FliDirections directions = FliDirections::ThetaPhi;
 };
 
 // Where the blocks are: n_a = v_a / (c - o) + 1 per axis (eq. 4.8-4.10, integer division), block
@@ -34,8 +41,15 @@ FliGrid fli_grid(const FliParams& p, glm::ivec3 dims);
 // Checks the parameters against the volume; throws UserError naming the option.
 void check_fli_params(const FliParams& p, glm::ivec3 dims);
 
-// Direction (theta, phi) of grid point (i, j): theta_i = i pi/(res_theta - 1), phi_j = j pi/res_phi.
+// The unit direction of grid point (i, j). ThetaPhi: theta_i = i pi/(res_theta - 1),
+// phi_j = j pi/res_phi. Octahedral: square coordinates s = 2i/(res_theta - 1) - 1,
+// t = 2j/(res_phi - 1) - 1, unfolded to the hemisphere z >= 0.
 glm::dvec3 fli_direction(const FliParams& p, int i, int j);
+
+// The continuous grid coordinates (i, j) of a direction; d and -d share their chords, so a
+// direction outside the stored half of the sphere is replaced by its opposite first. For
+// ThetaPhi, j may reach res_phi (phi = pi), which is grid point (res_theta - 1 - i, 0).
+glm::dvec2 fli_grid_coordinates(const FliParams& p, glm::dvec3 d);
 size_t fli_direction_count(const FliParams& p);
 
 // Linear index of (block, direction) in the uncompressed layouts of section 4.2.2:

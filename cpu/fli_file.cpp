@@ -26,7 +26,7 @@ nlohmann::json header_of(const FliDatabase& db) {
     const FliParams& p = db.params;
     return {{"block", p.block}, {"overlap", p.overlap}, {"res_theta", p.res_theta}, {"res_phi", p.res_phi},
             {"threshold", p.threshold}, {"layout", layout_name(p.layout)}, {"filter", filter_name(p.filter)},
-            {"directions", "theta-phi"}, {"dims", {db.dims.x, db.dims.y, db.dims.z}},
+            {"directions", p.directions == FliDirections::Octahedral ? "octahedral" : "theta-phi"}, {"dims", {db.dims.x, db.dims.y, db.dims.z}},
             {"spacing", {db.spacing.x, db.spacing.y, db.spacing.z}}, {"mu_scale", db.xray.mu_scale},
             {"mu_offset", db.xray.mu_offset}, {"volume_crc32", db.volume_crc},
             {"blocks", {db.grid.blocks.x, db.grid.blocks.y, db.grid.blocks.z}}, {"stored_blocks", db.stored_blocks}};
@@ -92,7 +92,9 @@ FliDatabase read_fli(const std::string& path) {
         db.xray = {h.at("mu_scale"), h.at("mu_offset")};
         db.volume_crc = h.at("volume_crc32");
         db.stored_blocks = h.at("stored_blocks");
-        if (h.at("directions") != "theta-phi") fail(path, "directions: unknown parameterisation");
+        std::string dirs = h.at("directions");
+        if (dirs != "theta-phi" && dirs != "octahedral") fail(path, "directions: unknown parameterisation '" + dirs + "'");
+        p.directions = dirs == "octahedral" ? FliDirections::Octahedral : FliDirections::ThetaPhi;
     } catch (const nlohmann::json::exception& e) {
         fail(path, std::string("header: ") + e.what());
     }

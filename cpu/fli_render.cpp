@@ -14,21 +14,21 @@ struct DirectionTap {
     double weight;
 };
 
-// Inter-ray interpolation (section 4.2.3.1): the grid directions around d and their weights. A
-// direction with phi outside [0, pi) is replaced by its opposite, whose chord integral is the same.
+// Inter-ray interpolation (section 4.2.3.1): the grid directions around d and their weights.
 std::vector<DirectionTap> direction_taps(const FliParams& p, glm::dvec3 d, FliDirectionFilter filter) {
-    double theta = std::acos(std::clamp(d.z, -1.0, 1.0)), phi = std::atan2(d.y, d.x);
-    if (phi < 0) phi += std::numbers::pi, theta = std::numbers::pi - theta;
-    double u = theta / std::numbers::pi * (p.res_theta - 1), w = phi / std::numbers::pi * p.res_phi;
-    // Grid point (i, j), with phi = pi wrapping to phi = 0 of the opposite direction.
+    glm::dvec2 g = fli_grid_coordinates(p, d);
+    bool octahedral = p.directions == FliDirections::Octahedral;
+    // Grid point (i, j), clamped to the grid; in theta-phi, phi = pi wraps to phi = 0 of the
+    // opposite direction.
     auto index = [&](int i, int j) {
         i = std::clamp(i, 0, p.res_theta - 1);
-        if (j >= p.res_phi) j -= p.res_phi, i = p.res_theta - 1 - i;
+        if (octahedral) j = std::clamp(j, 0, p.res_phi - 1);
+        else if (j >= p.res_phi) j -= p.res_phi, i = p.res_theta - 1 - i;
         return size_t(i) * size_t(p.res_phi) + size_t(j);
     };
-    if (filter == FliDirectionFilter::Nearest) return {{index(int(std::floor(u + 0.5)), int(std::floor(w + 0.5))), 1.0}};
-    int i0 = int(std::floor(u)), j0 = int(std::floor(w));
-    double fu = u - i0, fw = w - j0;
+    if (filter == FliDirectionFilter::Nearest) return {{index(int(std::floor(g.x + 0.5)), int(std::floor(g.y + 0.5))), 1.0}};
+    int i0 = int(std::floor(g.x)), j0 = int(std::floor(g.y));
+    double fu = g.x - i0, fw = g.y - j0;
     return {{index(i0, j0), (1 - fu) * (1 - fw)}, {index(i0 + 1, j0), fu * (1 - fw)},
             {index(i0, j0 + 1), (1 - fu) * fw}, {index(i0 + 1, j0 + 1), fu * fw}};
 }

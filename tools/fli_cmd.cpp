@@ -60,6 +60,10 @@ BuildArgs parse_build_args(const std::vector<std::string>& args) {
             std::string v = value();
             if (v != "direction-first" && v != "position-first") throw UserError("--layout: direction-first or position-first, not '" + v + "'");
             b.params.layout = v == "position-first" ? FliLayout::PositionFirst : FliLayout::DirectionFirst;
+        } else if (x == "--directions") {
+            std::string v = value();
+            if (v != "theta-phi" && v != "octahedral") throw UserError("--directions: theta-phi or octahedral, not '" + v + "'");
+            b.params.directions = v == "octahedral" ? FliDirections::Octahedral : FliDirections::ThetaPhi;
         } else if (x == "--filter") {
             std::string v = value();
             if (v != "trilinear" && v != "tricubic") throw UserError("--filter: trilinear or tricubic, not '" + v + "'");
@@ -107,7 +111,8 @@ int cmd_fli(const std::vector<std::string>& args) {
     uint64_t peak = 2 * e.bytes;  // every entry while building, then the stored copy
     std::printf("blocks       %d x %d x %d (c = %d, overlap %d, stride %d)\n", g.blocks.x, g.blocks.y, g.blocks.z, b.params.block,
                 b.params.overlap, g.stride);
-    std::printf("directions   %d x %d (theta x phi over half its domain)\n", b.params.res_theta, b.params.res_phi);
+    std::printf("directions   %d x %d (%s)\n", b.params.res_theta, b.params.res_phi,
+                b.params.directions == FliDirections::Octahedral ? "octahedral square over the hemisphere" : "theta x phi over half its domain");
     std::printf("chords       %llu, about %llu filter evaluations (%s, every %.2f voxel)\n", (unsigned long long)e.chords,
                 (unsigned long long)e.samples, filter_name(b.params.filter), spacing_voxels);
     std::printf("memory       %.1f MiB uncompressed, %.1f MiB at the peak of the build\n", e.bytes / 1048576.0, peak / 1048576.0);

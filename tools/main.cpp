@@ -15,7 +15,8 @@ static const char* kUsage =
     "  bench SCENE.json [--frames N] [--set ...] [--vary key=v1,v2,...] [--device N]\n"
     "  conformance [--device N] [--size N]  the GPU paths against raycast-cpu, every mode\n"
     "  fli build SCENE_OR_VOLUME -o DB [--block c] [--overlap o] [--theta N] [--phi N] [--threshold t]\n"
-    "            [--layout direction-first|position-first] [--filter trilinear|tricubic] [--memory-budget MB]\n"
+    "            [--layout direction-first|position-first] [--directions theta-phi|octahedral]\n"
+    "            [--filter trilinear|tricubic] [--memory-budget MB]\n"
     "            [--mu-scale x] [--mu-offset y]\n";
 
 int main(int argc, char** argv) {

@@ -307,3 +307,63 @@ TEST(Fli, NoOverlapShowsSeamsAtBlockBorders) {
     EXPECT_GT(border[0], 1.5 * centre[0]) << "the seams must show without overlap";
     EXPECT_GT(border[0], 1.5 * border[1]) << "overlap must remove them";
 }
+
+// Both direction grids: grid coordinates invert the grid directions; a direction and its
+// opposite land on the same coordinates; the octahedral grid's cells vary far less in size than
+// theta-phi's, which crowd the poles (measured at 33 x 33 and 33 x 32: largest over smallest 4.7
+// octahedral, 20.4 theta-phi; asserted under 6 and over 10).
+TEST(Fli, DirectionGridsRoundTrip) {
+    for (FliDirections kind : {FliDirections::ThetaPhi, FliDirections::Octahedral}) {
+        FliParams p;
+        p.directions = kind, p.res_theta = 17, p.res_phi = kind == FliDirections::Octahedral ? 17 : 16;
+        for (int i = 0; i < p.res_theta; ++i)
+            for (int j = 0; j < p.res_phi; ++j) {
+                glm::dvec3 d = fli_direction(p, i, j);
+                EXPECT_NEAR(glm::length(d), 1.0, 1e-12);
+                glm::dvec2 g = fli_grid_coordinates(p, d);
+                bool pole = kind == FliDirections::ThetaPhi && (i == 0 || i == p.res_theta - 1);  // every phi is the pole
+                bool equator_twin = kind == FliDirections::Octahedral && std::abs(d.z) < 1e-12;  // d and -d both stored
+                if (!pole && !equator_twin) {
+                    EXPECT_NEAR(g.x, i, 1e-9) << i << "," << j;
+                    EXPECT_NEAR(g.y, j, 1e-9) << i << "," << j;
+                }
+                glm::dvec2 o = fli_grid_coordinates(p, -d);
+                if (!pole && !equator_twin) EXPECT_NEAR(glm::length(o - g), 0.0, 1e-9);
+            }
+    }
+    // Area of a cell: its two flat triangles between the four corner directions; ratio of the
+    // largest to the smallest cell.
+    for (FliDirections kind : {FliDirections::ThetaPhi, FliDirections::Octahedral}) {
+        FliParams p;
+        p.directions = kind, p.res_theta = 33, p.res_phi = kind == FliDirections::Octahedral ? 33 : 32;
+        double lo = 1e9, hi = 0;
+        for (int i = 0; i + 1 < p.res_theta; ++i)
+            for (int j = 0; j + 1 < p.res_phi; ++j) {
+                glm::dvec3 d00 = fli_direction(p, i, j), d10 = fli_direction(p, i + 1, j), d01 = fli_direction(p, i, j + 1),
+                           d11 = fli_direction(p, i + 1, j + 1);
+                double a = 0.5 * (glm::length(glm::cross(d10 - d00, d11 - d00)) + glm::length(glm::cross(d11 - d00, d01 - d00)));
+                lo = std::min(lo, a), hi = std::max(hi, a);
+            }
+        std::printf("%s: cell area ratio largest/smallest %.1f\n", kind == FliDirections::Octahedral ? "octahedral" : "theta-phi", hi / lo);
+        if (kind == FliDirections::Octahedral) EXPECT_LT(hi / lo, 6.0);
+        else EXPECT_GT(hi / lo, 10.0);
+    }
+}
+
+TEST(Fli, OctahedralConstantVolumeAndAccuracy) {
+    Volume c = constant_volume({16, 16, 16}, glm::dvec3(2.0), 30.0f);
+    FliParams p;
+    p.directions = FliDirections::Octahedral, p.res_theta = 6, p.res_phi = 6;
+    FliDatabase db = build_fli(c, {0.01, 0.0}, p, nullptr, nullptr);
+    Scene s = fli_scene("unused", true, "bilinear", "trilinear");
+    Image img = render_fli(s, db);
+    CameraFrame f = make_frame(s.camera, c, 24, 24);
+    for (int v = 0; v < 24; ++v)
+        for (int u = 0; u < 24; ++u) {
+            Ray r = pixel_ray(f, u, v);
+            Interval iv = ray_box(r, half_extent(c));
+            iv.t0 = std::max(iv.t0, 0.0);
+            double expected = iv.empty() ? 0.0 : 0.3 * (iv.t1 - iv.t0);
+            ASSERT_NEAR(img.at(u, v, 0), expected, 1e-6 * std::max(1.0, expected));
+        }
+}

@@ -24,6 +24,7 @@ void check_fli_params(const FliParams& p, glm::ivec3 dims) {
         fail("--phi", "the octahedral grid needs at least 2 points per side, got " + std::to_string(p.res_phi));
     if (p.res_theta > 100000 || p.res_phi > 100000) fail("--theta", "resolution beyond 100000");
     if (!(p.threshold >= 0) || !std::isfinite(p.threshold)) fail("--threshold", "must be a non-negative number");
+    if (p.quantize != 0 && p.quantize != 8 && p.quantize != 16) fail("--quantize", "must be 8 or 16 (bits), got " + std::to_string(p.quantize));
     for (int a = 0; a < 3; ++a)
         if (p.block > dims[a])
             fail("--block", std::to_string(p.block) + " voxels is larger than the volume (" + std::to_string(dims.x) + "x" +
@@ -78,6 +79,10 @@ uint32_t volume_checksum(const Volume& vol) {
     size_t n = vol.data.size() * sizeof(float);
     for (size_t at = 0; at < n; at += size_t(1) << 30) crc = crc32(crc, bytes + at, uInt(std::min(n - at, size_t(1) << 30)));
     return uint32_t(crc);
+}
+
+uint64_t fli_bytes(const FliDatabase& db) {
+    return (db.means.size() + db.slot.size() + db.values.size() + db.code_lo.size() + db.code_step.size()) * 4 + db.codes.size();
 }
 
 const char* layout_name(FliLayout l) { return l == FliLayout::PositionFirst ? "position-first" : "direction-first"; }

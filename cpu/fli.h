@@ -27,6 +27,9 @@ struct FliParams {
     FliLayout layout = FliLayout::DirectionFirst;
     Filter filter = Filter::Trilinear;  // reconstruction along each chord
     FliDirections directions = FliDirections::ThetaPhi;
+    // Entries of a stored block as 8- or 16-bit codes between its smallest and largest entry
+    // (error at most (max - min) / (2 (2^bits - 1))); 0: floats. Beyond the thesis (section 6.2).
+    int quantize = 0;
 };
 
 // Where the blocks are: n_a = v_a / (c - o) + 1 per axis (eq. 4.8-4.10, integer division), block
@@ -80,6 +83,8 @@ struct FliDatabase {
     std::vector<float> means;        // per block: the mean over directions
     std::vector<uint32_t> slot;      // per block: index among stored blocks, or kCompressed
     std::vector<float> values;       // stored blocks' entries, in params.layout over the stored blocks
+    std::vector<float> code_lo, code_step;  // quantised: per stored block, entry = lo + code * step
+    std::vector<uint8_t> codes;             // quantised: the codes, 1 or 2 bytes each, in params.layout
     size_t stored_blocks = 0;
     static constexpr uint32_t kCompressed = 0xffffffffu;
 };
@@ -88,8 +93,14 @@ struct FliDatabase {
 inline float fli_value(const FliDatabase& db, size_t block, size_t dir) {
     uint32_t s = db.slot[block];
     if (s == FliDatabase::kCompressed) return db.means[block];
-    return db.values[fli_index(db.params.layout, s, dir, db.stored_blocks, fli_direction_count(db.params))];
+    size_t i = fli_index(db.params.layout, s, dir, db.stored_blocks, fli_direction_count(db.params));
+    if (db.params.quantize == 0) return db.values[i];
+    unsigned code = db.params.quantize == 8 ? db.codes[i] : unsigned(db.codes[2 * i]) | unsigned(db.codes[2 * i + 1]) << 8;
+    return db.code_lo[s] + float(code) * db.code_step[s];
 }
+
+// Bytes the database holds in memory (and, with its header, on disk).
+uint64_t fli_bytes(const FliDatabase& db);
 
 // Checksum that ties a database to its volume (CRC-32 of dims, spacing and values).
 uint32_t volume_checksum(const Volume& vol);

@@ -3,6 +3,7 @@
 #include "cpu/field.h"
 #include "cpu/geometry.h"
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <thread>
 
@@ -91,11 +92,30 @@ FliDatabase build_fli(const Volume& vol, const XrayMapping& xray, const FliParam
         db.means[b] = float(mean);
         db.slot[b] = params.threshold > 0 && variance < params.threshold ? FliDatabase::kCompressed : uint32_t(db.stored_blocks++);
     }
-    db.values.resize(db.stored_blocks * nd);
-    for (size_t b = 0; b < nb; ++b)
-        if (db.slot[b] != FliDatabase::kCompressed)
-            for (size_t d = 0; d < nd; ++d)
-                db.values[fli_index(params.layout, db.slot[b], d, db.stored_blocks, nd)] = all[b * nd + d];
+    if (params.quantize == 0) db.values.resize(db.stored_blocks * nd);
+    else db.codes.resize(db.stored_blocks * nd * size_t(params.quantize / 8)), db.code_lo.resize(db.stored_blocks), db.code_step.resize(db.stored_blocks);
+    const double levels = std::ldexp(1.0, params.quantize) - 1;
+    for (size_t b = 0; b < nb; ++b) {
+        uint32_t s = db.slot[b];
+        if (s == FliDatabase::kCompressed) continue;
+        const float* e = &all[b * nd];
+        if (params.quantize) {
+            auto [lo, hi] = std::minmax_element(e, e + nd);
+            db.code_lo[s] = *lo;
+            db.code_step[s] = *hi > *lo ? float((double(*hi) - *lo) / levels) : 0.0f;
+        }
+        for (size_t d = 0; d < nd; ++d) {
+            size_t i = fli_index(params.layout, s, d, db.stored_blocks, nd);
+            if (!params.quantize) {
+                db.values[i] = e[d];
+                continue;
+            }
+            double code = db.code_step[s] > 0 ? std::round((double(e[d]) - db.code_lo[s]) / db.code_step[s]) : 0.0;
+            unsigned c = unsigned(std::clamp(code, 0.0, levels));
+            if (params.quantize == 8) db.codes[i] = uint8_t(c);
+            else db.codes[2 * i] = uint8_t(c & 0xff), db.codes[2 * i + 1] = uint8_t(c >> 8);
+        }
+    }
     return db;
 }
 

@@ -29,7 +29,8 @@ nlohmann::json header_of(const FliDatabase& db) {
             {"directions", p.directions == FliDirections::Octahedral ? "octahedral" : "theta-phi"}, {"dims", {db.dims.x, db.dims.y, db.dims.z}},
             {"spacing", {db.spacing.x, db.spacing.y, db.spacing.z}}, {"mu_scale", db.xray.mu_scale},
             {"mu_offset", db.xray.mu_offset}, {"volume_crc32", db.volume_crc},
-            {"blocks", {db.grid.blocks.x, db.grid.blocks.y, db.grid.blocks.z}}, {"stored_blocks", db.stored_blocks}};
+            {"blocks", {db.grid.blocks.x, db.grid.blocks.y, db.grid.blocks.z}}, {"stored_blocks", db.stored_blocks},
+            {"quantize", p.quantize}};
 }
 
 }  // namespace
@@ -44,6 +45,9 @@ void write_fli(const FliDatabase& db, const std::string& path) {
     append(out, db.means.data(), db.means.size());
     append(out, db.slot.data(), db.slot.size());
     append(out, db.values.data(), db.values.size());
+    append(out, db.code_lo.data(), db.code_lo.size());
+    append(out, db.code_step.data(), db.code_step.size());
+    append(out, db.codes.data(), db.codes.size());
     uint32_t crc = 0;
     for (size_t at = 0; at < out.size(); at += size_t(1) << 30)
         crc = uint32_t(crc32(crc, reinterpret_cast<const Bytef*>(out.data() + at), uInt(std::min(out.size() - at, size_t(1) << 30))));
@@ -92,6 +96,7 @@ FliDatabase read_fli(const std::string& path) {
         db.xray = {h.at("mu_scale"), h.at("mu_offset")};
         db.volume_crc = h.at("volume_crc32");
         db.stored_blocks = h.at("stored_blocks");
+        p.quantize = h.value("quantize", 0);
         std::string dirs = h.at("directions");
         if (dirs != "theta-phi" && dirs != "octahedral") fail(path, "directions: unknown parameterisation '" + dirs + "'");
         p.directions = dirs == "octahedral" ? FliDirections::Octahedral : FliDirections::ThetaPhi;
@@ -102,7 +107,9 @@ FliDatabase read_fli(const std::string& path) {
     db.grid = fli_grid(db.params, db.dims);
     size_t nb = db.grid.block_count(), nd = fli_direction_count(db.params);
     if (db.stored_blocks > nb) fail(path, "header: stored_blocks exceeds the block count");
-    size_t expected = 16 + header_bytes + nb * 8 + db.stored_blocks * nd * 4 + 4;
+    size_t q = size_t(db.params.quantize / 8);
+    size_t stored_bytes = q ? db.stored_blocks * (8 + nd * q) : db.stored_blocks * nd * 4;
+    size_t expected = 16 + header_bytes + nb * 8 + stored_bytes + 4;
     if (file.size() != expected)
         fail(path, (file.size() < expected ? "truncated: " : "trailing bytes: ") + std::to_string(file.size()) + " bytes, expected " +
                        std::to_string(expected));
@@ -112,10 +119,19 @@ FliDatabase read_fli(const std::string& path) {
         crc = uint32_t(crc32(crc, reinterpret_cast<const Bytef*>(file.data() + at), uInt(std::min(file.size() - 4 - at, size_t(1) << 30))));
     if (crc != stored_crc) fail(path, "checksum mismatch: the file is corrupt");
     const char* at = file.data() + 16 + header_bytes;
-    db.means.resize(nb), db.slot.resize(nb), db.values.resize(db.stored_blocks * nd);
+    db.means.resize(nb), db.slot.resize(nb);
     std::memcpy(db.means.data(), at, nb * 4);
     std::memcpy(db.slot.data(), at + nb * 4, nb * 4);
-    std::memcpy(db.values.data(), at + nb * 8, db.values.size() * 4);
+    at += nb * 8;
+    if (!q) {
+        db.values.resize(db.stored_blocks * nd);
+        std::memcpy(db.values.data(), at, db.values.size() * 4);
+    } else {
+        db.code_lo.resize(db.stored_blocks), db.code_step.resize(db.stored_blocks), db.codes.resize(db.stored_blocks * nd * q);
+        std::memcpy(db.code_lo.data(), at, db.stored_blocks * 4);
+        std::memcpy(db.code_step.data(), at + db.stored_blocks * 4, db.stored_blocks * 4);
+        std::memcpy(db.codes.data(), at + db.stored_blocks * 8, db.codes.size());
+    }
     for (uint32_t s : db.slot)
         if (s != FliDatabase::kCompressed && s >= db.stored_blocks) fail(path, "block table points beyond the stored blocks");
     return db;

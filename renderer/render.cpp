@@ -47,8 +47,7 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
         FliRenderStats fs;
         Image img = render_fli(scene, r.fli, &fs);
         double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-        uint64_t bytes = (r.fli.means.size() + r.fli.slot.size() + r.fli.values.size()) * 4;
-        if (stats) *stats = {fs.lookups, ms, bytes, 0, 0};
+        if (stats) *stats = {fs.lookups, ms, fli_bytes(r.fli), 0, 0};
         return img;
     }
     RaycastStats rs;

@@ -53,6 +53,7 @@ BuildArgs parse_build_args(const std::vector<std::string>& args) {
         else if (x == "--theta") b.params.res_theta = integer();
         else if (x == "--phi") b.params.res_phi = integer();
         else if (x == "--threshold") b.params.threshold = number();
+        else if (x == "--quantize") b.params.quantize = integer();
         else if (x == "--mu-scale") b.mu_scale = number(), b.mu_given = true;
         else if (x == "--mu-offset") b.mu_offset = number(), b.mu_given = true;
         else if (x == "--memory-budget") b.budget = size_t(std::max(0.0, number())) << 20;
@@ -144,7 +145,7 @@ int cmd_fli(const std::vector<std::string>& args) {
     std::fprintf(stderr, "\n");
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     write_fli(db, b.output);
-    uint64_t stored = (db.means.size() + db.slot.size() + db.values.size()) * 4;
+    uint64_t stored = fli_bytes(db);
     std::printf("built        %s in %.1f s: %zu of %zu blocks stored in full, %.1f MiB (%.1f%% of uncompressed)\n", b.output.c_str(),
                 seconds, db.stored_blocks, db.grid.block_count(), stored / 1048576.0, 100.0 * double(stored) / double(e.bytes));
     return 0;

@@ -16,7 +16,7 @@ static const char* kUsage =
     "  conformance [--device N] [--size N]  the GPU paths against raycast-cpu, every mode\n"
     "  fli build SCENE_OR_VOLUME -o DB [--block c] [--overlap o] [--theta N] [--phi N] [--threshold t]\n"
     "            [--layout direction-first|position-first] [--directions theta-phi|octahedral]\n"
-    "            [--filter trilinear|tricubic] [--memory-budget MB]\n"
+    "            [--filter trilinear|tricubic] [--quantize 8|16] [--memory-budget MB]\n"
     "            [--mu-scale x] [--mu-offset y]\n";
 
 int main(int argc, char** argv) {

@@ -367,3 +367,39 @@ TEST(Fli, OctahedralConstantVolumeAndAccuracy) {
             ASSERT_NEAR(img.at(u, v, 0), expected, 1e-6 * std::max(1.0, expected));
         }
 }
+
+// Quantised entries: each within half a code step of the float entry (step = block range over
+// 2^bits - 1, plus float rounding of lo + code * step); the file keeps them exactly.
+TEST(Fli, QuantisedEntriesStayWithinHalfAStep) {
+    Volume vol = make_phantom("shepp-logan", {24, 24, 24}, 256);
+    XrayMapping xray{0.01, 0.0};
+    FliParams p;
+    p.res_theta = 7, p.res_phi = 6;
+    FliDatabase full = build_fli(vol, xray, p, nullptr, nullptr);
+    for (int bits : {8, 16}) {
+        p.quantize = bits;
+        FliDatabase q = build_fli(vol, xray, p, nullptr, nullptr);
+        size_t nd = fli_direction_count(p);
+        double worst_ratio = 0;
+        for (size_t b = 0; b < full.grid.block_count(); ++b) {
+            float lo = 1e30f, hi = -1e30f;
+            for (size_t d = 0; d < nd; ++d) lo = std::min(lo, fli_value(full, b, d)), hi = std::max(hi, fli_value(full, b, d));
+            double half_step = (double(hi) - lo) / (2 * (std::ldexp(1.0, bits) - 1)) + 4e-7 * std::abs(hi);
+            for (size_t d = 0; d < nd; ++d) {
+                double err = std::abs(double(fli_value(q, b, d)) - fli_value(full, b, d));
+                ASSERT_LE(err, half_step) << bits << " bits, block " << b;
+                if (half_step > 0) worst_ratio = std::max(worst_ratio, err / half_step);
+            }
+        }
+        EXPECT_GT(worst_ratio, 0.5) << "the codes must use their step, not be exact by accident";
+        // Per block a mean and a slot; per stored block lo, step and one code per direction.
+        EXPECT_EQ(fli_bytes(q), q.grid.block_count() * 8 + q.stored_blocks * (8 + nd * size_t(bits / 8)));
+        fs::path path = temp_file("q.fli");
+        write_fli(q, path.string());
+        FliDatabase back = read_fli(path.string());
+        EXPECT_EQ(back.codes, q.codes);
+        EXPECT_EQ(back.code_lo, q.code_lo);
+        EXPECT_EQ(back.code_step, q.code_step);
+        fs::remove(path);
+    }
+}

@@ -5,6 +5,7 @@
 #include "renderer/render.h"
 #include "tools/commands.h"
 #include "tools/machine_load.h"
+#include "tools/measure.h"
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -12,16 +13,6 @@
 
 namespace sc {
 namespace {
-
-struct Variant {
-    std::string label;  // the --vary assignments, or the method
-    Scene scene;
-    Volume vol;
-    Renderer r;
-    double first_ms = 0;
-    std::vector<double> ms;
-    FrameStats stats;
-};
 
 // Every combination of the --vary values, as lists of extra --set assignments.
 std::vector<std::vector<std::string>> combinations(const std::vector<std::string>& vary) {
@@ -48,14 +39,22 @@ std::vector<std::vector<std::string>> combinations(const std::vector<std::string
     return out;
 }
 
-double median_of(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
-
 }  // namespace
 
 int cmd_bench(const std::vector<std::string>& args) {
+    // bench --sweep SWEEP.json -o results.json [--device N]
+    for (size_t i = 0; i < args.size(); ++i)
+        if (args[i] == "--sweep") {
+            std::string sweep, out;
+            int device = -1;
+            for (size_t j = 0; j < args.size(); ++j) {
+                if (args[j] == "--sweep" && j + 1 < args.size()) sweep = args[++j];
+                else if (args[j] == "-o" && j + 1 < args.size()) out = args[++j];
+                else if (args[j] == "--device" && j + 1 < args.size()) device = std::stoi(args[++j]);
+                else throw UserError(args[j] + ": not an option of bench --sweep");
+            }
+            return cmd_sweep(sweep, out, device);
+        }
     SceneArgs a = parse_scene_args("bench", args);
     std::vector<std::unique_ptr<Variant>> variants;
     for (const auto& extra : combinations(a.vary)) {
@@ -67,32 +66,9 @@ int cmd_bench(const std::vector<std::string>& args) {
         if (v->label.empty()) v->label = v->scene.render.method;
         variants.push_back(std::move(v));
     }
-    // First frame: volume upload, pipeline creation, lazy shader compilation, and the frame itself.
-    for (auto& v : variants) {
-        v->vol = load_scene_volume(v->scene.volume);
-        auto t0 = std::chrono::steady_clock::now();
-        init_renderer(v->r, v->scene, v->vol, a.device);
-        render_frame(v->r, v->scene, v->vol, &v->stats);
-        v->first_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-        for (int i = 0; i < 2; ++i) render_frame(v->r, v->scene, v->vol, &v->stats);  // warm-up
-    }
-    // Interleaved rounds; a run during which other processes kept more than a quarter of a core
-    // busy is disturbed: reported, kept in the log, and measured again, 3 times at most.
-    double others = 0;
-    for (int attempt = 1; attempt <= 3; ++attempt) {
-        for (auto& v : variants) v->ms.clear();
-        LoadSample before = sample_machine_load();
-        for (int i = 0; i < a.frames; ++i)
-            for (auto& v : variants) {
-                render_frame(v->r, v->scene, v->vol, &v->stats);
-                v->ms.push_back(v->stats.milliseconds);
-            }
-        others = other_process_cores(before, sample_machine_load());
-        if (others <= kDisturbedCores) break;
-        std::printf("rejected run %d:", attempt);
-        for (auto& v : variants) std::printf(" %s %.1f ms;", v->label.c_str(), median_of(v->ms));
-        std::printf(" %.2f cores of other load\n", others);
-    }
+    std::vector<Variant*> list;
+    for (auto& v : variants) list.push_back(v.get());
+    double others = measure(list, a.frames, a.device).other_cores;
     const Scene& s0 = variants[0]->scene;
     std::printf("scene       %s (%s, %s, %s-classification, step %g)\n", a.scene.c_str(), mode_name(s0.render.mode),
                 filter_name(s0.render.filter), s0.render.pre_classification ? "pre" : "post", s0.render.step);
@@ -116,7 +92,7 @@ int cmd_bench(const std::vector<std::string>& args) {
             std::printf("stacks      %s: the three object-aligned copies of the volume hold %.1f MiB\n", v->label.c_str(), stacks / 1048576.0);
     std::printf("other load  %.2f cores used by other processes during the measured frames%s\n", others,
                 others > kDisturbedCores ? "  (DISTURBED after 3 tries: do not quote)" : "");
-    for (auto& v : variants) destroy_renderer(v->r);
+    release(list);
     return 0;
 }
 

@@ -12,6 +12,7 @@ int cmd_devices(const std::vector<std::string>& args);
 int cmd_bench(const std::vector<std::string>& args);
 int cmd_conformance(const std::vector<std::string>& args);
 int cmd_fli(const std::vector<std::string>& args);
+int cmd_sweep(const std::string& sweep, const std::string& out, int device);
 
 // Options shared by render and bench: SCENE.json, -o, --set, --device, --frames, --vary, --no-preview.
 struct SceneArgs {

@@ -13,6 +13,7 @@ static const char* kUsage =
     "  diff A.exr B.exr [--max-abs X] [--rmse X]\n"
     "  devices                        list Vulkan devices\n"
     "  bench SCENE.json [--frames N] [--set ...] [--vary key=v1,v2,...] [--device N]\n"
+    "  bench --sweep SWEEP.json -o results.json [--device N]\n"
     "  conformance [--device N] [--size N]  the GPU paths against raycast-cpu, every mode\n"
     "  fli build SCENE_OR_VOLUME -o DB [--block c] [--overlap o] [--theta N] [--phi N] [--threshold t]\n"
     "            [--layout direction-first|position-first] [--directions theta-phi|octahedral]\n"

@@ -6,6 +6,7 @@ packages=(
   mesa-vulkan-drivers libvulkan-dev vulkan-validationlayers glslang-tools
   libglm-dev libopenimageio-dev libopenexr-dev openimageio-tools
   nlohmann-json3-dev zlib1g-dev libgtest-dev
+  python3 python3-matplotlib
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -2,6 +2,8 @@
 // measured by the protocol of tools/measure.h and compared with a converged reference
 // (docs/RESULTS.md, "How the sweep measures").
 #include "cpu/error.h"
+#include "cpu/fli_build.h"
+#include "cpu/fli_file.h"
 #include "cpu/loaders.h"
 #include "cpu/metrics.h"
 #include "tools/commands.h"
@@ -59,7 +61,46 @@ struct Point {
     std::vector<std::string> reference_overrides;
     json params;                         // the varied values, for the charts
     std::string reference_kind;          // "analytic" or "raycast-cpu"
+    json build = json::object();         // fli: the database's build parameters ("build.*" keys)
 };
+
+// Builds (or finds in the cache) the fragmented-line database a point names with its build.*
+// keys: block, overlap or overlap_fraction, res (theta = phi) or theta and phi, directions,
+// layout, threshold, quantize. Returns its path; sets the build time and size.
+std::string fli_database(const Point& p, const std::string& cache, double* build_s, uint64_t* bytes) {
+    const json& b = p.build;
+    FliParams fp;
+    fp.block = b.value("block", fp.block);
+    fp.overlap = b.contains("overlap_fraction") ? int(std::floor(fp.block * double(b["overlap_fraction"]))) : b.value("overlap", fp.overlap);
+    fp.res_theta = b.value("res", b.value("theta", fp.res_theta));
+    fp.res_phi = b.value("res", b.value("phi", fp.res_phi));
+    fp.threshold = b.value("threshold", 0.0);
+    fp.quantize = b.value("quantize", 0);
+    fp.directions = b.value("directions", "theta-phi") == "octahedral" ? FliDirections::Octahedral : FliDirections::ThetaPhi;
+    fp.layout = b.value("layout", "direction-first") == "position-first" ? FliLayout::PositionFirst : FliLayout::DirectionFirst;
+    Scene s = load_scene(p.scene_path, p.reference_overrides);
+    std::ifstream f(p.scene_path);
+    std::stringstream text;
+    text << f.rdbuf();
+    std::string key = text.str() + b.dump();
+    for (const std::string& x : p.reference_overrides) key += "\n" + x;
+    std::string path = cache + "/fli-" + fnv1a(key) + ".fli", info = path + ".json";
+    if (std::filesystem::exists(path) && std::filesystem::exists(info)) {
+        json j = json::parse(read_file(info, info));
+        *build_s = j.at("build_s"), *bytes = j.at("bytes");
+        return path;
+    }
+    Volume vol = load_scene_volume(s.volume);
+    check_fli_params(fp, vol.dims);
+    if (2 * fli_estimate(fp, vol.dims, 0.25).bytes > memory_budget_bytes()) throw UserError("fli: over the memory budget");
+    auto t0 = std::chrono::steady_clock::now();
+    FliDatabase db = build_fli(vol, s.xray, fp, nullptr, nullptr);
+    *build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    *bytes = fli_bytes(db);
+    write_fli(db, path);
+    std::ofstream(info) << json{{"build_s", *build_s}, {"bytes", *bytes}}.dump() << "\n";
+    return path;
+}
 
 // The converged reference of a point: the exact image (analytic) or the CPU reference in double
 // precision at one eighth of the finest step the scene's points try, same filter, no early
@@ -125,15 +166,25 @@ int cmd_sweep(const std::string& sweep_path, const std::string& out_path, int de
                     p.reference_overrides.insert(p.reference_overrides.end(), sa.begin(), sa.end());
                     p.overrides.push_back("render.method=\"" + method + "\"");
                     for (auto& x : assignments(m.value("set", json::object()))) p.overrides.push_back(x);
-                    p.overrides.insert(p.overrides.end(), ma.begin(), ma.end());
+                    for (const std::string& x : ma)
+                        if (x.rfind("build.", 0) != 0) p.overrides.push_back(x);
                     p.params = sv;
                     p.params.update(mv);
+                    for (auto& [k, v] : mv.items())
+                        if (k.rfind("build.", 0) == 0) p.build[k.substr(6)] = v;
                     points.push_back(p);
                 }
         }
     }
     for (const Point& p : points) {
-        Scene s = load_scene(p.scene_path, p.overrides);
+        std::vector<std::string> o = p.overrides;
+        if (p.method == "fli") o.push_back("render.fli.database=\"unbuilt\"");  // its step is what counts here
+        Scene s;
+        try {
+            s = load_scene(p.scene_path, o);
+        } catch (const UserError&) {
+            continue;  // reported when the point runs
+        }
         auto it = finest.find(p.scene_name);
         finest[p.scene_name] = it == finest.end() ? s.render.step : std::min(it->second, s.render.step);
     }
@@ -151,7 +202,14 @@ int cmd_sweep(const std::string& sweep_path, const std::string& out_path, int de
         v.label = p.method;
         std::vector<Variant*> list = {&v};
         try {
-            v.scene = load_scene(p.scene_path, p.overrides);
+            double build_s = 0;
+            uint64_t db_bytes = 0;
+            std::vector<std::string> overrides = p.overrides;
+            if (p.method == "fli") {
+                std::string db = fli_database(p, cache, &build_s, &db_bytes);
+                overrides.push_back("render.fli.database=" + json(std::filesystem::absolute(db).string()).dump());
+            }
+            v.scene = load_scene(p.scene_path, overrides);
             MeasureResult m = measure(list, frames, device);
             Image ref = reference_image(p, finest[p.scene_name], cache);
             ErrorMetrics e = compare_images(v.last, ref);
@@ -165,6 +223,7 @@ int cmd_sweep(const std::string& sweep_path, const std::string& out_path, int de
                                          {"work_per_s", double(v.stats.samples) / (med / 1e3)}, {"memory_bytes", v.stats.memory_bytes},
                                          {"reference", p.reference_kind}, {"rmse", e.rmse}, {"max_abs", e.max_abs},
                                          {"psnr", e.psnr}, {"ssim", e.ssim}});
+            if (p.method == "fli") results["points"].back()["fli"] = {{"build_s", build_s}, {"bytes", db_bytes}, {"build", p.build}};
         } catch (const UserError& e) {
             std::printf("  skipped: %s\n", e.what());
             results["skipped"].push_back({{"scene", p.scene_name}, {"method", p.method}, {"params", p.params}, {"why", e.what()}});

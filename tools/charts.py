@@ -37,12 +37,15 @@ def fli_charts(scene, points, out_dir):
         ax.set_title(f"{scene}: fragmented-line database")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
-        name = f"fli-{key}-" + scene.replace(" ", "-")
-        for ext in ("png", "svg"):
-            fig.savefig(os.path.join(out_dir, f"{name}.{ext}"), dpi=100, bbox_inches="tight")
-        plt.close(fig)
-        names.append(name)
+        names.append(save(fig, out_dir, f"fli-{key}-" + scene.replace(" ", "-")))
     return names
+
+
+def save(fig, out_dir, name):
+    for ext in ("png", "svg"):
+        fig.savefig(os.path.join(out_dir, f"{name}.{ext}"), dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return name
 
 
 def pareto(points):
@@ -71,11 +74,7 @@ def speed_accuracy_chart(scene, points, out_dir):
     ax.set_title(scene)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    name = "speed-" + scene.replace(" ", "-")
-    for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out_dir, f"{name}.{ext}"), dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return name
+    return save(fig, out_dir, "speed-" + scene.replace(" ", "-"))
 
 
 def stability_chart(scene, points, out_dir):
@@ -91,11 +90,7 @@ def stability_chart(scene, points, out_dir):
     ax.set_title(scene)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
-    name = "stability-" + scene.replace(" ", "-")
-    for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out_dir, f"{name}.{ext}"), dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return name
+    return save(fig, out_dir, "stability-" + scene.replace(" ", "-"))
 
 
 def main(out_dir, doc_path, *results_paths):

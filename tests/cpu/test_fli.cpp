@@ -1,3 +1,4 @@
+#include "tests/exact.h"
 #include "cpu/camera.h"
 #include "cpu/error.h"
 #include "cpu/fli_build.h"
@@ -187,18 +188,8 @@ TEST(Fli, SheppLoganErrorFallsWithAngularResolution) {
         p.res_theta = res + 1, p.res_phi = res;
         FliDatabase db = build_fli(vol, xray, p, nullptr, nullptr);
         Scene s = fli_scene("unused", false, "bilinear", "trilinear", 32);
-        Image img = render_fli(s, db);
-        CameraFrame f = make_frame(s.camera, vol, 32, 32);
-        double err = 0, total = 0;
-        for (int v = 0; v < 32; ++v)
-            for (int u = 0; u < 32; ++u) {
-                Ray r = pixel_ray(f, u, v);
-                double exact = 0.01 * shepp_logan_line_integral(r.origin, r.dir, -1e9, 1e9, 256);
-                err += std::abs(img.at(u, v, 0) - exact);
-                total += exact;
-            }
-        errors.push_back(err / total);
-        std::printf("fli %d x %d directions: relative L1 error %.4g\n", res + 1, res, err / total);
+        errors.push_back(xray_relative_l1(render_fli(s, db), s, vol, 0.01));
+        std::printf("fli %d x %d directions: relative L1 error %.4g\n", res + 1, res, errors.back());
     }
     EXPECT_LT(errors[1], errors[0]);
     EXPECT_LT(errors[2], errors[1]);
@@ -206,16 +197,7 @@ TEST(Fli, SheppLoganErrorFallsWithAngularResolution) {
     Scene direct = fli_scene("unused", false, "bilinear", "trilinear", 32);
     direct.render.method = "raycast-cpu";
     direct.render.step = 0.5;
-    Image ref = raycast_cpu(direct, vol);
-    CameraFrame f = make_frame(direct.camera, vol, 32, 32);
-    double err = 0, total = 0;
-    for (int v = 0; v < 32; ++v)
-        for (int u = 0; u < 32; ++u) {
-            Ray r = pixel_ray(f, u, v);
-            double exact = 0.01 * shepp_logan_line_integral(r.origin, r.dir, -1e9, 1e9, 256);
-            err += std::abs(ref.at(u, v, 0) - exact), total += exact;
-        }
-    std::printf("direct ray caster: relative L1 error %.4g\n", err / total);
+    std::printf("direct ray caster: relative L1 error %.4g\n", xray_relative_l1(raycast_cpu(direct, vol), direct, vol, 0.01));
 }
 
 // Failure signatures of section 5.2.2. Error image: the database's X-ray image minus the direct

@@ -1,3 +1,4 @@
+#include "tests/exact.h"
 #include "cpu/camera.h"
 #include "cpu/phantom.h"
 #include "cpu/raycast.h"
@@ -51,29 +52,6 @@ TEST(Raycast, OpacityCorrectionHoldsTheImageSteady) {
 // as 1/n) plus the Riemann sum. Measured relative L1 error, orthographic / perspective:
 // 64^3 1.9% / 2.5%, 128^3 0.87% / 0.98%, 256^3 0.44% / 0.52%. Asserted: it falls at each
 // doubling, and stays under 1% at 256^3 (a factor two over the measurement).
-// The exact line integral, computed here independently of cpu/phantom.cpp: Kak & Slaney's table
-// again, each ellipsoid as a matrix M taking normalised coordinates to its unit sphere, and the
-// chord from the half-b form of the quadratic |M (q0 + s dq) - M c|^2 = 1.
-static double exact_integral(glm::dvec3 origin, glm::dvec3 dir, double extent) {
-    struct E { double a, b, c, x, y, z, phi, rho; };
-    static const E table[10] = {{0.69, 0.92, 0.9, 0, 0, 0, 0, 2},          {0.6624, 0.874, 0.88, 0, 0, 0, 0, -0.98},
-                                {0.41, 0.16, 0.21, -0.22, 0, -0.25, 108, -0.02}, {0.31, 0.11, 0.22, 0.22, 0, -0.25, 72, -0.02},
-                                {0.21, 0.25, 0.5, 0, 0.35, -0.25, 0, 0.02},  {0.046, 0.046, 0.046, 0, 0.1, -0.25, 0, 0.02},
-                                {0.046, 0.023, 0.02, -0.08, -0.65, -0.25, 0, 0.01}, {0.046, 0.023, 0.02, 0.06, -0.65, -0.25, 90, 0.01},
-                                {0.056, 0.04, 0.1, 0.06, -0.105, 0.625, 90, 0.02}, {0.056, 0.056, 0.1, 0, 0.1, 0.625, 0, -0.02}};
-    double h = extent / 2, total = 0;
-    for (const E& e : table) {
-        double ang = e.phi * M_PI / 180;
-        // Rows: x' = x cos + y sin, y' = -x sin + y cos, z' = z; then divided by the semi-axes.
-        glm::dmat3 rot_t(glm::dvec3(std::cos(ang), -std::sin(ang), 0), glm::dvec3(std::sin(ang), std::cos(ang), 0), glm::dvec3(0, 0, 1));
-        glm::dmat3 m = glm::dmat3(glm::dvec3(1 / e.a, 0, 0), glm::dvec3(0, 1 / e.b, 0), glm::dvec3(0, 0, 1 / e.c)) * rot_t;
-        glm::dvec3 p = m * (origin / h - glm::dvec3(e.x, e.y, e.z)), q = m * (dir / h);
-        double qq = glm::dot(q, q), pq = glm::dot(p, q), disc = pq * pq - qq * (glm::dot(p, p) - 1);
-        if (disc > 0) total += e.rho * 2 * std::sqrt(disc) / qq;  // the chord length in world mm
-    }
-    return total;
-}
-
 static double xray_relative_error(int n, bool perspective) {
     Volume vol = make_phantom("shepp-logan", glm::ivec3(n), 256);
     Scene s = scene_from({{"volume", {{"phantom", "shepp-logan"}}},
@@ -82,17 +60,7 @@ static double xray_relative_error(int n, bool perspective) {
                           {"xray", {{"mu_scale", 0.01}}},
                           {"render", {{"method", "raycast-cpu"}, {"mode", "xray"}, {"step", 0.5}}},
                           {"output", {{"width", 40}, {"height", 40}}}});
-    Image img = raycast_cpu(s, vol);
-    CameraFrame f = make_frame(s.camera, vol, 40, 40);
-    double err = 0, total = 0;
-    for (int v = 0; v < 40; ++v)
-        for (int u = 0; u < 40; ++u) {
-            Ray r = pixel_ray(f, u, v);
-            double exact = 0.01 * exact_integral(r.origin, r.dir, 256);
-            err += std::abs(img.at(u, v, 0) - exact);
-            total += exact;
-        }
-    return err / total;
+    return xray_relative_l1(raycast_cpu(s, vol), s, vol, 0.01);
 }
 
 TEST(Analytic, SheppLoganXrayConverges) {

@@ -9,6 +9,7 @@ from collections import defaultdict
 import matplotlib
 
 matplotlib.use("Agg")  # headless
+matplotlib.rcParams["svg.hashsalt"] = "slicecast"  # the same results give the same files
 import matplotlib.pyplot as plt  # noqa: E402
 
 
@@ -43,7 +44,8 @@ def fli_charts(scene, points, out_dir):
 
 def save(fig, out_dir, name):
     for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out_dir, f"{name}.{ext}"), dpi=100, bbox_inches="tight")
+        meta = {"Date": None} if ext == "svg" else {"Software": None}
+        fig.savefig(os.path.join(out_dir, f"{name}.{ext}"), dpi=100, bbox_inches="tight", metadata=meta)
     plt.close(fig)
     return name
 

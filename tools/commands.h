@@ -22,7 +22,15 @@ struct SceneArgs {
     int frames = 10;
     bool preview = true;
     std::vector<std::string> vary;  // bench: key=v1,v2,... (several: every combination)
+    // render: frame sequences
+    int orbit = 0;
+    std::string orbit_axis = "z";
+    double from_deg = 0, to_deg = 360;
+    std::string poses, out_dir;
+    bool png = false;
+    int shard = 0, shards = 1;
 };
+int run_sequence(const SceneArgs& a);
 SceneArgs parse_scene_args(const std::string& command, const std::vector<std::string>& args);
 
 }  // namespace sc

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cmath>
 #include <filesystem>
 
 namespace sc {
@@ -31,6 +32,22 @@ SceneArgs parse_scene_args(const std::string& command, const std::vector<std::st
         else if (x == "--frames" && command == "bench") a.frames = integer(1);
         else if (x == "--vary" && command == "bench") a.vary.push_back(value());
         else if (x == "--no-preview") a.preview = false;
+        else if (x == "--orbit" && command == "render") a.orbit = integer(1);
+        else if (x == "--orbit-axis" && command == "render") a.orbit_axis = value();
+        else if ((x == "--from-deg" || x == "--to-deg") && command == "render") {
+            const std::string& v = value();
+            char* end = nullptr;
+            double d = std::strtod(v.c_str(), &end);
+            if (end == v.c_str() || *end || !std::isfinite(d)) throw UserError(x + ": '" + v + "' is not a number");
+            (x == "--from-deg" ? a.from_deg : a.to_deg) = d;
+        } else if (x == "--poses" && command == "render") a.poses = value();
+        else if (x == "--out-dir" && command == "render") a.out_dir = value();
+        else if (x == "--png" && command == "render") a.png = true;
+        else if (x == "--shard" && command == "render") {
+            const std::string& v = value();
+            if (std::sscanf(v.c_str(), "%d/%d", &a.shard, &a.shards) != 2 || a.shards < 1 || a.shard < 0 || a.shard >= a.shards)
+                throw UserError("--shard: expected i/n with 0 <= i < n, got '" + v + "'");
+        }
         else if (!x.empty() && x[0] == '-') throw UserError(x + ": unknown option");
         else if (a.scene.empty()) a.scene = x;
         else throw UserError("unexpected argument '" + x + "'");
@@ -45,6 +62,7 @@ static std::string preview_path(const std::string& exr) {
 
 int cmd_render(const std::vector<std::string>& args) {
     SceneArgs a = parse_scene_args("render", args);
+    if (a.orbit > 0 || !a.poses.empty()) return run_sequence(a);
     Scene scene = load_scene(a.scene, a.overrides);
     if (!a.output.empty()) scene.output.file = a.output;
     check_writable(scene.output.file);

@@ -1,0 +1,117 @@
+#include "cpu/poses.h"
+#include "cpu/error.h"
+#include "cpu/loaders.h"
+#include <cstdio>
+#include <set>
+#include <sstream>
+
+namespace sc {
+namespace {
+
+const std::set<std::string> kCameraKeys = {"projection", "fov_deg", "height_mm", "azimuth_deg", "elevation_deg", "distance_mm", "target_mm"};
+
+std::string frame_name(size_t i) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "frame_%04zu", i);
+    return buf;
+}
+
+// A pose's values turned into overrides, then checked by parsing the scene with them.
+Pose make_pose(const nlohmann::json& values, size_t index, const std::string& where, const nlohmann::json& base_json) {
+    Pose p;
+    p.values = values;
+    p.name = frame_name(index);
+    for (auto& [k, v] : values.items()) {
+        if (k == "name") {
+            if (!v.is_string() || v.get<std::string>().empty() || v.get<std::string>().find('/') != std::string::npos)
+                fail(where, "name: must be a file name without '/'");
+            p.name = v.get<std::string>();
+            continue;
+        }
+        if (!kCameraKeys.count(k)) fail(where, k + ": unknown key (camera keys and name)");
+        p.sets.push_back("camera." + k + "=" + v.dump());
+    }
+    // The scene's own parser checks types and ranges, naming `where` and the key.
+    parse_scene(base_json, where, p.sets);
+    return p;
+}
+
+std::vector<std::string> split_csv(const std::string& line) {
+    std::vector<std::string> out;
+    std::string cell;
+    std::istringstream in(line);
+    while (std::getline(in, cell, ',')) {
+        size_t a = cell.find_first_not_of(" \t\r"), b = cell.find_last_not_of(" \t\r");
+        out.push_back(a == std::string::npos ? "" : cell.substr(a, b - a + 1));
+    }
+    if (!line.empty() && line.back() == ',') out.push_back("");
+    return out;
+}
+
+}  // namespace
+
+std::vector<Pose> orbit_poses(int frames, double from_deg, double to_deg) {
+    if (frames < 1) fail("--orbit", "needs at least 1 frame");
+    std::vector<Pose> out;
+    for (int i = 0; i < frames; ++i) {
+        double az = from_deg + (to_deg - from_deg) * i / frames;
+        out.push_back({frame_name(size_t(i)), {"camera.azimuth_deg=" + nlohmann::json(az).dump()}, {{"azimuth_deg", az}}});
+    }
+    return out;
+}
+
+std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base) {
+    std::string text = read_file(path, path);
+    std::vector<Pose> out;
+    bool json_file = path.size() > 5 && path.compare(path.size() - 5, 5, ".json") == 0;
+    if (json_file) {
+        nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+        if (j.is_discarded() || !j.is_array()) fail(path, "must be a JSON array of pose objects");
+        for (size_t i = 0; i < j.size(); ++i) {
+            std::string where = path + ": pose " + std::to_string(i);
+            if (!j[i].is_object()) fail(where, "must be an object");
+            out.push_back(make_pose(j[i], i, where, base));
+        }
+    } else {
+        std::istringstream in(text);
+        std::string line;
+        if (!std::getline(in, line)) fail(path, "empty: expected a header row of keys");
+        std::vector<std::string> keys = split_csv(line);
+        size_t row = 1;
+        while (std::getline(in, line)) {
+            ++row;
+            if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+            std::vector<std::string> cells = split_csv(line);
+            std::string where = path + ": row " + std::to_string(row);
+            if (cells.size() != keys.size())
+                fail(where, std::to_string(cells.size()) + " fields, the header has " + std::to_string(keys.size()) +
+                                (cells.size() < keys.size() ? " (missing " + keys[cells.size()] + ")" : ""));
+            nlohmann::json values = nlohmann::json::object();
+            for (size_t c = 0; c < keys.size(); ++c) {
+                const std::string& k = keys[c];
+                if (cells[c].empty()) fail(where, k + ": missing value");
+                if (k == "name" || k == "projection") {
+                    values[k] = cells[c];
+                } else if (k == "target_mm") {
+                    std::istringstream xyz(cells[c]);
+                    double x, y, z;
+                    if (!(xyz >> x >> y >> z)) fail(where, "target_mm: expected three numbers separated by spaces");
+                    values[k] = {x, y, z};
+                } else {
+                    char* end = nullptr;
+                    double v = std::strtod(cells[c].c_str(), &end);
+                    if (end == cells[c].c_str() || *end) fail(where, k + ": '" + cells[c] + "' is not a number");
+                    values[k] = v;
+                }
+            }
+            out.push_back(make_pose(values, out.size(), where, base));
+        }
+    }
+    if (out.empty()) fail(path, "no poses");
+    std::set<std::string> names;
+    for (const Pose& p : out)
+        if (!names.insert(p.name).second) fail(path, "name: '" + p.name + "' appears twice");
+    return out;
+}
+
+}  // namespace sc

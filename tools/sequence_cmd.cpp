@@ -1,0 +1,151 @@
+// slicecast render SCENE --orbit N | --poses FILE: frame sequences rendered in one process, the
+// volume, transfer function and pipelines set up once; numbered EXRs and a manifest.json that
+// makes an interrupted run resumable (docs/SEQUENCES.md).
+#include "cpu/error.h"
+#include "cpu/loaders.h"
+#include "cpu/poses.h"
+#include "renderer/render.h"
+#include "tools/commands.h"
+#include "tools/measure.h"
+#include <zlib.h>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+namespace sc {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop_signal(int) { g_stop = true; }
+
+// CRC-32 of the pixels, so that a frame is recognised whatever its header says (render time).
+uint32_t pixel_checksum(const Image& img) {
+    return uint32_t(crc32(0, reinterpret_cast<const Bytef*>(img.pixels.data()), uInt(img.pixels.size() * sizeof(float))));
+}
+
+void write_manifest(const json& m, const std::string& path) {
+    std::string tmp = temporary_path_for(path);
+    {
+        std::ofstream f(tmp);
+        f << m.dump(1) << "\n";
+        f.flush();
+        if (!f) {
+            fs::remove(tmp);
+            fail(path, "cannot write the manifest (disk full?)");
+        }
+    }
+    fs::rename(tmp, path);
+}
+
+}  // namespace
+
+int run_sequence(const SceneArgs& a) {
+    if (a.orbit > 0 && !a.poses.empty()) throw UserError("--orbit and --poses: give one");
+    if (a.orbit_axis != "z")
+        throw UserError("--orbit-axis: only z; the camera keeps +z up (docs/CONVENTIONS.md), so it cannot orbit another axis");
+    json base = json::parse(read_file(a.scene, a.scene), nullptr, false);
+    if (base.is_discarded()) load_scene(a.scene);  // reports the JSON error
+    Scene scene = load_scene(a.scene, a.overrides);
+    std::vector<Pose> poses = a.orbit > 0 ? orbit_poses(a.orbit, a.from_deg, a.to_deg) : read_poses(a.poses, base);
+    // Every pose is checked with the scene's overrides before any frame is rendered.
+    for (Pose& p : poses) {
+        std::vector<std::string> sets = a.overrides;
+        sets.insert(sets.end(), p.sets.begin(), p.sets.end());
+        parse_scene(base, a.poses.empty() ? a.scene : a.poses + ": " + p.name, sets);
+        p.sets = sets;
+    }
+    std::string dir = a.out_dir.empty() ? fs::path(scene.output.file).replace_extension("").string() : a.out_dir;
+    std::string manifest_path = (fs::path(dir) / "manifest.json").string();
+    check_writable(manifest_path);
+
+    // A frame already in the manifest whose file holds the same pixels is kept.
+    std::map<std::string, json> done;
+    if (fs::exists(manifest_path)) {
+        json old = json::parse(read_file(manifest_path, manifest_path), nullptr, false);
+        if (!old.is_discarded() && old.contains("frames"))
+            for (const json& f : old["frames"]) done[f.value("name", "")] = f;
+    }
+    auto t0 = std::chrono::steady_clock::now();
+    Volume vol = load_scene_volume(scene.volume);
+    Renderer r;
+    init_renderer(r, scene, vol, a.device);
+    double setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    json manifest = {{"scene", a.scene}, {"method", scene.render.method}, {"mode", mode_name(scene.render.mode)},
+                     {"device", device_name(r)}, {"setup_ms", setup_ms}, {"shard", std::to_string(a.shard) + "/" + std::to_string(a.shards)},
+                     {"frames", json::array()}};
+    g_stop = false;
+    std::signal(SIGINT, on_stop_signal);
+    std::signal(SIGTERM, on_stop_signal);
+    size_t rendered = 0, skipped = 0, total = 0;
+    std::vector<double> frame_ms, render_ms;
+    auto start = std::chrono::steady_clock::now();
+    int status = 0;
+    for (size_t i = 0; i < poses.size(); ++i) {
+        if (int(i % size_t(a.shards)) != a.shard) continue;
+        ++total;
+    }
+    try {
+        for (size_t i = 0; i < poses.size() && !g_stop; ++i) {
+            if (int(i % size_t(a.shards)) != a.shard) continue;
+            const Pose& p = poses[i];
+            std::string file = (fs::path(dir) / (p.name + ".exr")).string();
+            auto it = done.find(p.name);
+            if (it != done.end() && fs::exists(file) && it->second.value("checksum", 0u) == pixel_checksum(read_exr(file))) {
+                manifest["frames"].push_back(it->second);
+                ++skipped;
+                continue;
+            }
+            auto f0 = std::chrono::steady_clock::now();
+            Scene s = parse_scene(base, a.scene, p.sets);
+            if (s.camera.perspective != scene.camera.perspective) {  // slicing pipelines depend on the projection
+                destroy_renderer(r);
+                init_renderer(r, s, vol, a.device);
+                scene = s;
+            }
+            FrameStats stats;
+            Image img = render_frame(r, s, vol, &stats);
+            write_exr(img, file, frame_attributes(s, device_name(r), stats.milliseconds));
+            if (a.png) write_png_preview(img, fs::path(file).replace_extension(".png").string());
+            double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f0).count();
+            manifest["frames"].push_back({{"name", p.name}, {"file", p.name + ".exr"}, {"pose", p.values},
+                                          {"method", s.render.method}, {"mode", mode_name(s.render.mode)},
+                                          {"render_ms", stats.milliseconds}, {"frame_ms", ms}, {"checksum", pixel_checksum(img)}});
+            write_manifest(manifest, manifest_path);
+            frame_ms.push_back(ms), render_ms.push_back(stats.milliseconds);
+            ++rendered;
+            double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            double fps = rendered / elapsed;
+            std::fprintf(stderr, "\r%zu/%zu frames (%zu kept), %.2f frames/s, %.0f s left ", rendered + skipped, total, skipped, fps,
+                         double(total - rendered - skipped) / fps);
+        }
+    } catch (const UserError&) {
+        write_manifest(manifest, manifest_path);  // the frames written so far stay listed
+        destroy_renderer(r);
+        std::signal(SIGINT, SIG_DFL), std::signal(SIGTERM, SIG_DFL);
+        throw;
+    }
+    std::signal(SIGINT, SIG_DFL), std::signal(SIGTERM, SIG_DFL);
+    write_manifest(manifest, manifest_path);
+    destroy_renderer(r);
+    std::fprintf(stderr, "\n");
+    if (g_stop) {
+        std::fprintf(stderr, "slicecast render: interrupted after %zu of %zu frames; the manifest lists them; run again to resume\n",
+                     rendered + skipped, total);
+        status = 130;
+    }
+    double overhead = 0;
+    if (!frame_ms.empty()) overhead = (median_of(frame_ms) - median_of(render_ms)) / median_of(frame_ms);
+    std::printf("%s: %zu frames rendered, %zu kept from an earlier run; set-up %.1f ms, per frame median %.1f ms (render %.1f ms, "
+                "overhead %.1f%%)\n",
+                manifest_path.c_str(), rendered, skipped, setup_ms, frame_ms.empty() ? 0.0 : median_of(frame_ms),
+                render_ms.empty() ? 0.0 : median_of(render_ms), 100 * overhead);
+    return status;
+}
+
+}  // namespace sc

@@ -77,6 +77,8 @@ std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base
         std::string line;
         if (!std::getline(in, line)) fail(path, "empty: expected a header row of keys");
         std::vector<std::string> keys = split_csv(line);
+        for (const std::string& k : keys)
+            if (k != "name" && !kCameraKeys.count(k)) fail(path + ": row 1", k + ": unknown key (camera keys and name)");
         size_t row = 1;
         while (std::getline(in, line)) {
             ++row;

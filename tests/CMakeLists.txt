@@ -8,3 +8,4 @@ gtest_discover_tests(slicecast_tests PROPERTIES ENVIRONMENT "SLICECAST_VALIDATIO
 add_test(NAME cli.bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:slicecast> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.bad_input PROPERTIES ENVIRONMENT "SLICECAST_VALIDATION=1")
 add_test(NAME cli.fli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fli.sh $<TARGET_FILE:slicecast>)
+add_test(NAME cli.sequence COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sequence.sh $<TARGET_FILE:slicecast>)

@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# Frame sequences through the command line (issue 6): orbit ends equal single renders, a resumed
+# run gives the frames and manifest of an uninterrupted one, bad pose rows are refused before any
+# frame, and an output folder that cannot be made is a clear error.
+set -u
+bin="$1"
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+cd "$work"
+failures=0
+check() { if eval "$2"; then echo "ok   $1"; else echo "FAIL $1"; failures=$((failures+1)); fi; }
+echo '{"volume":{"phantom":"shepp-logan","size":[32,32,32]},"render":{"method":"raycast-cpu","step":1},"output":{"width":24,"height":24,"file":"single.exr"}}' > s.json
+
+"$bin" render s.json --orbit 4 --out-dir orbit >/dev/null 2>&1
+"$bin" render s.json --set camera.azimuth_deg=0 -o first.exr --no-preview >/dev/null 2>&1
+"$bin" render s.json --set camera.azimuth_deg=270 -o last.exr --no-preview >/dev/null 2>&1
+check "orbit's first frame is the single render at azimuth 0" '"$bin" diff orbit/frame_0000.exr first.exr --max-abs 0 >/dev/null'
+check "orbit's last frame is the single render at azimuth 270" '"$bin" diff orbit/frame_0003.exr last.exr --max-abs 0 >/dev/null'
+
+# Interrupt a longer run, resume it, and compare with an uninterrupted one (pixels and manifest
+# without its timings).
+big='--set output.width=200 --set output.height=200 --set render.step=0.1'
+"$bin" render s.json --orbit 30 --out-dir full $big >/dev/null 2>&1
+"$bin" render s.json --orbit 30 --out-dir resumed $big >/dev/null 2>err.txt &
+pid=$!
+sleep 1.0
+kill -INT $pid; wait $pid; rc=$?
+partial=$(ls resumed/*.exr 2>/dev/null | wc -l)
+check "interrupted run stops with 130 and a valid manifest ($partial frames)" '[ $rc -eq 130 ] && python3 -c "import json; json.load(open(\"resumed/manifest.json\"))"'
+"$bin" render s.json --orbit 30 --out-dir resumed $big >out.txt 2>/dev/null
+check "resume keeps the finished frames" 'grep -q "kept from an earlier run" out.txt && ! grep -q " 0 kept" out.txt'
+strip='import json,sys; m=json.load(open(sys.argv[1])); [f.pop(k) for f in m["frames"] for k in ("render_ms","frame_ms")]; m.pop("setup_ms"); print(json.dumps(m["frames"], sort_keys=True))'
+check "resumed manifest equals the uninterrupted one" '[ "$(python3 -c "$strip" full/manifest.json)" = "$(python3 -c "$strip" resumed/manifest.json)" ]'
+check "resumed frames equal the uninterrupted ones" 'for f in full/*.exr; do "$bin" diff "$f" resumed/$(basename "$f") --max-abs 0 >/dev/null || exit 1; done'
+
+# Bad pose files: refused before any frame, naming the row and the field.
+bad_pose() {  # name, content, expected substring
+    printf "$2" > poses.csv
+    rm -rf posed
+    "$bin" render s.json --poses poses.csv --out-dir posed >/dev/null 2>err.txt; local rc=$?
+    if [ $rc -eq 1 ] && [ "$(wc -l < err.txt)" -eq 1 ] && grep -q -- "$3" err.txt && [ -z "$(ls posed/*.exr 2>/dev/null)" ]; then
+        echo "ok   $1: $(cat err.txt)"
+    else
+        echo "FAIL $1: rc=$rc"; cat err.txt; failures=$((failures+1))
+    fi
+}
+bad_pose "unknown key" 'azimuth_deg,colour\n10,red\n' 'row 1: colour: unknown key'
+bad_pose "not a number" 'azimuth_deg,elevation_deg\n10,5\n20,high\n' "row 3: elevation_deg: 'high' is not a number"
+bad_pose "missing field" 'azimuth_deg,elevation_deg\n10,5\n20\n' 'row 3: 1 fields, the header has 2 (missing elevation_deg)'
+bad_pose "out of range" 'elevation_deg\n95\n' 'row 2: camera.elevation_deg'
+printf 'name,azimuth_deg,elevation_deg\nfront,0,0\nside,90,10\n' > good.csv
+"$bin" render s.json --poses good.csv --out-dir named >/dev/null 2>&1
+check "named poses become named frames" '[ -s named/front.exr ] && [ -s named/side.exr ]'
+echo '[{"azimuth_deg": 45, "name": "diag"}]' > poses.json
+"$bin" render s.json --poses poses.json --out-dir named >/dev/null 2>&1
+check "JSON pose lists" '[ -s named/diag.exr ]'
+
+"$bin" render s.json --orbit 2 --out-dir /proc/none/x >/dev/null 2>err.txt; rc=$?
+check "an output folder that cannot be made is one clear error" '[ $rc -eq 1 ] && grep -q "cannot create folder" err.txt'
+"$bin" render s.json --orbit 4 --shard 1/2 --out-dir sharded >/dev/null 2>&1
+check "--shard 1/2 renders every second pose" '[ "$(ls sharded/*.exr | wc -l)" -eq 2 ] && [ -s sharded/frame_0001.exr ] && [ -s sharded/frame_0003.exr ]'
+echo "$failures failed"
+[ "$failures" -eq 0 ]

@@ -6,6 +6,7 @@
 #include "cpu/poses.h"
 #include "renderer/render.h"
 #include "tools/commands.h"
+#include "tools/machine_load.h"
 #include "tools/measure.h"
 #include <zlib.h>
 #include <atomic>
@@ -85,6 +86,7 @@ int run_sequence(const SceneArgs& a) {
     size_t rendered = 0, skipped = 0, total = 0;
     std::vector<double> frame_ms, render_ms;
     auto start = std::chrono::steady_clock::now();
+    LoadSample load_before = sample_machine_load();
     int status = 0;
     for (size_t i = 0; i < poses.size(); ++i) {
         if (int(i % size_t(a.shards)) != a.shard) continue;
@@ -139,8 +141,11 @@ int run_sequence(const SceneArgs& a) {
                      rendered + skipped, total);
         status = 130;
     }
-    double overhead = 0;
+    double overhead = 0, others = other_process_cores(load_before, sample_machine_load());
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!frame_ms.empty()) overhead = (median_of(frame_ms) - median_of(render_ms)) / median_of(frame_ms);
+    std::printf("%.2f frames/s over %.1f s; %.2f cores used by other processes meanwhile%s\n", rendered / seconds, seconds, others,
+                others > kDisturbedCores ? " (DISTURBED: do not quote)" : "");
     std::printf("%s: %zu frames rendered, %zu kept from an earlier run; set-up %.1f ms, per frame median %.1f ms (render %.1f ms, "
                 "overhead %.1f%%)\n",
                 manifest_path.c_str(), rendered, skipped, setup_ms, frame_ms.empty() ? 0.0 : median_of(frame_ms),

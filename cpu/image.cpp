@@ -57,7 +57,7 @@ void write_exr(const Image& img, const std::string& path, const ImageAttributes&
     spec.alpha_channel = -1;
     for (size_t c = 0; c < img.channels.size(); ++c)
         if (img.channels[c] == "A") spec.alpha_channel = int(c);
-    spec.attribute("compression", "zip");
+    spec.attribute("compression", attrs.compression);
     for (auto& [k, v] : attrs.strings) spec.attribute(k, v);
     for (auto& [k, v] : attrs.floats) spec.attribute(k, v);
     ImageBuf buf(spec, const_cast<float*>(img.pixels.data()));

@@ -21,6 +21,7 @@ Image make_image(int width, int height, std::vector<std::string> channels);
 struct ImageAttributes {
     std::map<std::string, std::string> strings;
     std::map<std::string, float> floats;
+    std::string compression = "zip";  // OpenEXR compression; "none" writes fastest
 };
 
 void write_exr(const Image& img, const std::string& path, const ImageAttributes& attrs = {});

@@ -28,6 +28,7 @@ struct SceneArgs {
     double from_deg = 0, to_deg = 360;
     std::string poses, out_dir;
     bool png = false;
+    std::string compression = "zip";  // EXR compression of the frames written
     int shard = 0, shards = 1;
 };
 int run_sequence(const SceneArgs& a);

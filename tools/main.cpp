@@ -11,6 +11,7 @@ static const char* kUsage =
     "  render SCENE.json [-o OUT.exr] [--set key.path=value ...] [--device N] [--no-preview]\n"
     "  render SCENE.json (--orbit N [--orbit-axis z] [--from-deg A --to-deg B] | --poses FILE)\n"
     "         [--out-dir DIR] [--png] [--shard i/n] [--set ...]  frame sequences with a manifest\n"
+    "         (render: --compression none|zip|zips|piz|rle, the EXR compression, default zip)\n"
     "  info FILE                      dimensions, spacing, voxel type, value range, memory\n"
     "  diff A.exr B.exr [--max-abs X] [--rmse X]\n"
     "  devices                        list Vulkan devices\n"

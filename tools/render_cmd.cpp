@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -43,6 +44,12 @@ SceneArgs parse_scene_args(const std::string& command, const std::vector<std::st
         } else if (x == "--poses" && command == "render") a.poses = value();
         else if (x == "--out-dir" && command == "render") a.out_dir = value();
         else if (x == "--png" && command == "render") a.png = true;
+        else if (x == "--compression" && command == "render") {
+            a.compression = value();
+            static const char* known[] = {"none", "zip", "zips", "piz", "rle", "b44", "dwaa"};
+            if (std::find(std::begin(known), std::end(known), a.compression) == std::end(known))
+                throw UserError("--compression: '" + a.compression + "' is not an OpenEXR compression (none, zip, zips, piz, rle)");
+        }
         else if (x == "--shard" && command == "render") {
             const std::string& v = value();
             if (std::sscanf(v.c_str(), "%d/%d", &a.shard, &a.shards) != 2 || a.shards < 1 || a.shard < 0 || a.shard >= a.shards)
@@ -76,7 +83,9 @@ int cmd_render(const std::vector<std::string>& args) {
     if (r.method.rfind("slices-oa2d", 0) == 0)
         std::printf("the three object-aligned stacks hold %.1f MiB\n", slicing_stack_memory(r.slicing) / 1048576.0);
     destroy_renderer(r);
-    write_exr(img, scene.output.file, frame_attributes(scene, device, stats.milliseconds));
+    ImageAttributes attrs = frame_attributes(scene, device, stats.milliseconds);
+    attrs.compression = a.compression;
+    write_exr(img, scene.output.file, attrs);
     if (a.preview) write_png_preview(img, preview_path(scene.output.file));
     std::printf("%s: %dx%d %s %s on %s, %.1f ms, %.1f M samples\n", scene.output.file.c_str(), img.width, img.height,
                 scene.render.method.c_str(), mode_name(scene.render.mode), device.c_str(), stats.milliseconds,

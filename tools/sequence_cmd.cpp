@@ -87,6 +87,7 @@ int run_sequence(const SceneArgs& a) {
     std::vector<double> frame_ms, render_ms;
     auto start = std::chrono::steady_clock::now();
     LoadSample load_before = sample_machine_load();
+    auto last_manifest = start;
     int status = 0;
     for (size_t i = 0; i < poses.size(); ++i) {
         if (int(i % size_t(a.shards)) != a.shard) continue;
@@ -112,13 +113,21 @@ int run_sequence(const SceneArgs& a) {
             }
             FrameStats stats;
             Image img = render_frame(r, s, vol, &stats);
-            write_exr(img, file, frame_attributes(s, device_name(r), stats.milliseconds));
+            ImageAttributes attrs = frame_attributes(s, device_name(r), stats.milliseconds);
+            attrs.compression = a.compression;
+            write_exr(img, file, attrs);
             if (a.png) write_png_preview(img, fs::path(file).replace_extension(".png").string());
             double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f0).count();
             manifest["frames"].push_back({{"name", p.name}, {"file", p.name + ".exr"}, {"pose", p.values},
                                           {"method", s.render.method}, {"mode", mode_name(s.render.mode)},
                                           {"render_ms", stats.milliseconds}, {"frame_ms", ms}, {"checksum", pixel_checksum(img)}});
-            write_manifest(manifest, manifest_path);
+            // The manifest is rewritten at most once a second (and at every stop): rewriting a
+            // long one after every frame costs more than the frame's own writing. A frame on disk
+            // that a crash kept out of the manifest is simply rendered again on resume.
+            if (std::chrono::steady_clock::now() - last_manifest > std::chrono::seconds(1)) {
+                write_manifest(manifest, manifest_path);
+                last_manifest = std::chrono::steady_clock::now();
+            }
             frame_ms.push_back(ms), render_ms.push_back(stats.milliseconds);
             ++rendered;
             double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

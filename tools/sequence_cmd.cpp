@@ -136,6 +136,7 @@ int run_sequence(const SceneArgs& a) {
                          double(total - rendered - skipped) / fps);
         }
     } catch (const UserError&) {
+        if (rendered) std::fprintf(stderr, "\n");  // end the progress line before the error
         write_manifest(manifest, manifest_path);  // the frames written so far stay listed
         destroy_renderer(r);
         std::signal(SIGINT, SIG_DFL), std::signal(SIGTERM, SIG_DFL);

@@ -58,5 +58,17 @@ check "JSON pose lists" '[ -s named/diag.exr ]'
 check "an output folder that cannot be made is one clear error" '[ $rc -eq 1 ] && grep -q "cannot create folder" err.txt'
 "$bin" render s.json --orbit 4 --shard 1/2 --out-dir sharded >/dev/null 2>&1
 check "--shard 1/2 renders every second pose" '[ "$(ls sharded/*.exr | wc -l)" -eq 2 ] && [ -s sharded/frame_0001.exr ] && [ -s sharded/frame_0003.exr ]'
+# A disk that fills: a clear error, the frames written so far kept and listed in a valid manifest,
+# no temporary file left. Needs a small tmpfs (root); skipped with a message where mount is refused.
+mkdir -p tiny
+if mount -t tmpfs -o size=600k tmpfs tiny 2>/dev/null; then
+    "$bin" render s.json --orbit 40 --out-dir tiny/seq --compression none --set output.width=64 --set output.height=64 >/dev/null 2>err.txt; rc=$?
+    listed=$(python3 -c 'import json; print(len(json.load(open("tiny/seq/manifest.json"))["frames"]))' 2>/dev/null || echo none)
+    kept=$(ls tiny/seq/*.exr 2>/dev/null | wc -l)
+    check "a full disk: error, $kept frames kept, $listed listed" '[ $rc -eq 1 ] && grep -q "cannot write" err.txt && [ "$listed" = "$kept" ] && [ "$kept" -gt 0 ] && ! ls tiny/seq/.*tmp* >/dev/null 2>&1'
+    umount tiny
+else
+    echo "skip a full disk: mounting a small tmpfs is not permitted here"
+fi
 echo "$failures failed"
 [ "$failures" -eq 0 ]

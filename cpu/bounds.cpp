@@ -21,7 +21,7 @@ namespace {
 
 constexpr double kUlp = 1.0 / (1 << 23);  // float relative rounding (2^-23 covers both directions)
 
-struct Context {
+struct BoundContext {
     const Scene& s;
     const Field& field;
     double delta, w_quant;
@@ -58,7 +58,7 @@ double cell_range_rgba(const Field& f, glm::dvec3 c) {
 // Interpolation error, as a fraction of the cell's range: weight quantisation on 3 axes plus
 // position error. Nearest picks a voxel exactly unless the position lies within rounding of a
 // face between two voxels; then it may pick either, an error of up to the cell's range.
-double interp_factor(const Context& k, glm::dvec3 c, double e_pos) {
+double interp_factor(const BoundContext& k, glm::dvec3 c, double e_pos) {
     if (k.s.render.filter == Filter::Nearest) {
         for (int a = 0; a < 3; ++a)
             if (std::abs(c[a] - std::floor(c[a]) - 0.5) <= e_pos) return 1.0;
@@ -70,7 +70,7 @@ double interp_factor(const Context& k, glm::dvec3 c, double e_pos) {
 // Error of the classified sample of value v whose own error is eps_v (post-classification): the
 // table's steepest slope within [v - eps_v, v + eps_v] times eps_v, the table's own resampling
 // error at v, and the lookup's weight quantisation on the steepest cell it may land in.
-double classified_error(const Context& k, double v, double eps_v) {
+double classified_error(const BoundContext& k, double v, double eps_v) {
     glm::dvec4 exact = classify(k.s.tf, v, k.field.kind, k.delta), approx = lookup(k.table, v);
     glm::dvec4 d = glm::abs(exact - approx);
     double table_err = std::max(std::max(d.x, d.y), std::max(d.z, d.w));
@@ -97,7 +97,7 @@ struct Sample {
 };
 
 struct Walk {
-    const Context& k;
+    const BoundContext& k;
     const Ray& ray;
     double offset, origin_len, smin;
 
@@ -121,7 +121,7 @@ struct Walk {
 // Front-to-back over to first order: A' = A + (1-A) a, C' = C + (1-A) c, each sample's
 // classified value off by at most e.
 PixelBound bound_composite(const Walk& w, SampleRange range) {
-    const Context& k = w.k;
+    const BoundContext& k = w.k;
     const bool pre = k.s.render.pre_classification, et = k.s.render.early_termination;
     glm::dvec4 acc{0};
     double dC = 0, dA = 0, et_slack = 0;
@@ -144,7 +144,7 @@ PixelBound bound_composite(const Walk& w, SampleRange range) {
 // X-ray: each sample's mu errs by mu_scale * eps_v (post) or by the mu volume's interpolation
 // error (pre); the float sum adds 2^-23 of the running total per step.
 PixelBound bound_xray(const Walk& w, SampleRange range) {
-    const Context& k = w.k;
+    const BoundContext& k = w.k;
     const bool pre = k.s.render.pre_classification;
     double L = 0, dL = 0;
     for (long long i = range.first; i <= range.last; ++i) {
@@ -161,7 +161,7 @@ PixelBound bound_xray(const Walk& w, SampleRange range) {
 // is the one at the maximum's sample, and any sample within the errors of the maximum may be the
 // GPU's maximum: the bound takes the largest colour difference among them.
 PixelBound bound_mip(const Walk& w, SampleRange range) {
-    const Context& k = w.k;
+    const BoundContext& k = w.k;
     const bool pre = k.s.render.pre_classification;
     std::vector<Sample> samples;
     for (long long i = range.first; i <= range.last; ++i) samples.push_back(w.at(i));
@@ -186,7 +186,7 @@ PixelBound bound_mip(const Walk& w, SampleRange range) {
 // The shaded colour at the crossing ts, and how far it may move when the crossing moves by dt
 // and each gradient tap errs by tap_eps.
 PixelBound bound_iso_hit(const Walk& w, double ts, double dt, double tap_eps) {
-    const Context& k = w.k;
+    const BoundContext& k = w.k;
     const bool pre = k.s.render.pre_classification;
     auto shaded = [&](double tt) {
         glm::dvec3 h = w.index_at(tt);
@@ -213,7 +213,7 @@ PixelBound bound_iso_hit(const Walk& w, double ts, double dt, double tap_eps) {
 // one), that makes or removes a crossing: flagged. Where they lie on opposite sides, the crossing
 // only moves to the neighbouring pair, where it sits at the same sample: continuous, into dt.
 PixelBound bound_iso(const Walk& w, SampleRange range) {
-    const Context& k = w.k;
+    const BoundContext& k = w.k;
     const double iso = k.s.render.isovalue;
     std::vector<Sample> xs;
     long long hit = -1;
@@ -247,7 +247,7 @@ PixelBound bound_iso(const Walk& w, SampleRange range) {
     return out;
 }
 
-PixelBound bound_pixel(const Context& k, const Ray& ray, double offset) {
+PixelBound bound_pixel(const BoundContext& k, const Ray& ray, double offset) {
     const Volume& vol = k.field.vol;
     Interval iv = ray_box(ray, half_extent(vol));
     // An eye inside the box starts its ray at exactly t = 0 on both sides: no ambiguity there.
@@ -278,7 +278,7 @@ PixelBound bound_pixel(const Context& k, const Ray& ray, double offset) {
 ConformanceBound conformance_bound(const Scene& s, const Volume& vol, DevicePrecision precision) {
     const double delta = sample_distance(s, vol);
     const Field field = make_field(s, vol, delta);
-    Context k{s, field, delta, std::ldexp(1.0, -precision.subtexel_bits), {}, {}};
+    BoundContext k{s, field, delta, std::ldexp(1.0, -precision.subtexel_bits), {}, {}};
     k.table = resample(s.tf, kTransferTableSize, field.kind, delta);
     for (size_t i = 0; i + 1 < k.table.entries.size(); ++i) {
         glm::dvec4 d = glm::abs(glm::dvec4(k.table.entries[i + 1]) - glm::dvec4(k.table.entries[i]));

@@ -123,9 +123,10 @@ int cmd_fli(const std::vector<std::string>& args) {
     auto t0 = std::chrono::steady_clock::now();
     {
         // Calibrate: a few hundred chords on one core.
-        int n = 0;
-        for (int k = 0; k < 400; ++k)
-            n += fli_chord_mean(vol, xray, b.params.filter, b.params, g.blocks / 2, fli_direction(b.params, k % b.params.res_theta, k % b.params.res_phi), spacing_voxels) > -1;
+        const int n = 400;
+        for (int k = 0; k < n; ++k)
+            (void)fli_chord_mean(vol, xray, b.params.filter, b.params, g.blocks / 2,
+                                 fli_direction(b.params, k % b.params.res_theta, k % b.params.res_phi), spacing_voxels);
         double per_chord = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / n;
         unsigned cores = std::max(1u, std::thread::hardware_concurrency());
         std::printf("time         about %.1f s on %u cores (%.2f us per chord measured)\n", per_chord * double(e.chords) / cores,

@@ -34,6 +34,24 @@ static Scene fli_scene(const std::string& db, bool perspective, const char* dir,
     return parse_scene(j, "test");
 }
 
+// Asserts every pixel of an fli image of a constant volume (mu per mm) equals mu times the
+// pixel ray's path through the box; returns how many rays hit the box.
+static int expect_density_times_path(const Image& img, const Scene& s, const Volume& vol, double mu, const std::string& what) {
+    CameraFrame f = make_frame(s.camera, vol, img.width, img.height);
+    int hit = 0;
+    for (int v = 0; v < img.height; ++v)
+        for (int u = 0; u < img.width; ++u) {
+            Ray r = pixel_ray(f, u, v);
+            Interval iv = ray_box(r, half_extent(vol));
+            if (s.camera.perspective) iv.t0 = std::max(iv.t0, 0.0);
+            double expected = iv.empty() ? 0.0 : mu * (iv.t1 - iv.t0);
+            hit += expected > 0;
+            EXPECT_NEAR(img.at(u, v, 0), expected, 1e-6 * std::max(1.0, expected)) << what << " pixel " << u << "," << v;
+            if (std::abs(img.at(u, v, 0) - expected) > 1e-6 * std::max(1.0, expected)) return hit;  // one report is enough
+        }
+    return hit;
+}
+
 // On a constant volume every block's mean mu is the density in every direction, so every ray's
 // value is the density times its path through the box: the normalisation counts each stretch of
 // ray once, whatever the overlap. Float storage of entries and the float image: 1e-6 relative.
@@ -50,19 +68,8 @@ TEST(Fli, ConstantVolumeGivesDensityTimesPathLength) {
                 for (const char* dir : {"nearest", "bilinear"})
                     for (const char* pos : {"nearest", "trilinear", "bilinear-major-axis"}) {
                         Scene s = fli_scene("unused", persp, dir, pos);
-                        Image img = render_fli(s, db);
-                        CameraFrame f = make_frame(s.camera, vol, 24, 24);
-                        int hit = 0;
-                        for (int v = 0; v < 24; ++v)
-                            for (int u = 0; u < 24; ++u) {
-                                Ray r = pixel_ray(f, u, v);
-                                Interval iv = ray_box(r, half_extent(vol));
-                                if (persp) iv.t0 = std::max(iv.t0, 0.0);
-                                double expected = iv.empty() ? 0.0 : 0.5 * (iv.t1 - iv.t0);
-                                hit += expected > 0;
-                                ASSERT_NEAR(img.at(u, v, 0), expected, 1e-6 * std::max(1.0, expected))
-                                    << layout_name(layout) << " " << dir << " " << pos << (persp ? " perspective" : "") << " pixel " << u << "," << v;
-                            }
+                        std::string what = std::string(layout_name(layout)) + " " + dir + " " + pos + (persp ? " perspective" : "");
+                        int hit = expect_density_times_path(render_fli(s, db), s, vol, 0.5, what);
                         EXPECT_GT(hit, 100);
                     }
         }
@@ -332,22 +339,13 @@ TEST(Fli, DirectionGridsRoundTrip) {
     }
 }
 
-TEST(Fli, OctahedralConstantVolumeAndAccuracy) {
+TEST(Fli, OctahedralConstantVolume) {
     Volume c = constant_volume({16, 16, 16}, glm::dvec3(2.0), 30.0f);
     FliParams p;
     p.directions = FliDirections::Octahedral, p.res_theta = 6, p.res_phi = 6;
     FliDatabase db = build_fli(c, {0.01, 0.0}, p, nullptr, nullptr);
     Scene s = fli_scene("unused", true, "bilinear", "trilinear");
-    Image img = render_fli(s, db);
-    CameraFrame f = make_frame(s.camera, c, 24, 24);
-    for (int v = 0; v < 24; ++v)
-        for (int u = 0; u < 24; ++u) {
-            Ray r = pixel_ray(f, u, v);
-            Interval iv = ray_box(r, half_extent(c));
-            iv.t0 = std::max(iv.t0, 0.0);
-            double expected = iv.empty() ? 0.0 : 0.3 * (iv.t1 - iv.t0);
-            ASSERT_NEAR(img.at(u, v, 0), expected, 1e-6 * std::max(1.0, expected));
-        }
+    EXPECT_GT(expect_density_times_path(render_fli(s, db), s, c, 0.3, "octahedral"), 100);
 }
 
 // Quantised entries: each within half a code step of the float entry (step = block range over

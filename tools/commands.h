@@ -30,6 +30,7 @@ struct SceneArgs {
     bool png = false;
     std::string compression = "zip";  // EXR compression of the frames written
     int shard = 0, shards = 1;
+    bool dry_run = false;  // render every frame, write nothing: the sequence's rendering alone, timed
 };
 int run_sequence(const SceneArgs& a);
 SceneArgs parse_scene_args(const std::string& command, const std::vector<std::string>& args);

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -44,6 +43,7 @@ SceneArgs parse_scene_args(const std::string& command, const std::vector<std::st
         } else if (x == "--poses" && command == "render") a.poses = value();
         else if (x == "--out-dir" && command == "render") a.out_dir = value();
         else if (x == "--png" && command == "render") a.png = true;
+        else if (x == "--dry-run" && command == "render") a.dry_run = true;
         else if (x == "--compression" && command == "render") {
             a.compression = value();
             static const char* known[] = {"none", "zip", "zips", "piz", "rle", "b44", "dwaa"};
@@ -70,6 +70,7 @@ static std::string preview_path(const std::string& exr) {
 int cmd_render(const std::vector<std::string>& args) {
     SceneArgs a = parse_scene_args("render", args);
     if (a.orbit > 0 || !a.poses.empty()) return run_sequence(a);
+    if (a.dry_run) throw UserError("--dry-run: only with --orbit or --poses");
     Scene scene = load_scene(a.scene, a.overrides);
     if (!a.output.empty()) scene.output.file = a.output;
     check_writable(scene.output.file);

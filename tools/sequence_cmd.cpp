@@ -15,7 +15,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <map>
+#include <pthread.h>
+#include <sched.h>
+#include <memory>
 
 namespace sc {
 namespace {
@@ -28,6 +32,14 @@ extern "C" void on_stop_signal(int) { g_stop = true; }
 // CRC-32 of the pixels, so that a frame is recognised whatever its header says (render time).
 uint32_t pixel_checksum(const Image& img) {
     return uint32_t(crc32(0, reinterpret_cast<const Bytef*>(img.pixels.data()), uInt(img.pixels.size() * sizeof(float))));
+}
+
+// The writer yields the cores to the renderer (SCHED_IDLE: it runs only when a core is idle). On a
+// device that renders off the CPU nothing changes; on lavapipe, whose threads render on every core,
+// the writing then fills the gaps of the frame (submission, read-back) instead of slowing it.
+void lower_priority() {
+    sched_param none{};
+    pthread_setschedparam(pthread_self(), SCHED_IDLE, &none);
 }
 
 void write_manifest(const json& m, const std::string& path) {
@@ -63,11 +75,11 @@ int run_sequence(const SceneArgs& a) {
     }
     std::string dir = a.out_dir.empty() ? fs::path(scene.output.file).replace_extension("").string() : a.out_dir;
     std::string manifest_path = (fs::path(dir) / "manifest.json").string();
-    check_writable(manifest_path);
+    if (!a.dry_run) check_writable(manifest_path);
 
     // A frame already in the manifest whose file holds the same pixels is kept.
     std::map<std::string, json> done;
-    if (fs::exists(manifest_path)) {
+    if (!a.dry_run && fs::exists(manifest_path)) {
         json old = json::parse(read_file(manifest_path, manifest_path), nullptr, false);
         if (!old.is_discarded() && old.contains("frames"))
             for (const json& f : old["frames"]) done[f.value("name", "")] = f;
@@ -93,6 +105,17 @@ int run_sequence(const SceneArgs& a) {
         if (int(i % size_t(a.shards)) != a.shard) continue;
         ++total;
     }
+    // Frame i is written (EXR, PNG, checksum) on a second thread while frame i + 1 renders, so on a
+    // device that renders off the CPU the writing costs no frame time. One write at most is in
+    // flight; a frame enters the manifest only once its file is in place.
+    std::future<void> writing;
+    json writing_entry;
+    auto finish_write = [&] {
+        if (!writing.valid()) return;
+        writing.get();  // rethrows the writer's error (a full disk)
+        manifest["frames"].push_back(writing_entry);
+    };
+    auto last_frame = start;
     try {
         for (size_t i = 0; i < poses.size() && !g_stop; ++i) {
             if (int(i % size_t(a.shards)) != a.shard) continue;
@@ -100,11 +123,12 @@ int run_sequence(const SceneArgs& a) {
             std::string file = (fs::path(dir) / (p.name + ".exr")).string();
             auto it = done.find(p.name);
             if (it != done.end() && fs::exists(file) && it->second.value("checksum", 0u) == pixel_checksum(read_exr(file))) {
+                finish_write();
                 manifest["frames"].push_back(it->second);
                 ++skipped;
+                last_frame = std::chrono::steady_clock::now();
                 continue;
             }
-            auto f0 = std::chrono::steady_clock::now();
             Scene s = parse_scene(base, a.scene, p.sets);
             if (s.camera.perspective != scene.camera.perspective) {  // slicing pipelines depend on the projection
                 destroy_renderer(r);
@@ -112,38 +136,52 @@ int run_sequence(const SceneArgs& a) {
                 scene = s;
             }
             FrameStats stats;
-            Image img = render_frame(r, s, vol, &stats);
+            auto img = std::make_shared<Image>(render_frame(r, s, vol, &stats));
             ImageAttributes attrs = frame_attributes(s, device_name(r), stats.milliseconds);
             attrs.compression = a.compression;
-            write_exr(img, file, attrs);
-            if (a.png) write_png_preview(img, fs::path(file).replace_extension(".png").string());
-            double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f0).count();
-            manifest["frames"].push_back({{"name", p.name}, {"file", p.name + ".exr"}, {"pose", p.values},
-                                          {"method", s.render.method}, {"mode", mode_name(s.render.mode)},
-                                          {"render_ms", stats.milliseconds}, {"frame_ms", ms}, {"checksum", pixel_checksum(img)}});
+            finish_write();
+            auto now = std::chrono::steady_clock::now();
+            double ms = std::chrono::duration<double, std::milli>(now - last_frame).count();
+            last_frame = now;
+            writing_entry = {{"name", p.name}, {"file", p.name + ".exr"}, {"pose", p.values}, {"method", s.render.method},
+                             {"mode", mode_name(s.render.mode)}, {"render_ms", stats.milliseconds}, {"frame_ms", ms}};
+            if (!a.dry_run)
+                writing = std::async(std::launch::async, [img, file, attrs, png = a.png, &writing_entry] {
+                    lower_priority();
+                    writing_entry["checksum"] = pixel_checksum(*img);
+                    write_exr(*img, file, attrs);
+                    if (png) write_png_preview(*img, fs::path(file).replace_extension(".png").string());
+                });
             // The manifest is rewritten at most once a second (and at every stop): rewriting a
             // long one after every frame costs more than the frame's own writing. A frame on disk
             // that a crash kept out of the manifest is simply rendered again on resume.
-            if (std::chrono::steady_clock::now() - last_manifest > std::chrono::seconds(1)) {
+            if (!a.dry_run && now - last_manifest > std::chrono::seconds(1)) {
                 write_manifest(manifest, manifest_path);
                 last_manifest = std::chrono::steady_clock::now();
             }
-            frame_ms.push_back(ms), render_ms.push_back(stats.milliseconds);
+            // The first frame's interval holds the first write's start-up; the steady state starts after it.
+            if (rendered > 0) frame_ms.push_back(ms);
+            render_ms.push_back(stats.milliseconds);
             ++rendered;
-            double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            double elapsed = std::chrono::duration<double>(now - start).count();
             double fps = rendered / elapsed;
             std::fprintf(stderr, "\r%zu/%zu frames (%zu kept), %.2f frames/s, %.0f s left ", rendered + skipped, total, skipped, fps,
                          double(total - rendered - skipped) / fps);
         }
+        finish_write();
     } catch (const UserError&) {
         if (rendered) std::fprintf(stderr, "\n");  // end the progress line before the error
-        write_manifest(manifest, manifest_path);  // the frames written so far stay listed
+        try {
+            finish_write();  // a frame whose write succeeded is kept and listed
+        } catch (const UserError&) {
+        }
+        if (!a.dry_run) write_manifest(manifest, manifest_path);  // the frames written so far stay listed
         destroy_renderer(r);
         std::signal(SIGINT, SIG_DFL), std::signal(SIGTERM, SIG_DFL);
         throw;
     }
     std::signal(SIGINT, SIG_DFL), std::signal(SIGTERM, SIG_DFL);
-    write_manifest(manifest, manifest_path);
+    if (!a.dry_run) write_manifest(manifest, manifest_path);
     destroy_renderer(r);
     std::fprintf(stderr, "\n");
     if (g_stop) {
@@ -158,7 +196,7 @@ int run_sequence(const SceneArgs& a) {
                 others > kDisturbedCores ? " (DISTURBED: do not quote)" : "");
     std::printf("%s: %zu frames rendered, %zu kept from an earlier run; set-up %.1f ms, per frame median %.1f ms (render %.1f ms, "
                 "overhead %.1f%%)\n",
-                manifest_path.c_str(), rendered, skipped, setup_ms, frame_ms.empty() ? 0.0 : median_of(frame_ms),
+                a.dry_run ? "dry run, nothing written" : manifest_path.c_str(), rendered, skipped, setup_ms, frame_ms.empty() ? 0.0 : median_of(frame_ms),
                 render_ms.empty() ? 0.0 : median_of(render_ms), 100 * overhead);
     return status;
 }

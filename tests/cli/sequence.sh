@@ -29,7 +29,8 @@ check "interrupted run stops with 130 and a valid manifest ($partial frames)" '[
 "$bin" render s.json --orbit 30 --out-dir resumed $big >out.txt 2>/dev/null
 check "resume keeps the finished frames" 'grep -q "kept from an earlier run" out.txt && ! grep -q " 0 kept" out.txt'
 strip='import json,sys; m=json.load(open(sys.argv[1])); [f.pop(k) for f in m["frames"] for k in ("render_ms","frame_ms")]; m.pop("setup_ms"); print(json.dumps(m["frames"], sort_keys=True))'
-check "resumed manifest equals the uninterrupted one" '[ "$(python3 -c "$strip" full/manifest.json)" = "$(python3 -c "$strip" resumed/manifest.json)" ]'
+count='import json,sys; print(len(json.load(open(sys.argv[1]))["frames"]))'
+check "resumed manifest equals the uninterrupted one (30 frames)" '[ "$(python3 -c "$count" full/manifest.json)" = 30 ] && [ "$(python3 -c "$strip" full/manifest.json)" = "$(python3 -c "$strip" resumed/manifest.json)" ]'
 check "resumed frames equal the uninterrupted ones" 'for f in full/*.exr; do "$bin" diff "$f" resumed/$(basename "$f") --max-abs 0 >/dev/null || exit 1; done'
 
 # Bad pose files: refused before any frame, naming the row and the field.

@@ -34,7 +34,11 @@ void main() {
     float first = ceil(span.x / delta - offset), last = floor(span.y / delta - offset);
     // Perspective: only samples strictly in front of the eye (cpu/geometry.h, ray_samples).
     if ((flags & kFlagPerspective) != 0) first = max(first, offset > 0.0 ? 0.0 : 1.0);
-    if (!(span.y >= span.x)) last = first - 1.0;
+    // A miss takes no sample; "last = first - 1" would not do it where first is past 2^24.
+    if (!(span.y >= span.x)) {
+        first = 0.0;
+        last = -1.0;
+    }
 
     vec4 result = vec4(0.0);
     float best = -1.0 / 0.0, prev = 0.0;

@@ -19,12 +19,20 @@ Ray pixel_ray(ivec2 pixel) {
     return r;
 }
 
-// Slab method; a zero direction component gets a huge reciprocal so the slab test still holds.
+// Slab method (as cpu/geometry.cpp's ray_box): a ray parallel to a slab lies inside it for every t
+// or misses the box. Dividing by a stand-in for zero instead gives spans of 1e30 that a sample loop
+// cannot step through in float. A miss returns an empty span (y < x) near zero.
 vec2 ray_box(Ray r) {
-    vec3 inv = vec3(1.0) / mix(r.dir, vec3(1e-30), equal(r.dir, vec3(0.0)));
-    vec3 ta = (-p.box_half.xyz - r.origin) * inv, tb = (p.box_half.xyz - r.origin) * inv;
-    vec3 lo = min(ta, tb), hi = max(ta, tb);
-    return vec2(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
+    vec2 span = vec2(-3.0e38, 3.0e38);
+    for (int a = 0; a < 3; ++a) {
+        if (r.dir[a] == 0.0) {
+            if (abs(r.origin[a]) > p.box_half[a]) return vec2(1.0, 0.0);
+            continue;
+        }
+        float ta = (-p.box_half[a] - r.origin[a]) / r.dir[a], tb = (p.box_half[a] - r.origin[a]) / r.dir[a];
+        span = vec2(max(span.x, min(ta, tb)), min(span.y, max(ta, tb)));
+    }
+    return span;
 }
 
 // Explicit level 0: compute shaders have no derivatives, and lavapipe would otherwise

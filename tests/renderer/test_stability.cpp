@@ -91,7 +91,9 @@ TEST_F(Stability, StepOpacityCorrectionAndWoodGrain) {
         s.render.step = step;
         double a = mean_alpha(cpu(s, vol));
         std::printf("step %.1f: mean alpha %.4f (reference %.4f)\n", step, a, a_ref);
-        if (step <= 1.0) EXPECT_NEAR(a, a_ref, 0.02 * a_ref) << "step " << step;
+        if (step <= 1.0) {
+            EXPECT_NEAR(a, a_ref, 0.02 * a_ref) << "step " << step;
+        }
     }
     // Correlation of the alpha error between horizontal neighbours, inside the object.
     auto neighbour_correlation = [&](const Image& img) {
@@ -198,4 +200,29 @@ TEST_F(Stability, ThinAndAnisotropicVolumes) {
             beyond += !b.flags[i / 4] && std::abs(gpu.pixels[i] - ref.pixels[i]) > b.bound.pixels[i];
         EXPECT_EQ(beyond, 0) << method << " anisotropic";
     }
+}
+
+// Views with a direction component exactly zero (axis-aligned, elevation 0): the GPU ray caster
+// must take the samples the reference takes. Once it divided by a stand-in for zero, and rays
+// beside the box then stepped through spans of 1e30 mm: images right (the border voxels are
+// empty), frames 100 to 1000 times slower. The two count samples by the same convention
+// (docs/CONVENTIONS.md); float against double rounding can move a ray's first and last sample
+// only, so the counts may differ by at most 2 per ray.
+TEST_F(Stability, AxisAlignedViewsTakeTheReferencesSamples) {
+    for (double az : {0.0, 15.0, 90.0})
+        for (const char* projection : {"orthographic", "perspective"}) {
+            Scene s = scene({{"camera", {{"azimuth_deg", az}, {"elevation_deg", 0}, {"projection", projection}}},
+                             {"render", {{"mode", "xray"}}}});
+            Volume vol = load_scene_volume(s.volume);
+            RaycastStats cs;
+            raycast_cpu(s, vol, &cs);
+            RaycastGpu gpu;
+            init_raycast_gpu(ctx, gpu, s, vol);
+            GpuFrameStats gs;
+            render_raycast_gpu(ctx, gpu, s, vol, &gs);
+            destroy_raycast_gpu(ctx, gpu);
+            double rays = double(s.output.width) * s.output.height;
+            EXPECT_LE(std::abs(double(gs.samples) - double(cs.samples)), 2 * rays)
+                << projection << " azimuth " << az << ": GPU " << gs.samples << " samples, reference " << cs.samples;
+        }
 }

@@ -102,6 +102,14 @@ std::string fli_database(const Point& p, const std::string& cache, double* build
     return path;
 }
 
+// A point's scene assignments for reading its settings before its database exists: a fli point
+// names a placeholder database (the scene's other keys are what count then).
+std::vector<std::string> probe_overrides(const Point& p) {
+    std::vector<std::string> o = p.overrides;
+    if (p.method == "fli") o.push_back("render.fli.database=\"unbuilt\"");
+    return o;
+}
+
 // The converged reference of a point: the exact image (analytic) or the CPU reference in double
 // precision at one eighth of the finest step the scene's points try, same filter, no early
 // termination, no jitter. Cached under out/cache by a hash of the scene file and assignments.
@@ -110,7 +118,7 @@ Image reference_image(const Point& p, double finest_step, const std::string& cac
     if (p.reference_kind == "analytic") {
         o.push_back("render={\"method\":\"analytic\",\"mode\":\"xray\"}");
     } else {
-        Scene probe = load_scene(p.scene_path, p.overrides);
+        Scene probe = load_scene(p.scene_path, probe_overrides(p));
         json r = {{"method", "raycast-cpu"}, {"mode", mode_name(probe.render.mode)}, {"step", finest_step / 8},
                   {"filter", filter_name(probe.render.filter)}, {"classification", probe.render.pre_classification ? "pre" : "post"},
                   {"isovalue", probe.render.isovalue}, {"early_termination", false}};
@@ -177,11 +185,9 @@ int cmd_sweep(const std::string& sweep_path, const std::string& out_path, int de
         }
     }
     for (const Point& p : points) {
-        std::vector<std::string> o = p.overrides;
-        if (p.method == "fli") o.push_back("render.fli.database=\"unbuilt\"");  // its step is what counts here
         Scene s;
         try {
-            s = load_scene(p.scene_path, o);
+            s = load_scene(p.scene_path, probe_overrides(p));
         } catch (const UserError&) {
             continue;  // reported when the point runs
         }

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# bench --sweep and tools/charts.py end to end on a tiny sweep (issue 5): every point measured, none
+# skipped, errors against both kinds of reference (the exact image, the CPU reference), a
+# fragmented-line point with its database's size, and the charts and RESULTS page made from it.
+set -u
+bin="$1" src="$2"
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+cd "$work"
+failures=0
+check() { if eval "$2"; then echo "ok   $1"; else echo "FAIL $1"; failures=$((failures+1)); fi; }
+echo '{"volume":{"phantom":"shepp-logan","size":[16,16,16],"extent_mm":256},"xray":{"mu_scale":0.01},
+ "camera":{"projection":"perspective","fov_deg":30,"azimuth_deg":30,"elevation_deg":20,"distance_mm":700},
+ "render":{"method":"raycast-cpu","mode":"xray","step":1},"output":{"width":16,"height":16,"file":"x.exr"}}' > s.json
+cat > sweep.json <<'JSON'
+{"name": "tiny", "frames": 5,
+ "scenes": [{"name": "exact", "scene": "s.json", "reference": "analytic"},
+            {"name": "cpu-ref", "scene": "s.json"}],
+ "methods": [{"method": "raycast-cpu", "vary": {"render.step": [2, 1]}},
+             {"method": "fli", "set": {"render.fli.position_filter": "nearest"}, "vary": {"build.block": [4], "build.res": [5]}}]}
+JSON
+"$bin" bench --sweep sweep.json -o results.json >log.txt 2>&1; rc=$?
+check "the sweep runs (rc $rc)" '[ $rc -eq 0 ]'
+py='import json, math, sys
+r = json.load(open("results.json"))
+p = r["points"]
+assert len(p) == 6, len(p)
+assert not r["skipped"], r["skipped"]
+assert {q["reference"] for q in p} == {"analytic", "raycast-cpu"}
+assert all(math.isfinite(q["rmse"]) and q["rmse"] >= 0 and q["median_ms"] > 0 for q in p)
+fli = [q for q in p if q["method"] == "fli"]
+assert len(fli) == 2 and all(q["fli"]["bytes"] > 0 for q in fli)'
+check "6 points, none skipped, both references, a database size for each fli point" 'python3 -c "$py"'
+mkdir -p charts
+/usr/bin/python3 "$src/tools/charts.py" charts RESULTS.md results.json >/dev/null 2>&1; rc=$?
+check "charts.py makes the page and the charts" '[ $rc -eq 0 ] && grep -q "^## exact" RESULTS.md && grep -q "^## cpu-ref" RESULTS.md && [ -s charts/speed-exact.png ] && [ -s charts/speed-exact.svg ]'
+exit $failures

@@ -120,6 +120,11 @@ int cmd_fli(const std::vector<std::string>& args) {
     if (peak > b.budget)
         throw UserError("fli build: needs " + std::to_string(peak >> 20) + " MiB, over the memory budget of " + std::to_string(b.budget >> 20) +
                         " MiB (--memory-budget); enlarge --block or lower --theta/--phi");
+    // From here on SIGINT and SIGTERM end the build cleanly (a background job of a
+    // non-interactive shell would otherwise ignore SIGINT, and an early one would be lost).
+    g_interrupted = false;
+    std::signal(SIGINT, on_interrupt);
+    std::signal(SIGTERM, on_interrupt);
     auto t0 = std::chrono::steady_clock::now();
     {
         // Calibrate: a few hundred chords on one core.
@@ -133,9 +138,6 @@ int cmd_fli(const std::vector<std::string>& args) {
                     cores, per_chord * 1e6);
         std::fflush(stdout);
     }
-    g_interrupted = false;
-    std::signal(SIGINT, on_interrupt);
-    std::signal(SIGTERM, on_interrupt);
     auto start = std::chrono::steady_clock::now();
     bool tty = isatty(fileno(stderr));
     FliDatabase db = build_fli(vol, xray, b.params, [&](size_t done, size_t total) {

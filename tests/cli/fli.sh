@@ -30,7 +30,10 @@ expect_error "missing input" "missing.nrrd" "$bin" fli build missing.nrrd -o db.
 # A build interrupted by SIGINT leaves neither the database nor its temporary file.
 "$bin" fli build s.json -o db.fli --theta 64 --phi 64 >stdout.txt 2>stderr.txt &
 pid=$!
-sleep 1.5
+# Wait until the build is under way (its time estimate is printed after the handlers are set),
+# however slow the machine, then a little more.
+for _ in $(seq 600); do grep -q "^time" stdout.txt 2>/dev/null && break; sleep 0.1; done
+sleep 0.5
 kill -INT $pid
 wait $pid; rc=$?
 if [ "$rc" -eq 1 ] && grep -q "interrupted" stderr.txt && [ ! -e db.fli ] && ! ls .db* >/dev/null 2>&1; then

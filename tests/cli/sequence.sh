@@ -22,7 +22,8 @@ big='--set output.width=200 --set output.height=200 --set render.step=0.1'
 "$bin" render s.json --orbit 30 --out-dir full $big >/dev/null 2>&1
 "$bin" render s.json --orbit 30 --out-dir resumed $big >/dev/null 2>err.txt &
 pid=$!
-sleep 1.0
+# Interrupt once a few frames are written, however slow the machine.
+for _ in $(seq 600); do [ "$(ls resumed/*.exr 2>/dev/null | wc -l)" -ge 3 ] && break; sleep 0.1; done
 kill -INT $pid; wait $pid; rc=$?
 partial=$(ls resumed/*.exr 2>/dev/null | wc -l)
 check "interrupted run stops with 130 and a valid manifest ($partial frames)" '[ $rc -eq 130 ] && python3 -c "import json; json.load(open(\"resumed/manifest.json\"))"'
@@ -57,6 +58,11 @@ check "JSON pose lists" '[ -s named/diag.exr ]'
 
 "$bin" render s.json --orbit 2 --out-dir /proc/none/x >/dev/null 2>err.txt; rc=$?
 check "an output folder that cannot be made is one clear error" '[ $rc -eq 1 ] && grep -q "cannot create folder" err.txt'
+# A dry run renders and writes nothing; it means nothing for a single frame.
+"$bin" render s.json --orbit 3 --dry-run --out-dir dry >out.txt 2>/dev/null; rc=$?
+check "--dry-run renders 3 frames and writes nothing" '[ $rc -eq 0 ] && grep -q "3 frames rendered" out.txt && [ ! -e dry ]'
+"$bin" render s.json --dry-run -o never.exr >/dev/null 2>err.txt; rc=$?
+check "--dry-run of a single frame is one clear error" '[ $rc -eq 1 ] && [ "$(wc -l < err.txt)" -eq 1 ] && grep -q -- "--dry-run: only with --orbit or --poses" err.txt && [ ! -e never.exr ]'
 "$bin" render s.json --orbit 4 --shard 1/2 --out-dir sharded >/dev/null 2>&1
 check "--shard 1/2 renders every second pose" '[ "$(ls sharded/*.exr | wc -l)" -eq 2 ] && [ -s sharded/frame_0001.exr ] && [ -s sharded/frame_0003.exr ]'
 # A disk that fills: a clear error, the frames written so far kept and listed in a valid manifest,

@@ -176,7 +176,10 @@ int cmd_sweep(const std::string& sweep_path, const std::string& out_path, int de
                     for (auto& x : assignments(m.value("set", json::object()))) p.overrides.push_back(x);
                     for (const std::string& x : ma)
                         if (x.rfind("build.", 0) != 0) p.overrides.push_back(x);
-                    p.params = sv;
+                    // The method's fixed settings are part of what the point is: two entries of one
+                    // method that differ only there (a filter) must not look alike in the charts.
+                    p.params = m.value("set", json::object());
+                    p.params.update(sv);
                     p.params.update(mv);
                     for (auto& [k, v] : mv.items())
                         if (k.rfind("build.", 0) == 0) p.build[k.substr(6)] = v;

@@ -42,6 +42,61 @@ def fli_charts(scene, points, out_dir):
     return names
 
 
+def direction_series(points):
+    """Points that differ only in the angular resolution, grouped by everything else about them."""
+    series = defaultdict(list)
+    for p in points:
+        b = p["fli"]["build"]
+        if "res" not in b:
+            continue
+        others = {k: v for k, v in b.items() if k != "res"}
+        others.setdefault("directions", "theta-phi")
+        key = json.dumps({"build": others, "render": {k: v for k, v in p["params"].items() if not k.startswith("build.")}}, sort_keys=True)
+        series[key].append(p)
+    return {k: sorted(v, key=lambda q: q["fli"]["build"]["res"]) for k, v in series.items() if len(v) > 1}
+
+
+def fli_direction_chart(scene, points, out_dir):
+    """Error against the angular resolution, one line per direction grid and the rest of the build."""
+    series = direction_series(points)
+    if not series:
+        return None, []
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    rows = []
+    for key, ps in sorted(series.items()):
+        k = json.loads(key)
+        name = f"{k['build']['directions']}, block {k['build'].get('block')}, " + ", ".join(
+            f"{SHORT.get(n, n)} {v}" for n, v in k["render"].items())
+        ax.plot([q["fli"]["build"]["res"] for q in ps], [q["rmse"] for q in ps], "o-" if k["build"]["directions"] == "octahedral" else "s--",
+                label=name, ms=4)
+        rows += [(k, q) for q in ps]
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("angular resolution N (N x N directions over the hemisphere)")
+    ax.set_ylabel("RMSE against the reference")
+    ax.set_title(f"{scene}: direction grids")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=6)
+    return save(fig, out_dir, "fli-directions-" + scene.replace(" ", "-")), rows
+
+
+def direction_table(rows):
+    """RMSE of the two grids side by side, per build and resolution."""
+    table = defaultdict(dict)
+    for k, q in rows:
+        others = {"block": k["build"].get("block"), **k["render"]}
+        table[(json.dumps(others, sort_keys=True), q["fli"]["build"]["res"])][k["build"]["directions"]] = q
+    lines = ["| build and filters | N | theta-phi RMSE | octahedral RMSE | octahedral / theta-phi |", "|---|---|---|---|---|"]
+    for (others, res), grids in sorted(table.items(), key=lambda t: (t[0][0], t[0][1])):
+        if len(grids) < 2:
+            continue
+        o = json.loads(others)
+        name = ", ".join(f"{SHORT.get(n, n.split('.')[-1])} {v}" for n, v in o.items())
+        tp, oc = grids["theta-phi"]["rmse"], grids["octahedral"]["rmse"]
+        lines.append(f"| {name} | {res} | {tp:.4g} | {oc:.4g} | {oc / tp:.3f} |")
+    return lines if len(lines) > 2 else []
+
+
 def save(fig, out_dir, name):
     for ext in ("png", "svg"):
         meta = {"Date": None} if ext == "svg" else {"Software": None}
@@ -95,14 +150,54 @@ def stability_chart(scene, points, out_dir):
     return save(fig, out_dir, "stability-" + scene.replace(" ", "-"))
 
 
+# An RMSE a display cannot show: under half a step of an 8-bit channel.
+DISPLAY_RMSE = 0.5 / 255
+
+
+def picks_section(scenes):
+    """Which method to pick for which need, from every non-stability scene's points."""
+    lines = ["## Which method for which need", "",
+             f"Per scene, from the points below: the fastest point of all; the fastest whose RMSE is under half "
+             f"an 8-bit step ({DISPLAY_RMSE:.2g}: frames to look at, where a display could not show the difference), "
+             "or '—' where none is; and the most accurate.", "",
+             "| scene | fastest | fastest under half an 8-bit step | most accurate |", "|---|---|---|---|"]
+    on_front = defaultdict(int)
+    fastest_good = defaultdict(int)
+    n_scenes = 0
+    for scene, points in scenes.items():
+        if any("camera.azimuth_deg" in p["params"] for p in points):
+            continue
+        n_scenes += 1
+        fast = min(points, key=lambda q: q["median_ms"])
+        best = min(points, key=lambda q: q["rmse"])
+        good = [p for p in points if p["rmse"] <= DISPLAY_RMSE]
+        pick = min(good, key=lambda q: q["median_ms"]) if good else None
+        cell = lambda q: f"{label(q)}: {q['median_ms']:.1f} ms, RMSE {q['rmse']:.2g}"
+        lines.append(f"| {scene} | {cell(fast)} | {cell(pick) if pick else '—'} | {cell(best)} |")
+        for m in {p["method"] for p in pareto(points)}:
+            on_front[m] += 1
+        if pick:
+            fastest_good[pick["method"]] += 1
+    lines += ["", "How often each method is on a scene's Pareto front (no other point is both faster and more "
+              f"accurate), over {n_scenes} scenes: " + ", ".join(f"{m} {n}" for m, n in sorted(on_front.items(), key=lambda t: -t[1])) + "."]
+    if fastest_good:
+        lines.append("Fastest under half an 8-bit step: " +
+                     ", ".join(f"{m} in {n} scene{'s' if n > 1 else ''}" for m, n in sorted(fastest_good.items(), key=lambda t: -t[1])) + ".")
+    return lines + [""]
+
+
 def main(out_dir, doc_path, *results_paths):
     results = {"sweep": ", ".join(results_paths), "frames": None, "points": [], "skipped": []}
     for path in results_paths:
         r = json.load(open(path))
-        results["frames"] = r["frames"]
+        results["frames"] = r["frames"] if results["frames"] in (None, r["frames"]) else f"{results['frames']} or {r['frames']}"
         results["points"] += r["points"]
         results["skipped"] += r["skipped"]
     os.makedirs(out_dir, exist_ok=True)
+    # tools/results writes out/results-NAME.json for sweeps/NAME.json
+    sweeps = [os.path.join("sweeps", os.path.basename(p)[len("results-"):]) if os.path.basename(p).startswith("results-") else p
+              for p in results_paths]
+    command = "tools/results " + " ".join(sweeps)
     scenes = defaultdict(list)
     for p in results["points"]:
         scenes[p["scene"]].append(p)
@@ -110,8 +205,8 @@ def main(out_dir, doc_path, *results_paths):
     lines = [
         "# Results: speed against accuracy",
         "",
-        f"Generated by `tools/results` from {results['sweep']} ({results['frames']} frames a point); "
-        "do not edit by hand. Every number below comes from the sweep's `results.json`.",
+        f"Generated by `{command}` ({results['frames']} frames a point, results in {results['sweep']}); "
+        "do not edit by hand. Every number below comes from the sweeps' `results.json`.",
         "",
         "How the sweep measures: each point is a scene, a method and parameter values. It is timed by the",
         "protocol of `docs/BENCHMARKS.md` (first frame apart, 2 warm-up frames, the median with min and",
@@ -127,10 +222,14 @@ def main(out_dir, doc_path, *results_paths):
     devices = sorted({p["device"] for p in results["points"]})
     lines += [f"Devices: {', '.join(devices)}. Disturbed points: {sum(p['disturbed'] for p in results['points'])}; "
               f"skipped points: {len(results['skipped'])}.", ""]
+    skipped = defaultdict(int)
     for s in results["skipped"]:
-        lines.append(f"- skipped {s['scene']} / {s['method']} {json.dumps(s['params'])}: {s['why']}")
+        skipped[(s["scene"], s["method"], s["why"])] += 1
+    for (scene, method, why), n in sorted(skipped.items()):
+        lines.append(f"- skipped {scene} / {method}, {n} point{'s' if n > 1 else ''}: {why}")
     if results["skipped"]:
         lines.append("")
+    lines += picks_section(scenes)
     for scene, points in scenes.items():
         stability = any("camera.azimuth_deg" in p["params"] for p in points)
         lines += [f"## {scene}", ""]
@@ -149,6 +248,9 @@ def main(out_dir, doc_path, *results_paths):
         if fli:
             for n in fli_charts(scene, fli, out_dir):
                 lines += [f"![{n}]({rel}/{n}.png)", ""]
+            n, rows = fli_direction_chart(scene, fli, out_dir)
+            if n:
+                lines += [f"![{n}]({rel}/{n}.png)", ""] + direction_table(rows) + [""]
             best_fli = min(fli, key=lambda q: q["rmse"])
             small = min(fli, key=lambda q: q["fli"]["bytes"])
             lines += [f"Fragmented-line databases: {len(fli)} points. Most accurate: {label(best_fli)}, RMSE "

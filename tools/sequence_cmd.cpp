@@ -17,9 +17,9 @@
 #include <fstream>
 #include <future>
 #include <map>
+#include <memory>
 #include <pthread.h>
 #include <sched.h>
-#include <memory>
 
 namespace sc {
 namespace {
@@ -36,7 +36,8 @@ uint32_t pixel_checksum(const Image& img) {
 
 // The writer yields the cores to the renderer (SCHED_IDLE: it runs only when a core is idle). On a
 // device that renders off the CPU nothing changes; on lavapipe, whose threads render on every core,
-// the writing then fills the gaps of the frame (submission, read-back) instead of slowing it.
+// the writing fills the gaps of the frame (submission, read-back) rather than slowing the rendering
+// (docs/SEQUENCES.md measures both priorities).
 void lower_priority() {
     sched_param none{};
     pthread_setschedparam(pthread_self(), SCHED_IDLE, &none);

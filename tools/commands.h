@@ -28,7 +28,9 @@ struct SceneArgs {
     double from_deg = 0, to_deg = 360;
     std::string poses, out_dir;
     bool png = false;
-    std::string compression = "zip";  // EXR compression of the frames written
+    // EXR compression of the frames written; empty: zip for one frame, rle for a sequence, whose
+    // writing must stay out of the frame time on a device that renders on the CPU (docs/SEQUENCES.md).
+    std::string compression;
     int shard = 0, shards = 1;
     bool dry_run = false;  // render every frame, write nothing: the sequence's rendering alone, timed
 };

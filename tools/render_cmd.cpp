@@ -85,7 +85,7 @@ int cmd_render(const std::vector<std::string>& args) {
         std::printf("the three object-aligned stacks hold %.1f MiB\n", slicing_stack_memory(r.slicing) / 1048576.0);
     destroy_renderer(r);
     ImageAttributes attrs = frame_attributes(scene, device, stats.milliseconds);
-    attrs.compression = a.compression;
+    attrs.compression = a.compression.empty() ? "zip" : a.compression;
     write_exr(img, scene.output.file, attrs);
     if (a.preview) write_png_preview(img, preview_path(scene.output.file));
     std::printf("%s: %dx%d %s %s on %s, %.1f ms, %.1f M samples\n", scene.output.file.c_str(), img.width, img.height,

@@ -139,7 +139,7 @@ int run_sequence(const SceneArgs& a) {
             FrameStats stats;
             auto img = std::make_shared<Image>(render_frame(r, s, vol, &stats));
             ImageAttributes attrs = frame_attributes(s, device_name(r), stats.milliseconds);
-            attrs.compression = a.compression;
+            attrs.compression = a.compression.empty() ? "rle" : a.compression;
             finish_write();
             auto now = std::chrono::steady_clock::now();
             double ms = std::chrono::duration<double, std::milli>(now - last_frame).count();

@@ -58,6 +58,10 @@ check "JSON pose lists" '[ -s named/diag.exr ]'
 
 "$bin" render s.json --orbit 2 --out-dir /proc/none/x >/dev/null 2>err.txt; rc=$?
 check "an output folder that cannot be made is one clear error" '[ $rc -eq 1 ] && grep -q "cannot create folder" err.txt'
+# Sequences default to rle (cheap to write), single frames to zip; --compression chooses.
+check "orbit frames are rle by default, single frames zip" 'oiiotool --info -v orbit/frame_0000.exr | grep -q "compression: \"rle\"" && oiiotool --info -v first.exr | grep -q "compression: \"zip\""'
+"$bin" render s.json --orbit 1 --out-dir zipped --compression zip >/dev/null 2>&1
+check "--compression zip for a sequence" 'oiiotool --info -v zipped/frame_0000.exr | grep -q "compression: \"zip\""'
 # A dry run renders and writes nothing; it means nothing for a single frame.
 "$bin" render s.json --orbit 3 --dry-run --out-dir dry >out.txt 2>/dev/null; rc=$?
 check "--dry-run renders 3 frames and writes nothing" '[ $rc -eq 0 ] && grep -q "3 frames rendered" out.txt && [ ! -e dry ]'

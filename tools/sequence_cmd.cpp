@@ -160,7 +160,8 @@ int run_sequence(const SceneArgs& a) {
                 write_manifest(manifest, manifest_path);
                 last_manifest = std::chrono::steady_clock::now();
             }
-            // The first frame's interval holds the first write's start-up; the steady state starts after it.
+            // A frame's interval is its rendering plus any wait for the previous frame's write; the
+            // first has no write before it, so the steady state starts with the second.
             if (rendered > 0) frame_ms.push_back(ms);
             render_ms.push_back(stats.milliseconds);
             ++rendered;

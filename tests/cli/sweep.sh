@@ -28,8 +28,10 @@ assert not r["skipped"], r["skipped"]
 assert {q["reference"] for q in p} == {"analytic", "raycast-cpu"}
 assert all(math.isfinite(q["rmse"]) and q["rmse"] >= 0 and q["median_ms"] > 0 for q in p)
 fli = [q for q in p if q["method"] == "fli"]
-assert len(fli) == 2 and all(q["fli"]["bytes"] > 0 for q in fli)'
-check "6 points, none skipped, both references, a database size for each fli point" 'python3 -c "$py"'
+assert len(fli) == 2 and all(q["fli"]["bytes"] > 0 for q in fli)
+# the fixed settings of a method are part of its points, so that the charts can tell entries apart
+assert all(q["params"].get("render.fli.position_filter") == "nearest" for q in fli)'
+check "6 points, none skipped, both references, a database size and the fixed settings for each fli point" 'python3 -c "$py"'
 mkdir -p charts
 /usr/bin/python3 "$src/tools/charts.py" charts RESULTS.md results.json >/dev/null 2>&1; rc=$?
 check "charts.py makes the page and the charts" '[ $rc -eq 0 ] && grep -q "^## exact" RESULTS.md && grep -q "^## cpu-ref" RESULTS.md && [ -s charts/speed-exact.png ] && [ -s charts/speed-exact.svg ]'

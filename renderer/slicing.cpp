@@ -165,33 +165,24 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
 }
 
 // World to clip space for the conventions' camera: x right, image row 0 at the top (Vulkan's
-// y points down), depth in [0, 1] over the box.
-static glm::mat4 view_projection(const CameraFrame& f, const Volume& vol, double delta) {
-    glm::dvec3 half = half_extent(vol);
-    double zmin = INFINITY, zmax = -INFINITY;
-    for (int c = 0; c < 8; ++c) {
-        glm::dvec3 corner((c & 1 ? 1 : -1) * half.x, (c & 2 ? 1 : -1) * half.y, (c & 4 ? 1 : -1) * half.z);
-        double z = glm::dot(corner - f.eye, f.forward);
-        zmin = std::min(zmin, z), zmax = std::max(zmax, z);
-    }
-    double aspect = double(f.width) / f.height, margin = 0.01 * glm::length(half) + delta;
+// y points down). Nothing tests depth, so depth is the constant z = w/2: the clip test
+// 0 <= z <= w then only removes what lies behind the eye (w < 0), and never a slice inside the box.
+// (A near plane at a fraction of delta made z and w differ by less than their float rounding
+// around w ~ 1000 mm, so the far-plane test cut random patches out of slices at fine steps.)
+static glm::mat4 view_projection(const CameraFrame& f) {
+    double aspect = double(f.width) / f.height;
     glm::dmat4 rows(0.0);  // rows[i] is row i
-    auto set_row = [&](int i, glm::dvec3 axis, double scale, double bias) {
-        rows[i] = glm::dvec4(axis * scale, -glm::dot(axis, f.eye) * scale + bias);
-    };
+    auto set_row = [&](int i, glm::dvec3 axis, double scale) { rows[i] = glm::dvec4(axis * scale, -glm::dot(axis, f.eye) * scale); };
     if (f.perspective) {
-        double near = 1e-3 * delta, far = zmax + margin;
-        set_row(0, f.right, 1 / (f.tan_half_fov * aspect), 0);
-        set_row(1, f.up, -1 / f.tan_half_fov, 0);
-        set_row(3, f.forward, 1, 0);
-        rows[2] = rows[3] * (far / (far - near)) - glm::dvec4(0, 0, 0, far * near / (far - near));
+        set_row(0, f.right, 1 / (f.tan_half_fov * aspect));
+        set_row(1, f.up, -1 / f.tan_half_fov);
+        set_row(3, f.forward, 1);
     } else {
-        double near = zmin - margin, far = zmax + margin;
-        set_row(0, f.right, 1 / (f.half_height_mm * aspect), 0);
-        set_row(1, f.up, -1 / f.half_height_mm, 0);
-        set_row(2, f.forward, 1 / (far - near), -near / (far - near));
+        set_row(0, f.right, 1 / (f.half_height_mm * aspect));
+        set_row(1, f.up, -1 / f.half_height_mm);
         rows[3] = glm::dvec4(0, 0, 0, 1);
     }
+    rows[2] = 0.5 * rows[3];
     return glm::mat4(glm::transpose(rows));
 }
 
@@ -199,7 +190,7 @@ static shader::SliceParams make_params(const SlicingGpu& gpu, const Scene& s, co
                                        const SliceMesh& mesh) {
     shader::SliceParams p{};
     double delta = sample_distance(s, vol);
-    glm::mat4 m = view_projection(f, vol, delta);
+    glm::mat4 m = view_projection(f);
     for (int c = 0; c < 4; ++c) p.view_proj[c] = m[c];
     p.eye = glm::vec4(glm::vec3(f.eye), f.perspective ? 1.f : 0.f);
     p.forward = glm::vec4(glm::vec3(f.forward), 0);

@@ -27,18 +27,10 @@ void main() {
     bool pre = (flags & kFlagPre) != 0;
 
     Ray ray = pixel_ray(pixel);
-    vec2 span = ray_box(ray);
-    if ((flags & kFlagPerspective) != 0) span.x = max(span.x, 0.0);
     float delta = p.box_half.w;
     float offset = (flags & kFlagJitter) != 0 ? jitter_offset(p.misc.x, index) : 0.0;
-    float first = ceil(span.x / delta - offset), last = floor(span.y / delta - offset);
-    // Perspective: only samples strictly in front of the eye (cpu/geometry.h, ray_samples).
-    if ((flags & kFlagPerspective) != 0) first = max(first, offset > 0.0 ? 0.0 : 1.0);
-    // A miss takes no sample; "last = first - 1" would not do it where first is past 2^24.
-    if (!(span.y >= span.x)) {
-        first = 0.0;
-        last = -1.0;
-    }
+    vec2 range = sample_range(ray, p.box_half.xyz, delta, offset, (flags & kFlagPerspective) != 0);
+    float first = range.x, last = range.y;
 
     vec4 result = vec4(0.0);
     float best = -1.0 / 0.0, prev = 0.0;

@@ -1,38 +1,10 @@
-// Rays, texture coordinates, classification and shading shared by the ray-casting shaders.
+// Rays, texture coordinates, classification and shading of the compute ray caster.
 // Mirrors cpu/camera.cpp, cpu/geometry.cpp and cpu/raycast.cpp.
 
-struct Ray { vec3 origin; vec3 dir; };
+#include "ray.glsl"
 
 Ray pixel_ray(ivec2 pixel) {
-    float aspect = float(p.image.x) / float(p.image.y);
-    float x = (2.0 * (float(pixel.x) + 0.5) / float(p.image.x) - 1.0) * aspect;
-    float y = 1.0 - 2.0 * (float(pixel.y) + 0.5) / float(p.image.y);
-    Ray r;
-    if ((p.image.w & kFlagPerspective) != 0) {
-        r.origin = p.eye.xyz;
-        r.dir = normalize(p.forward.xyz + p.right.w * (x * p.right.xyz + y * p.up.xyz));
-    } else {
-        vec3 q = p.eye.xyz + p.right.w * (x * p.right.xyz + y * p.up.xyz);
-        r.origin = q - dot(q, p.forward.xyz) * p.forward.xyz;  // on the plane through the world origin
-        r.dir = p.forward.xyz;
-    }
-    return r;
-}
-
-// Slab method (as cpu/geometry.cpp's ray_box): a ray parallel to a slab lies inside it for every t
-// or misses the box. Dividing by a stand-in for zero instead gives spans of 1e30 that a sample loop
-// cannot step through in float. A miss returns an empty span (y < x) near zero.
-vec2 ray_box(Ray r) {
-    vec2 span = vec2(-3.0e38, 3.0e38);
-    for (int a = 0; a < 3; ++a) {
-        if (r.dir[a] == 0.0) {
-            if (abs(r.origin[a]) > p.box_half[a]) return vec2(1.0, 0.0);
-            continue;
-        }
-        float ta = (-p.box_half[a] - r.origin[a]) / r.dir[a], tb = (p.box_half[a] - r.origin[a]) / r.dir[a];
-        span = vec2(max(span.x, min(ta, tb)), min(span.y, max(ta, tb)));
-    }
-    return span;
+    return camera_ray(pixel, p.image.xy, (p.image.w & kFlagPerspective) != 0, p.eye.xyz, p.forward.xyz, p.right, p.up.xyz);
 }
 
 // Explicit level 0: compute shaders have no derivatives, and lavapipe would otherwise

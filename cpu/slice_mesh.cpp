@@ -17,6 +17,22 @@ SliceGeometry slice_geometry(const std::string& m) {
 
 glm::dvec3 texcoord_of(const Volume& vol, glm::dvec3 p) { return (world_to_index(vol, p) + 0.5) / glm::dvec3(vol.dims); }
 
+double coverage_margin(const CameraFrame& f, const Volume& vol, bool object_aligned) {
+    glm::dvec3 half = half_extent(vol);
+    double pixel;
+    if (f.perspective) {
+        double far = 0;
+        for (int c = 0; c < 8; ++c) {
+            glm::dvec3 corner((c & 1 ? 1 : -1) * half.x, (c & 2 ? 1 : -1) * half.y, (c & 4 ? 1 : -1) * half.z);
+            far = std::max(far, glm::dot(corner - f.eye, f.forward));
+        }
+        pixel = 2 * far * f.tan_half_fov / f.height;
+    } else {
+        pixel = 2 * f.half_height_mm / f.height;
+    }
+    return pixel * (object_aligned ? std::sqrt(3.0) : 1.0);
+}
+
 static void check_count(size_t n, const Scene& s) {
     if (n > kMaxSlices)
         throw UserError(s.path + ": render: this view needs " + std::to_string(n) + " slices, more than the " +
@@ -28,16 +44,19 @@ static SliceVertex vertex(glm::dvec3 p, double w, glm::dvec3 attr, double attr_w
 }
 
 // View-aligned polygons, one per sample plane, as triangle fans (section 3.3.8.5).
+// Each polygon is the plane's section of the box grown by the coverage margin; the planes are
+// those that meet the box itself.
 static void view_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta) {
-    glm::dvec3 half = half_extent(vol);
+    glm::dvec3 half = half_extent(vol), grown = half + m.reach_mm;
     m.normal = f.forward;
-    auto offsets = f.perspective ? slice_offsets(f.forward, half, delta, glm::dot(f.forward, f.eye), true)
-                                 : slice_offsets(f.forward, half, delta);
+    double base = f.perspective ? glm::dot(f.forward, f.eye) : 0.0;
+    auto offsets = slice_offsets(f.forward, half, delta, base, f.perspective);
     check_count(offsets.size(), s);
     for (double d : offsets) {
-        auto poly = slice_polygon(f.forward, d, half);
+        double k = std::round((d - base) / delta);
+        auto poly = slice_polygon(f.forward, d, grown);
         for (size_t i = 1; i + 1 < poly.size(); ++i)
-            for (const glm::dvec3& p : {poly[0], poly[i], poly[i + 1]}) m.vertices.push_back(vertex(p, 0, texcoord_of(vol, p)));
+            for (const glm::dvec3& p : {poly[0], poly[i], poly[i + 1]}) m.vertices.push_back(vertex(p, 0, texcoord_of(vol, p), k));
         m.slices += !poly.empty();
     }
 }
@@ -60,8 +79,8 @@ static void object_aligned(SliceMesh& m, const Scene& s, const Volume& vol, cons
         glm::dvec3 corner[4];
         for (int q = 0; q < 4; ++q) {
             corner[q][a] = (layer - (layers - 1) / 2.0) * vol.spacing[a];
-            corner[q][b] = (q & 1 ? 1 : -1) * half[b];
-            corner[q][c] = (q & 2 ? 1 : -1) * half[c];
+            corner[q][b] = (q & 1 ? 1 : -1) * (half[b] + m.reach_mm);
+            corner[q][c] = (q & 2 ? 1 : -1) * (half[c] + m.reach_mm);
         }
         auto v = [&](int q) {
             glm::dvec3 tc = texcoord_of(vol, corner[q]);
@@ -86,10 +105,10 @@ static void shells(SliceMesh& m, const Scene& s, const Volume& vol, const Camera
     // Unit directions: interpolated over a flat facet (perspective-correct), they stay parallel
     // to the point of the facet under the pixel, that is to the pixel's ray.
     for (const glm::dvec3& d : dirs) m.vertices.push_back(vertex(f.eye + glm::normalize(d), 0, glm::normalize(d)));
-    // Per radius, only the cells whose patch of the sphere can meet the box: the patch lies in
-    // the ball around its centre point through its farthest corner (a small convex spherical
-    // quad is farthest from its centre at a corner).
-    glm::dvec3 half = half_extent(vol);
+    // Per radius, only the cells whose patch of the sphere can meet the box grown by the
+    // coverage margin: the patch lies in the ball around its centre point through its farthest
+    // corner (a small convex spherical quad is farthest from its centre at a corner).
+    glm::dvec3 half = half_extent(vol) + m.reach_mm;
     for (size_t k = 0; k < radii.size(); ++k) {
         DrawRange draw{uint32_t(m.indices.size()), 0, uint32_t(k)};
         for (int j = 0; j + 1 < rows; ++j)
@@ -119,7 +138,7 @@ static void clipped_quads(SliceMesh& m, const Scene& s, const Volume& vol, const
     auto offsets = f.perspective ? slice_offsets(f.forward, half, delta, glm::dot(f.forward, f.eye), true)
                                  : slice_offsets(f.forward, half, delta);
     check_count(offsets.size(), s);
-    double r = glm::length(half);  // a square of half-side r covers any cross-section of the box
+    double r = glm::length(half + m.reach_mm);  // a square of half-side r covers any cross-section of the grown box
     for (int q : {0, 1, 3, 0, 3, 2})
         m.vertices.push_back(vertex({(q & 1 ? 1 : -1) * r, (q & 2 ? 1 : -1) * r, 0}, 0, glm::dvec3(0)));
     m.normal = f.forward;
@@ -132,6 +151,7 @@ SliceMesh build_slice_mesh(SliceGeometry g, const Scene& s, const Volume& vol, c
     SliceMesh m;
     double delta = sample_distance(s, vol);
     m.spacing_mm = delta;
+    m.reach_mm = coverage_margin(f, vol, g == SliceGeometry::Oa2d || g == SliceGeometry::Oa2dTrilinear);
     switch (g) {
         case SliceGeometry::Va3d: view_aligned(m, s, vol, f, delta); break;
         case SliceGeometry::Va3dClip: clipped_quads(m, s, vol, f, delta); break;

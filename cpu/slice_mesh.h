@@ -30,6 +30,7 @@ struct SliceMesh {
     glm::dvec3 normal{0};               // the slices' normal (va3d, object-aligned)
     int stack_axis = -1;                // object-aligned: the stack drawn
     double first_offset = 0;            // va3d-clip: offset of instance 0; shells: radius of instance 0
+    double reach_mm = 0;                // how far the geometry reaches past the box (coverage_margin)
 };
 
 // The most slices (or shells) one frame draws: beyond it the vertex data and the blending of a
@@ -39,6 +40,13 @@ constexpr size_t kMaxSlices = 65536;
 // Size of a shell's grid cells in pixels. A fragment projects onto the sphere, so the grid
 // decides coverage only, not where samples lie; small cells only add rasteriser overhead.
 constexpr double kShellCellPixels = 16;
+
+// How far (mm) proxy geometry is drawn past the box faces: one pixel at the box's far side
+// (perspective) or one pixel (orthographic), times sqrt(3) for object-aligned planes, which
+// face the view at no less than 1/sqrt(3). Every pixel whose sample lies in the box is then
+// covered wherever the rasteriser snaps an edge, and the fragment decides with the ray
+// caster's closed-box test instead (glsl/slice_sample.glsl, takes_sample).
+double coverage_margin(const CameraFrame& f, const Volume& vol, bool object_aligned);
 
 SliceGeometry slice_geometry(const std::string& method);
 // render.slices (object-aligned trilinear) 0: one slice per voxel layer.

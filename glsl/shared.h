@@ -72,6 +72,8 @@ struct SliceParams {
     vec4 view_proj[4];     // columns of the world-to-clip matrix
     vec4 eye;              // xyz: camera position; w: 1 for perspective
     vec4 forward;          // xyz: view direction
+    vec4 right;            // xyz: image x; w: tan(fov/2) (perspective) or half image height mm (orthographic)
+    vec4 up;               // xyz: image y; w: how far (mm) the proxy geometry reaches past the box (coverage margin)
     vec4 box_half;         // xyz: half extent (mm); w: delta (mm), the spacing the table is corrected for
     vec4 tex_scale;        // texcoord = p * tex_scale + tex_offset
     vec4 tex_offset;
@@ -87,7 +89,8 @@ struct SliceParams {
 };
 
 // One vertex of the proxy geometry: position.xyz world (mm); attr by geometry: texture
-// coordinate (va3d), direction from the eye (shells), (u, v, layer) in the stack (object-aligned).
+// coordinate and, in w, the plane's sample index k (va3d), direction from the eye (shells),
+// (u, v, layer) in the stack (object-aligned).
 struct SliceVertex {
     vec4 position;  // w: shell radius (shells)
     vec4 attr;
@@ -95,7 +98,7 @@ struct SliceVertex {
 
 #ifdef __cplusplus
 static_assert(sizeof(RaycastParams) == 14 * 16, "RaycastParams must match the std140 block");
-static_assert(sizeof(SliceParams) == 18 * 16, "SliceParams must match the std140 block");
+static_assert(sizeof(SliceParams) == 20 * 16, "SliceParams must match the std140 block");
 static_assert(sizeof(SliceVertex) == 32, "SliceVertex is two vec4 vertex attributes");
 }  // namespace sc::shader
 #endif

@@ -10,6 +10,7 @@ layout(location = 1) in vec4 in_attr;
 layout(location = 0) out vec3 v_world;
 layout(location = 1) out vec4 v_attr;
 layout(location = 2) flat out float v_radius;
+layout(location = 3) flat out float v_k;  // the sample index of this slice or shell (t = k * delta)
 
 out gl_PerVertex { vec4 gl_Position; };
 
@@ -21,6 +22,7 @@ void main() {
         v_radius = p.slice_u.w - float(gl_InstanceIndex) * p.slice_v.w;
         world = p.eye.xyz + v_radius * normalize(in_attr.xyz);
     }
+    v_k = kGeometry == kSliceShells ? round(v_radius / p.box_half.w) : in_attr.w;
     v_world = world;
     v_attr = in_attr;
     gl_Position = view_proj() * vec4(world, 1.0);

@@ -10,6 +10,7 @@ layout(location = 1) in vec4 in_attr;
 layout(location = 0) out vec3 v_world;
 layout(location = 1) out vec4 v_attr;
 layout(location = 2) flat out float v_radius;
+layout(location = 3) flat out float v_k;
 
 out gl_PerVertex {
     vec4 gl_Position;
@@ -20,12 +21,14 @@ void main() {
     // Instance i lies on the plane dot(n, x) = first - i * delta.
     float offset = p.slice_u.w - float(gl_InstanceIndex) * p.slice_v.w;
     vec3 world = offset * p.slice_normal.xyz + in_position.x * p.slice_u.xyz + in_position.y * p.slice_v.xyz;
-    // Signed distances to the six faces: non-negative inside the box. Distances are linear in
-    // position, so clipping each triangle is exact.
+    // Signed distances to the six faces of the box grown by the coverage margin: the fragment,
+    // not the clipper, decides at the faces (glsl/slice_sample.glsl, takes_sample).
+    float reach = p.up.w;
     for (int a = 0; a < 3; ++a) {
-        gl_ClipDistance[2 * a] = p.box_half[a] - world[a];
-        gl_ClipDistance[2 * a + 1] = p.box_half[a] + world[a];
+        gl_ClipDistance[2 * a] = p.box_half[a] + reach - world[a];
+        gl_ClipDistance[2 * a + 1] = p.box_half[a] + reach + world[a];
     }
+    v_k = round(offset / p.box_half.w);
     v_world = world;
     v_attr = vec4(to_texcoord(world), 0.0);
     v_radius = 0.0;

@@ -13,7 +13,8 @@ layout(location = 0) out vec4 out_colour;
 void main() {
     vec3 world, tc;
     fragment_sample(world, tc);
-    if (kGeometry == kSliceShells && !inside_box(world)) discard;
+    float first;
+    if (!takes_sample(world, first)) discard;
     float v = scalar_at(tc);
     if (v != subpassLoad(max_value).r) discard;
     out_colour = kPre ? field_at(tc, true) : classify(v);

@@ -9,6 +9,9 @@ layout(binding = kSliceBindingClassifiedStack) uniform sampler2DArray classified
 layout(location = 0) in vec3 v_world;
 layout(location = 1) in vec4 v_attr;
 layout(location = 2) flat in float v_radius;
+layout(location = 3) flat in float v_k;
+
+#include "ray.glsl"
 
 const bool kPre = (kFlags & kFlagPre) != 0;
 const bool kPerspective = (kFlags & kFlagPerspective) != 0;
@@ -96,3 +99,35 @@ vec4 correct(vec4 s, float length) {
 }
 
 bool inside_box(vec3 world) { return all(lessThanEqual(abs(world), p.box_half.xyz)); }
+
+// Geometries whose samples are the ray caster's: view-aligned planes under orthographic
+// projection and spherical shells (docs/CONVENTIONS.md, Where samples are taken).
+// (A function, not a constant: glslang 11 emits invalid SPIR-V for this expression over
+// specialisation constants.)
+bool ray_caster_samples() {
+    if (kGeometry == kSliceShells) return true;
+    if (kPerspective) return false;
+    return kGeometry == kSliceVa3d || kGeometry == kSliceVa3dClip;
+}
+
+// Whether this fragment's sample is taken. The proxy geometry reaches past the box by a margin
+// (p.up.w), so the rasteriser's edge rules never decide; the fragment does, with the ray
+// caster's own arithmetic where it samples the ray caster's points (the same ray, the same
+// slab test, the same rounding of k), else with the closed-box test on its position.
+// `first` is the first sample index the ray caster takes on this ray (iso needs its predecessor).
+bool takes_sample(vec3 world, out float first) {
+    first = -3.0e38;
+    if (ray_caster_samples()) {
+        Ray r = camera_ray(ivec2(gl_FragCoord.xy), p.config.xy, kPerspective, p.eye.xyz, p.forward.xyz, p.right, p.up.xyz);
+        vec2 range = sample_range(r, p.box_half.xyz, p.box_half.w, 0.0, kPerspective);
+        first = range.x;
+        return v_k >= range.x && v_k <= range.y;
+    }
+    if (kObjectAligned) {
+        // The layer lies on its voxel plane by construction (the outermost on the faces); only
+        // the in-plane axes are tested.
+        int a = int(p.slice_normal.w), b = (a + 1) % 3, c = (a + 2) % 3;
+        return abs(world[b]) <= p.box_half[b] && abs(world[c]) <= p.box_half[c];
+    }
+    return inside_box(world);
+}

@@ -194,6 +194,8 @@ static shader::SliceParams make_params(const SlicingGpu& gpu, const Scene& s, co
     for (int c = 0; c < 4; ++c) p.view_proj[c] = m[c];
     p.eye = glm::vec4(glm::vec3(f.eye), f.perspective ? 1.f : 0.f);
     p.forward = glm::vec4(glm::vec3(f.forward), 0);
+    p.right = glm::vec4(glm::vec3(f.right), float(f.perspective ? f.tan_half_fov : f.half_height_mm));
+    p.up = glm::vec4(glm::vec3(f.up), float(mesh.reach_mm));
     p.box_half = glm::vec4(glm::vec3(half_extent(vol)), float(delta));
     glm::dvec3 n(vol.dims);
     p.tex_scale = glm::vec4(glm::vec3(1.0 / (vol.spacing * n)), 0);

@@ -4,6 +4,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <filesystem>
 #include <unistd.h>
@@ -119,14 +120,15 @@ static ImageBuf wrap(const Image& img) {
     return ImageBuf(spec, const_cast<float*>(img.pixels.data()));
 }
 
-DiffResult diff_images(const Image& a, const Image& b) {
+DiffResult diff_images(const Image& a, const Image& b, double over_threshold) {
     if (a.width != b.width || a.height != b.height)
         fail("diff", "image sizes differ: " + std::to_string(a.width) + "x" + std::to_string(a.height) + " and " +
                          std::to_string(b.width) + "x" + std::to_string(b.height));
     if (a.channels != b.channels) fail("diff", "channels differ");
     ImageBuf A = wrap(a), B = wrap(b);
-    // failthresh/warnthresh only count pixels; the statistics are what we report.
-    auto r = ImageBufAlgo::compare(A, B, 0.0f, 0.0f);
+    // failthresh counts the pixels over it (nfail); the statistics do not depend on it.
+    float thresh = std::isfinite(over_threshold) ? float(over_threshold) : FLT_MAX;
+    auto r = ImageBufAlgo::compare(A, B, thresh, thresh);
     DiffResult d;
     d.rmse = r.rms_error;
     d.max_abs = r.maxerror;
@@ -135,6 +137,7 @@ DiffResult diff_images(const Image& a, const Image& b) {
     d.worst_x = r.maxx;
     d.worst_y = r.maxy;
     d.worst_channel = r.maxc;
+    d.over = std::isfinite(over_threshold) ? size_t(r.nfail) : 0;
     return d;
 }
 

@@ -2,6 +2,7 @@
 // Float images and their files: EXR (32-bit float, linear) and a PNG preview, both through
 // OpenImageIO, each written to a temporary file and renamed so no partial file is left.
 #include <map>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -32,9 +33,10 @@ Image read_exr(const std::string& path);
 struct DiffResult {
     double rmse = 0, max_abs = 0, psnr = 0, mean_abs = 0;
     int worst_x = 0, worst_y = 0, worst_channel = 0;
+    size_t over = 0;  // pixels where some channel differs by more than `over_threshold`
 };
 // Compares channel by channel (OpenImageIO's ImageBufAlgo::compare); sizes and channels must match.
-DiffResult diff_images(const Image& a, const Image& b);
+DiffResult diff_images(const Image& a, const Image& b, double over_threshold = INFINITY);
 // |a - b| per pixel and channel, for a difference image written beside a failing test.
 Image difference_image(const Image& a, const Image& b);
 

@@ -5,6 +5,7 @@
 #include "renderer/render.h"
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 namespace sc {
 
@@ -23,9 +24,41 @@ json marschner_lobb() {
             {"render", {{"step", 0.5}, {"early_termination", false}, {"isovalue", 0.5}}}};
 }
 
+// Shared CT volumes whose tissue is cut by the box: the body fills the z faces of both, so the
+// first and last samples of most rays read tissue, where the phantoms are empty. Iso-surfaces are
+// bone: on lung1 under perspective a soft-tissue isovalue (-400 to 400 HU) leaves 6-10% of the
+// pixels within rounding of a crossing (noisy tissue near the isovalue, 940 mm from the eye),
+// more than a case may exclude (kMaxFlaggedFraction); 700 HU leaves 3.2%.
+struct CtVolume {
+    const char* name;
+    const char* file;  // under the shared data folder
+    json transfer_function, xray;
+    double isovalue;
+};
+const CtVolume kCtVolumes[] = {
+    {"lung1", "ct-lung1-hu/lung1_image.nrrd", {{"preset", "ct-soft-tissue"}}, {{"mu_scale", 1.9e-5}, {"mu_offset", 0.019}}, 700},
+    // lidc2 is rescaled to 8 bits (air 0, soft tissue about 90..110, bone above 150).
+    {"lidc2", "ct-chest-lidc2/lidc2.nhdr",
+     {{"points", {{0, 0, 0, 0, 0}, {60, 0, 0, 0, 0}, {95, 0.8, 0.5, 0.4, 0.05}, {150, 1, 0.95, 0.9, 0.6}, {255, 1, 1, 1, 0.9}}}},
+     {{"mu_scale", 2e-4}, {"mu_offset", 0}}, 120},
+};
+
+// An absolute path: a relative one would be read relative to the case's name.
+std::string data_path(const std::string& data_dir, const char* file) {
+    return (std::filesystem::absolute(data_dir) / file).lexically_normal().string();
+}
+
+json ct(const CtVolume& v, const std::string& data_dir) {
+    return {{"volume", {{"file", data_path(data_dir, v.file)}}},
+            {"transfer_function", v.transfer_function},
+            {"xray", v.xray},
+            {"camera", {{"azimuth_deg", 30}, {"elevation_deg", 20}}},
+            {"render", {{"step", 0.5}, {"early_termination", false}, {"isovalue", v.isovalue}}}};
+}
+
 }  // namespace
 
-std::vector<ConformanceCase> conformance_cases(int n) {
+std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_dir) {
     std::vector<ConformanceCase> cases;
     auto add = [&](const std::string& method, const std::string& name, json j) {
         j["output"] = {{"width", n}, {"height", n}, {"file", "out/conformance.exr"}};
@@ -82,6 +115,19 @@ std::vector<ConformanceCase> conformance_cases(int n) {
         j["camera"]["azimuth_deg"] = 45, j["camera"]["elevation_deg"] = std::atan(1 / std::sqrt(2.0)) * 180 / M_PI;
         add(method, "composite/post through a corner", j);
     }
+    // Real CT, cut by the box: every path that samples where the ray caster does, every mode and
+    // classification. Skipped where the shared data is absent.
+    for (const CtVolume& v : kCtVolumes)
+        for (const char* method : {"raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells"})
+            for (const char* mode : {"composite", "xray", "mip", "iso"})
+                for (const char* cls : {"post", "pre"}) {
+                    j = ct(v, data_dir);
+                    j["render"]["mode"] = mode;
+                    j["render"]["classification"] = cls;
+                    if (std::string(method).rfind("slices-va3d", 0) == 0) j["camera"]["projection"] = "orthographic";
+                    add(method, std::string(mode) + "/" + cls + " (" + v.name + ")", j);
+                    cases.back().data_file = data_path(data_dir, v.file);
+                }
     return cases;
 }
 
@@ -89,13 +135,14 @@ ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, c
                                        const Scene* gpu_scene) {
     ConformanceResult r;
     r.name = c.name;
+    if (!c.data_file.empty() && !std::filesystem::exists(c.data_file)) {
+        r.skipped = true;
+        return r;
+    }
     Volume vol = load_scene_volume(c.scene.volume);
     int errors_before = ctx.validation_errors;
-    RaycastGpu gpu;
-    const Scene& gs = gpu_scene ? *gpu_scene : c.scene;
-    init_raycast_gpu(ctx, gpu, gs, vol);
-    Image g = render_raycast_gpu(ctx, gpu, gs, vol);
-    destroy_raycast_gpu(ctx, gpu);
+    // The case's own method: raycast-gpu or a slicing path.
+    Image g = render_on(ctx, gpu_scene ? *gpu_scene : c.scene, vol);
     r.validation_errors = ctx.validation_errors - errors_before;
 
     Image ref = raycast_cpu(c.scene, vol);

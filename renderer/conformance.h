@@ -11,6 +11,7 @@ namespace sc {
 struct ConformanceCase {
     std::string name;
     Scene scene;
+    std::string data_file;  // a shared volume the case needs; the case is skipped where it is absent
 };
 
 struct ConformanceResult {
@@ -22,6 +23,7 @@ struct ConformanceResult {
     int failing_pixels = 0;
     int validation_errors = 0;
     bool passed = false;
+    bool skipped = false;  // its shared volume is absent
 };
 
 // Pixels left out of the comparison may be at most this fraction of the image: beyond it the
@@ -29,7 +31,8 @@ struct ConformanceResult {
 // (samples within the 8-bit-weight error of the isovalue where the surface only touches the ray).
 constexpr double kMaxFlaggedFraction = 0.05;
 
-std::vector<ConformanceCase> conformance_cases(int image_size);
+// `data_dir`: the shared data folder (../shared/data from the project root), for the CT cases.
+std::vector<ConformanceCase> conformance_cases(int image_size, const std::string& data_dir);
 // `gpu_scene`, when given, is what the GPU renders instead of c.scene (tests use it to show that
 // a wrong image fails).
 ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, const std::string& failure_dir = "",

@@ -8,7 +8,7 @@ namespace sc {
 
 int cmd_conformance(const std::vector<std::string>& args) {
     int device = -1, size = 96;
-    std::string failures = "out/conformance";
+    std::string failures = "out/conformance", data = "../shared/data", only;
     for (size_t i = 0; i < args.size(); ++i) {
         auto value = [&]() -> std::string {
             if (i + 1 >= args.size()) throw UserError(args[i] + ": needs a value");
@@ -17,6 +17,8 @@ int cmd_conformance(const std::vector<std::string>& args) {
         if (args[i] == "--device") device = std::stoi(value());
         else if (args[i] == "--size") size = std::stoi(value());
         else if (args[i] == "--failures") failures = value();
+        else if (args[i] == "--data") data = value();
+        else if (args[i] == "--only") only = value();
         else throw UserError(args[i] + ": unknown option");
     }
     if (size < 8 || size > 2048) throw UserError("--size: must lie in 8..2048");
@@ -25,9 +27,15 @@ int cmd_conformance(const std::vector<std::string>& args) {
     std::printf("device %s, subTexelPrecisionBits %u, validation on\n", ctx.properties.deviceName,
                 ctx.properties.limits.subTexelPrecisionBits);
     std::printf("%-44s %10s %10s %12s %10s %8s  %s\n", "case", "max abs", "rmse", "median bound", "err/bound", "flagged", "result");
-    int failed = 0;
-    for (const ConformanceCase& c : conformance_cases(size)) {
+    int failed = 0, skipped = 0;
+    for (const ConformanceCase& c : conformance_cases(size, data)) {
+        if (c.name.find(only) == std::string::npos) continue;
         ConformanceResult r = run_conformance_case(ctx, c, failures);
+        if (r.skipped) {
+            std::printf("%-44s skipped: %s is absent\n", r.name.c_str(), c.data_file.c_str());
+            ++skipped;
+            continue;
+        }
         failed += !r.passed;
         std::printf("%-44s %10.3g %10.3g %12.3g %10.3f %7.2f%%  %s\n", r.name.c_str(), r.max_abs, r.rmse, r.median_bound,
                     r.worst_ratio, 100 * r.flagged_fraction,
@@ -35,7 +43,8 @@ int cmd_conformance(const std::vector<std::string>& args) {
         std::fflush(stdout);
     }
     destroy_context(ctx);
-    std::printf("%s\n", failed ? "conformance: FAILED" : "conformance: all cases pass");
+    std::printf("%s", failed ? "conformance: FAILED" : "conformance: all cases pass");
+    std::printf(skipped ? " (%d skipped: no shared data at %s; --data DIR)\n" : "\n", skipped, data.c_str());
     return failed ? 1 : 0;
 }
 

@@ -36,10 +36,10 @@ static double parse_tolerance(const std::string& flag, const std::string& text) 
 
 int cmd_diff(const std::vector<std::string>& args) {
     std::vector<std::string> files;
-    double max_abs = INFINITY, rmse = INFINITY;
+    double max_abs = INFINITY, rmse = INFINITY, over = INFINITY;
     for (size_t i = 0; i < args.size(); ++i) {
-        if ((args[i] == "--max-abs" || args[i] == "--rmse") && i + 1 < args.size()) {
-            (args[i] == "--max-abs" ? max_abs : rmse) = parse_tolerance(args[i], args[i + 1]);
+        if ((args[i] == "--max-abs" || args[i] == "--rmse" || args[i] == "--over") && i + 1 < args.size()) {
+            (args[i] == "--max-abs" ? max_abs : args[i] == "--rmse" ? rmse : over) = parse_tolerance(args[i], args[i + 1]);
             ++i;
         } else if (!args[i].empty() && args[i][0] == '-') {
             throw UserError(args[i] + ": unknown option or missing value");
@@ -47,11 +47,12 @@ int cmd_diff(const std::vector<std::string>& args) {
             files.push_back(args[i]);
         }
     }
-    if (files.size() != 2) throw UserError("usage: slicecast diff A.exr B.exr [--max-abs X] [--rmse X]");
+    if (files.size() != 2) throw UserError("usage: slicecast diff A.exr B.exr [--max-abs X] [--rmse X] [--over X]");
     Image a = read_exr(files[0]), b = read_exr(files[1]);
-    DiffResult d = diff_images(a, b);
+    DiffResult d = diff_images(a, b, over);
     std::printf("rmse     %.6g\nmax abs  %.6g at pixel (%d, %d) channel %s\npsnr     %.2f dB\n", d.rmse, d.max_abs, d.worst_x,
                 d.worst_y, a.channels[size_t(d.worst_channel)].c_str(), d.psnr);
+    if (std::isfinite(over)) std::printf("over %g  %zu of %d pixels\n", over, d.over, a.width * a.height);
     bool ok = d.max_abs <= max_abs && d.rmse <= rmse;
     if (!ok) std::printf("FAIL: beyond tolerance (max abs %g, rmse %g)\n", max_abs, rmse);
     return ok ? 0 : 1;

@@ -120,6 +120,45 @@ TEST_F(SlicingPaths, StackSwitchShowsAsAJump) {
     }
 }
 
+// Sample for sample at the box faces (issue: real CT is cut by the box, the phantoms are not):
+// in a volume of constant mu every sample adds exactly mu * delta to L, so L / (mu delta) counts
+// the samples of each pixel. Orthographic view-aligned slices and perspective shells must take, on
+// every pixel, the count raycast-gpu takes. Tolerance: L sums at most ~150 float terms, so the
+// count errs by under 150 * 2^-23 * 150 = 3e-3 of a sample; a sample more or fewer moves it by 1.
+// Asserted: the rounded counts are equal everywhere. (Before the fragments decided with the ray
+// caster's arithmetic, the rasteriser's edge rule decided and pixels along the box edges differed.)
+TEST_F(SlicingPaths, TakeTheRayCastersSamplesAtTheBoxFaces) {
+    Volume vol;
+    vol.dims = {37, 29, 23};
+    vol.spacing = {1.1, 0.9, 1.7};
+    vol.data.assign(size_t(37) * 29 * 23, 1.0f);
+    // The last view is far away through a narrow field: there a near plane at a fraction of delta
+    // let the far-plane clip test cut patches out of the shells (depth and w differed by less
+    // than their rounding at 2000 mm).
+    struct View { const char* method; const char* projection; double az, el, distance, fov; };
+    const View views[] = {{"slices-va3d", "orthographic", 30, 20, 120, 30}, {"slices-va3d-clip", "orthographic", 30, 20, 120, 30},
+                          {"slices-va3d", "orthographic", 0, 0, 120, 30},   {"slices-va3d", "orthographic", 90, 45, 120, 30},
+                          {"shells", "perspective", 30, 20, 120, 30},       {"shells", "perspective", 200, -35, 120, 30},
+                          {"shells", "perspective", 30, 20, 2000, 1.8}};
+    for (const View& v : views) {
+        nlohmann::json x = {{"render", {{"mode", "xray"}, {"step", 0.37}}}, {"xray", {{"mu_scale", 1.0}, {"mu_offset", 0.0}}},
+                            {"camera", {{"projection", v.projection}, {"azimuth_deg", v.az}, {"elevation_deg", v.el},
+                                        {"distance_mm", v.distance}, {"fov_deg", v.fov}}},
+                            {"output", {{"width", 96}, {"height", 96}}}};
+        Scene s = scene(v.method, x), ref = scene("raycast-gpu", x);
+        double delta = sample_distance(s, vol);
+        Image a = render_on(ctx, s, vol), b = render_on(ctx, ref, vol);
+        int differ = 0, covered = 0;
+        for (int y = 0; y < a.height; ++y)
+            for (int u = 0; u < a.width; ++u) {
+                long na = std::lround(a.at(u, y, 0) / delta), nb = std::lround(b.at(u, y, 0) / delta);
+                differ += na != nb, covered += nb > 0;
+            }
+        EXPECT_GT(covered, 1000) << v.method << " az " << v.az << ": the box must fill much of the image";
+        EXPECT_EQ(differ, 0) << v.method << " az " << v.az << " el " << v.el << ": pixels whose sample count differs from raycast-gpu";
+    }
+}
+
 TEST_F(SlicingPaths, BadInputIsRefused) {
     Volume vol = load_scene_volume(scene("shells").volume);
     EXPECT_THROW(render_on(ctx, scene("shells", {{"camera", {{"projection", "orthographic"}}}}), vol), UserError);

@@ -32,7 +32,7 @@ target_link_libraries(slicecast_cpu PUBLIC glm::glm nlohmann_json::nlohmann_json
 
 # glsl/: shaders compiled to SPIR-V at build time and embedded as uint32_t arrays.
 include(cmake/shaders.cmake)
-slicecast_shaders(SHADER_HEADERS glsl/raycast.comp glsl/slice.vert glsl/slice_clip.vert glsl/slice.frag glsl/slice_mip.frag)
+slicecast_shaders(SHADER_HEADERS glsl/raycast.comp glsl/slice.vert glsl/slice_clip.vert glsl/slice.frag glsl/slice_mip.frag glsl/slice_range.comp)
 
 # renderer/: Vulkan.
 file(GLOB RENDERER_SOURCES CONFIGURE_DEPENDS renderer/*.cpp)

@@ -13,8 +13,7 @@ layout(location = 0) out vec4 out_colour;
 void main() {
     vec3 world, tc;
     fragment_sample(world, tc);
-    float first;
-    if (!takes_sample(world, first)) discard;
+    if (!takes_sample(world)) discard;
     vec3 dir = ray_dir(world);
     float spacing = sample_spacing(dir);
     if (kMode == kModeComposite) {
@@ -27,8 +26,8 @@ void main() {
     } else {
         // Iso: this sample and the one a slice nearer the eye must bracket the isovalue upward.
         vec3 prev_world = world - spacing * dir;
-        bool prev_taken = v_k > first;  // the ray caster's test: k > first
-        if (!ray_caster_samples()) prev_taken = inside_box(prev_world);
+        bool prev_taken = inside_box(prev_world);
+        if (ray_caster_samples()) prev_taken = ray_caster_takes(v_k - 1.0);
         if (!prev_taken) discard;
         float v = scalar_at(tc), prev = scalar_at(to_texcoord(prev_world)), iso = p.transfer.w;
         if (!(prev < iso && v >= iso)) discard;

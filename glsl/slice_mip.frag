@@ -13,8 +13,7 @@ layout(location = 0) out vec4 out_colour;
 void main() {
     vec3 world, tc;
     fragment_sample(world, tc);
-    float first;
-    if (!takes_sample(world, first)) discard;
+    if (!takes_sample(world)) discard;
     float v = scalar_at(tc);
     if (v != subpassLoad(max_value).r) discard;
     out_colour = kPre ? field_at(tc, true) : classify(v);

@@ -11,8 +11,6 @@ layout(location = 1) in vec4 v_attr;
 layout(location = 2) flat in float v_radius;
 layout(location = 3) flat in float v_k;
 
-#include "ray.glsl"
-
 const bool kPre = (kFlags & kFlagPre) != 0;
 const bool kPerspective = (kFlags & kFlagPerspective) != 0;
 const bool kObjectAligned = kGeometry == kSliceOa2d || kGeometry == kSliceOa2dTrilinear;
@@ -110,19 +108,20 @@ bool ray_caster_samples() {
     return kGeometry == kSliceVa3d || kGeometry == kSliceVa3dClip;
 }
 
+layout(std430, binding = kSliceBindingRanges) readonly buffer Ranges { vec2 ranges[]; };
+
+// Whether the ray caster takes sample k of this fragment's pixel: its first and last index,
+// computed per pixel by the ray caster's own code (glsl/slice_range.comp).
+bool ray_caster_takes(float k) {
+    vec2 range = ranges[int(gl_FragCoord.y) * p.config.x + int(gl_FragCoord.x)];
+    return k >= range.x && k <= range.y;
+}
+
 // Whether this fragment's sample is taken. The proxy geometry reaches past the box by a margin
-// (p.up.w), so the rasteriser's edge rules never decide; the fragment does, with the ray
-// caster's own arithmetic where it samples the ray caster's points (the same ray, the same
-// slab test, the same rounding of k), else with the closed-box test on its position.
-// `first` is the first sample index the ray caster takes on this ray (iso needs its predecessor).
-bool takes_sample(vec3 world, out float first) {
-    first = -3.0e38;
-    if (ray_caster_samples()) {
-        Ray r = camera_ray(ivec2(gl_FragCoord.xy), p.config.xy, kPerspective, p.eye.xyz, p.forward.xyz, p.right, p.up.xyz);
-        vec2 range = sample_range(r, p.box_half.xyz, p.box_half.w, 0.0, kPerspective);
-        first = range.x;
-        return v_k >= range.x && v_k <= range.y;
-    }
+// (p.up.w), so the rasteriser's edge rules never decide; the fragment does: as the ray caster
+// where it samples the ray caster's points, else with the closed-box test on its position.
+bool takes_sample(vec3 world) {
+    if (ray_caster_samples()) return ray_caster_takes(v_k);
     if (kObjectAligned) {
         // The layer lies on its voxel plane by construction (the outermost on the faces); only
         // the in-plane axes are tested.

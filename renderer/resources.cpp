@@ -22,7 +22,7 @@ static VkDeviceMemory allocate(Context& ctx, VkMemoryRequirements req, VkMemoryP
     return memory;
 }
 
-Buffer create_host_buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage) {
+static Buffer create_buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, VkMemoryPropertyFlags memory) {
     Buffer b;
     b.size = size;
     VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
@@ -31,10 +31,18 @@ Buffer create_host_buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags us
     VK_CHECK(vkCreateBuffer(ctx.device, &bi, nullptr, &b.buffer));
     VkMemoryRequirements req;
     vkGetBufferMemoryRequirements(ctx.device, b.buffer, &req);
-    b.memory = allocate(ctx, req, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+    b.memory = allocate(ctx, req, memory);
     VK_CHECK(vkBindBufferMemory(ctx.device, b.buffer, b.memory, 0));
-    VK_CHECK(vkMapMemory(ctx.device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.data));
+    if (memory & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) VK_CHECK(vkMapMemory(ctx.device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.data));
     return b;
+}
+
+Buffer create_host_buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage) {
+    return create_buffer(ctx, size, usage, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+}
+
+Buffer create_device_buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage) {
+    return create_buffer(ctx, size, usage, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
 }
 
 void destroy_buffer(Context& ctx, Buffer& b) {

@@ -14,6 +14,8 @@ struct Buffer {
 // Host-visible and coherent: uniforms, read-back and staging. Small enough here not to need
 // device-local copies (the outputs are a few MiB).
 Buffer create_host_buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage);
+// Device-local, not mapped: data only the device writes and reads.
+Buffer create_device_buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage);
 void destroy_buffer(Context& ctx, Buffer& b);
 
 struct Texture {

@@ -8,6 +8,7 @@
 #include "slice.vert.h"
 #include "slice_clip.vert.h"
 #include "slice_mip.frag.h"
+#include "slice_range.comp.h"
 #include <chrono>
 #include <cfloat>
 #include <cmath>
@@ -54,7 +55,7 @@ static void create_dummy_stacks(Context& ctx, SlicingGpu& gpu) {
 }
 
 static void write_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
-    VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE};
+    VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, rb{gpu.ranges.buffer, 0, VK_WHOLE_SIZE};
     const VkImageLayout ro = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
         ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, mi{VK_NULL_HANDLE, gpu.max_value.view, ro}, si[3], csi[3];
@@ -75,13 +76,16 @@ static void write_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
     add(shader::kSliceBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ti, nullptr);
     add(shader::kSliceBindingStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, si, nullptr);
     add(shader::kSliceBindingClassifiedStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, csi, nullptr);
+    add(shader::kSliceBindingRanges, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &rb);
     if (mip) add(shader::kSliceBindingMax, VK_DESCRIPTOR_TYPE_INPUT_ATTACHMENT, 1, &mi, nullptr);
     vkUpdateDescriptorSets(ctx.device, uint32_t(w.size()), w.data(), 0, nullptr);
 }
 
 static void create_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
     std::vector<BindingSpec> bindings = {
-        {shader::kSliceBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT},
+        {shader::kSliceBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1,
+         VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT | VK_SHADER_STAGE_COMPUTE_BIT},
+        {shader::kSliceBindingRanges, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT | VK_SHADER_STAGE_COMPUTE_BIT},
         {shader::kSliceBindingVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
         {shader::kSliceBindingClassified, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
         {shader::kSliceBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
@@ -103,7 +107,30 @@ static int geometry_constant(SliceGeometry g) {
     return 0;
 }
 
+// The geometries whose samples are the ray caster's (glsl/slice_sample.glsl, ray_caster_samples).
+static bool samples_as_ray_caster(const SlicingGpu& gpu) {
+    bool perspective = gpu.flags & shader::kFlagPerspective;
+    return gpu.geometry == SliceGeometry::Shells ||
+           (!perspective && (gpu.geometry == SliceGeometry::Va3d || gpu.geometry == SliceGeometry::Va3dClip));
+}
+
+static VkPipeline create_range_pipeline(Context& ctx, const SlicingGpu& gpu) {
+    VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    mi.codeSize = sizeof(spirv_slice_range_comp);
+    mi.pCode = spirv_slice_range_comp;
+    VkShaderModule module;
+    VK_CHECK(vkCreateShaderModule(ctx.device, &mi, nullptr, &module));
+    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", nullptr};
+    ci.layout = gpu.pipeline_layout;
+    VkPipeline pipeline;
+    VK_CHECK(vkCreateComputePipelines(ctx.device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline));
+    vkDestroyShaderModule(ctx.device, module, nullptr);
+    return pipeline;
+}
+
 static void create_pipelines(Context& ctx, SlicingGpu& gpu) {
+    if (samples_as_ray_caster(gpu)) gpu.range_pipeline = create_range_pipeline(ctx, gpu);
     bool clip = gpu.geometry == SliceGeometry::Va3dClip;
     ShaderCode vert = clip ? ShaderCode{spirv_slice_clip_vert, sizeof(spirv_slice_clip_vert)}
                            : ShaderCode{spirv_slice_vert, sizeof(spirv_slice_vert)};
@@ -159,6 +186,8 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     gpu.framebuffer = create_framebuffer(ctx, gpu.render_pass, views, uint32_t(gpu.width), uint32_t(gpu.height));
     gpu.params = create_host_buffer(ctx, sizeof(shader::SliceParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     gpu.readback = create_host_buffer(ctx, VkDeviceSize(gpu.width) * gpu.height * sizeof(glm::vec4), VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    gpu.ranges = create_device_buffer(ctx, samples_as_ray_caster(gpu) ? VkDeviceSize(gpu.width) * gpu.height * sizeof(glm::vec2) : 256,
+                                    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     create_descriptors(ctx, gpu, mip);
     write_descriptors(ctx, gpu, mip);
     create_pipelines(ctx, gpu);
@@ -293,6 +322,17 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
     }
     submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
         if (gpu.statistics) vkCmdResetQueryPool(cmd, gpu.statistics, 0, 1);
+        if (gpu.range_pipeline) {
+            // The ray caster's sample range per pixel, read by the fragments below.
+            vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.range_pipeline);
+            vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
+            uint32_t k = shader::kWorkgroupSize;
+            vkCmdDispatch(cmd, (uint32_t(gpu.width) + k - 1) / k, (uint32_t(gpu.height) + k - 1) / k, 1);
+            VkMemoryBarrier rb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+            rb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+            rb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, 0, 1, &rb, 0, nullptr, 0, nullptr);
+        }
         VkClearValue clears[2];
         clears[0].color = {{mip ? -FLT_MAX : 0.0f, 0, 0, 0}};
         clears[1].color = {{0, 0, 0, 0}};
@@ -345,20 +385,20 @@ uint64_t slicing_stack_memory(const SlicingGpu& gpu) {
 
 uint64_t slicing_memory(const SlicingGpu& gpu) {
     return volume_textures_memory(gpu.tex) + slicing_stack_memory(gpu) + gpu.colour.bytes + gpu.max_value.bytes + gpu.params.size +
-           gpu.vertices.size + gpu.indices.size + gpu.readback.size;
+           gpu.vertices.size + gpu.indices.size + gpu.readback.size + gpu.ranges.size;
 }
 
 void destroy_slicing(Context& ctx, SlicingGpu& gpu) {
     vkDeviceWaitIdle(ctx.device);
     if (gpu.statistics) vkDestroyQueryPool(ctx.device, gpu.statistics, nullptr);
-    for (VkPipeline p : {gpu.pipeline, gpu.mip_colour_pipeline})
+    for (VkPipeline p : {gpu.pipeline, gpu.mip_colour_pipeline, gpu.range_pipeline})
         if (p) vkDestroyPipeline(ctx.device, p, nullptr);
     if (gpu.pipeline_layout) vkDestroyPipelineLayout(ctx.device, gpu.pipeline_layout, nullptr);
     if (gpu.pool) vkDestroyDescriptorPool(ctx.device, gpu.pool, nullptr);
     if (gpu.set_layout) vkDestroyDescriptorSetLayout(ctx.device, gpu.set_layout, nullptr);
     if (gpu.framebuffer) vkDestroyFramebuffer(ctx.device, gpu.framebuffer, nullptr);
     if (gpu.render_pass) vkDestroyRenderPass(ctx.device, gpu.render_pass, nullptr);
-    for (Buffer* b : {&gpu.params, &gpu.vertices, &gpu.indices, &gpu.readback}) destroy_buffer(ctx, *b);
+    for (Buffer* b : {&gpu.params, &gpu.vertices, &gpu.indices, &gpu.readback, &gpu.ranges}) destroy_buffer(ctx, *b);
     destroy_texture(ctx, gpu.colour);
     destroy_texture(ctx, gpu.max_value);
     for (int a = 0; a < 3; ++a) destroy_texture(ctx, gpu.stacks[a]), destroy_texture(ctx, gpu.classified_stacks[a]);

@@ -24,6 +24,8 @@ struct SlicingGpu {
     VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
     VkPipelineLayout pipeline_layout = VK_NULL_HANDLE;
     VkPipeline pipeline = VK_NULL_HANDLE, mip_colour_pipeline = VK_NULL_HANDLE;
+    VkPipeline range_pipeline = VK_NULL_HANDLE;  // where the slices sample the ray caster's points
+    Buffer ranges;                               // vec2 per pixel, glsl/slice_range.comp
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;
     Buffer params, vertices, indices, readback;

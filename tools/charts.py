@@ -150,6 +150,44 @@ def stability_chart(scene, points, out_dir):
     return save(fig, out_dir, "stability-" + scene.replace(" ", "-"))
 
 
+# Refinement parameters: a finer step, or more slices, must not make a point worse (issue 10).
+REFINE = {"render.step": -1, "render.slices": +1}  # +1: larger is finer; -1: smaller is finer
+# How much an error may grow at one refinement before the report calls it an anomaly: a 10% noise
+# margin, as tests/renderer/test_convergence.cpp allows, plus the smallest error worth reporting.
+GROWTH_MARGIN, GROWTH_FLOOR = 0.10, 1e-6
+
+
+def anomalies(points):
+    """Points whose error grew from the next coarser point of the same method and settings."""
+    series = defaultdict(list)
+    for p in points:
+        keys = [k for k in REFINE if k in p["params"]]
+        if len(keys) != 1:
+            continue
+        rest = tuple(sorted((k, json.dumps(v)) for k, v in p["params"].items() if k != keys[0]))
+        series[(p["method"], keys[0], rest)].append(p)
+    found = []
+    for (method, key, _), ps in series.items():
+        ps.sort(key=lambda q: REFINE[key] * q["params"][key])  # coarse to fine
+        for coarse, fine in zip(ps, ps[1:]):
+            if fine["rmse"] > coarse["rmse"] * (1 + GROWTH_MARGIN) + GROWTH_FLOOR:
+                found.append((coarse, fine, key))
+    return found
+
+
+def anomaly_section(scenes):
+    lines = ["## Anomalies: error that grows as the step is refined", "",
+             f"A point is listed where its RMSE exceeds that of the next coarser point of the same method and "
+             f"settings by more than {GROWTH_MARGIN:.0%} plus {GROWTH_FLOOR:g}.", ""]
+    rows = [(scene, c, f, key) for scene, points in scenes.items() for c, f, key in anomalies(points)]
+    if not rows:
+        return lines + ["None.", ""]
+    lines += ["| scene | point | coarser | RMSE coarser | RMSE finer |", "|---|---|---|---|---|"]
+    for scene, c, f, key in rows:
+        lines.append(f"| {scene} | {label(f)} | {key.split('.')[-1]} {c['params'][key]} | {c['rmse']:.3g} | {f['rmse']:.3g} |")
+    return lines + [""]
+
+
 # An RMSE a display cannot show: under half a step of an 8-bit channel.
 DISPLAY_RMSE = 0.5 / 255
 
@@ -230,6 +268,7 @@ def main(out_dir, doc_path, *results_paths):
     if results["skipped"]:
         lines.append("")
     lines += picks_section(scenes)
+    lines += anomaly_section(scenes)
     for scene, points in scenes.items():
         stability = any("camera.azimuth_deg" in p["params"] for p in points)
         lines += [f"## {scene}", ""]

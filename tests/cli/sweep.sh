@@ -35,4 +35,12 @@ check "6 points, none skipped, both references, a database size and the fixed se
 mkdir -p charts
 /usr/bin/python3 "$src/tools/charts.py" charts RESULTS.md results.json >/dev/null 2>&1; rc=$?
 check "charts.py makes the page and the charts" '[ $rc -eq 0 ] && grep -q "^## exact" RESULTS.md && grep -q "^## cpu-ref" RESULTS.md && [ -s charts/speed-exact.png ] && [ -s charts/speed-exact.svg ]'
+check "the page has its anomaly section" 'grep -q "^## Anomalies" RESULTS.md'
+# An error that grows as the step shrinks is reported: the finer raycast-cpu point made worse by hand.
+python3 -c 'import json; r = json.load(open("results.json"))
+for q in r["points"]:
+    if q["method"] == "raycast-cpu" and q["params"]["render.step"] == 1: q["rmse"] = 10.0
+json.dump(r, open("bad.json", "w"))'
+/usr/bin/python3 "$src/tools/charts.py" charts BAD.md bad.json >/dev/null 2>&1
+check "a grown error is listed as an anomaly, and only it" '[ $(grep -c "^| exact | raycast-cpu (step 1) | step 2 \|^| cpu-ref | raycast-cpu (step 1) | step 2 " BAD.md) -eq 2 ] && ! grep -q "^None\.$" BAD.md && grep -q "^None\.$" RESULTS.md'
 exit $failures

@@ -3,21 +3,23 @@
 // empty at the box faces, and on a CT cut by the box (lidc2). Validation layers on.
 //
 // The reference is raycast-cpu at one eighth of the finest step (docs/BENCHMARKS.md). Each method
-// is rendered at steps 2, 1, 0.5, 0.25 (slices-oa2d-trilinear: half, one, two and four times one
-// slice per voxel layer of its stack) and its RMSE e_i against the reference must satisfy
+// is rendered at steps 2, 1, 0.5, 0.25 and its RMSE e_i against the reference must satisfy
 //     e_{i+1} <= 1.1 e_i + floor,
 // a 10% noise margin (the discretisation error of a Riemann sum need not fall monotonically at
 // every halving, but it does not grow by more than that in any case measured here) plus the
 // device's arithmetic floor, which no step removes: twice the RMSE between raycast-gpu and
 // raycast-cpu at the finest step (the transfer-function table and the sampler's weights, the same
 // textures every GPU path reads; 0 for raycast-cpu itself).
+// slices-oa2d-trilinear refines its slice count as halving a step does, so that each set of
+// planes contains the last: m (L - 1) + 1 slices of an L-layer stack, m = 1, 2, 4, 8. Counts whose
+// planes leave the layers (2L, 4L) are not refinements of L: see MipOnTheLayers below.
 // Not here: slices-oa2d (one slice per voxel layer, nothing to refine), fli (its refinement is
 // the database's, sweeps/fli-directions.json) and analytic (exact).
-// Open anomaly, left out of the assertion and printed instead (issue 10): post-classified MIP
-// with slices-oa2d-trilinear stops converging past one slice per layer (shepp-logan 6.7e-3 at
-// one, 1.08e-2 at two, 1.00e-2 at four slices per layer; lidc2 1.15e-2 to 1.63e-2), under
-// perspective and orthographic projection alike, while pre-classified MIP converges
-// (1.6e-3, 1.3e-3, 9.3e-4). Cause not yet found.
+// Open anomaly, printed and not asserted (issue 10): the iso-surface of Shepp-Logan (isovalue
+// 1.5, the skull, about one voxel thick) with slices-oa2d-trilinear under perspective stops
+// converging (RMSE 2.6e-2, 1.2e-2, 2.5e-2, 2.3e-2, 2.9e-2 at 2, 4, 8, 16, 32 slices per layer):
+// 4 to 8 pixels where every ray-caster step finds the skull find none, at any slice count. Under
+// orthographic projection it converges to 4.8e-3 (one pixel off by 0.27). Cause not yet found.
 #include "cpu/loaders.h"
 #include "cpu/raycast.h"
 #include "renderer/render.h"
@@ -86,22 +88,43 @@ TEST_P(Convergence, ErrorDoesNotGrowAsTheStepShrinks) {
         std::vector<double> errors;
         for (int i = 0; i < 4; ++i) {
             bool stack = std::string(method) == "slices-oa2d-trilinear";
-            Scene s = with(j, method, steps[i], stack ? std::max(2LL, (long long)std::llround(layers * 0.5 / steps[i])) : 0);
+            Scene s = with(j, method, steps[i], stack ? (long long)(layers - 1) * (1LL << i) + 1 : 0);
             Image img = std::string(method) == "raycast-cpu" ? raycast_cpu(s, vol) : render_on(ctx, s, vol);
             errors.push_back(diff_images(img, ref).rmse);
         }
         double f = std::string(method) == "raycast-cpu" ? 0.0 : floor;
-        bool open_anomaly = std::string(method) == "slices-oa2d-trilinear" && std::string(c.mode) == "mip";
-        std::printf("%s %s %s: RMSE %.3g %.3g %.3g %.3g (floor %.3g)\n", c.volume, c.mode, method, errors[0], errors[1], errors[2],
-                    errors[3], f);
-        if (open_anomaly) {
+        if (std::string(method) == "slices-oa2d-trilinear" && std::string(c.mode) == "iso" && std::string(c.volume) == "shepp-logan") {
             std::printf("  open anomaly (issue 10): not asserted\n");
             continue;
         }
+        std::printf("%s %s %s: RMSE %.3g %.3g %.3g %.3g (floor %.3g)\n", c.volume, c.mode, method, errors[0], errors[1], errors[2],
+                    errors[3], f);
         for (int i = 0; i + 1 < 4; ++i)
             EXPECT_LE(errors[i + 1], 1.1 * errors[i] + f)
                 << c.volume << " " << c.mode << " " << method << ": error grows from step " << steps[i] << " to " << steps[i + 1];
     }
+    EXPECT_EQ(ctx.validation_errors, 0);
+}
+
+// The signature of sampling maxima off the layers. Along a ray, the trilinear field's largest
+// values lie mostly on cell faces (a multilinear interpolant takes its extremes within a cell on
+// the cell's boundary), and the stack's layer planes are faces; the phantom preset's narrow peaks
+// turn a slightly low maximum into a transparent colour. So 2L slices of an L-layer stack, most
+// of them between layers, give a worse post-classified MIP than L slices on the layers, while
+// 2L - 1 slices (the layers and the midpoints) give a better one. Measured (Shepp-Logan 64^3,
+// 48 x 48, orthographic): RMSE 6.7e-3 at 64 slices, 1.15e-2 at 128, 5.5e-3 at 127. Asserted: 2L
+// is worse than L by over 30%, 2L - 1 is not worse than L.
+TEST_F(Convergence, MipOnTheLayers) {
+    json j = base_scene({"shepp-logan", "mip"});
+    j["camera"]["projection"] = "orthographic";
+    Scene ref_scene = with(j, "raycast-cpu", 0.25 / 8);
+    Volume vol = load_scene_volume(ref_scene.volume);
+    Image ref = raycast_cpu(ref_scene, vol);
+    auto error = [&](long long slices) { return diff_images(render_on(ctx, with(j, "slices-oa2d-trilinear", 0.5, slices), vol), ref).rmse; };
+    double on = error(64), off = error(128), nested = error(127);
+    std::printf("slices-oa2d-trilinear mip: RMSE %.3g at 64 slices, %.3g at 128, %.3g at 127\n", on, off, nested);
+    EXPECT_GT(off, 1.3 * on);
+    EXPECT_LE(nested, on);
     EXPECT_EQ(ctx.validation_errors, 0);
 }
 

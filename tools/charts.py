@@ -155,6 +155,12 @@ REFINE = {"render.step": -1, "render.slices": +1}  # +1: larger is finer; -1: sm
 # How much an error may grow at one refinement before the report calls it an anomaly: a 10% noise
 # margin, as tests/renderer/test_convergence.cpp allows, plus the smallest error worth reporting.
 GROWTH_MARGIN, GROWTH_FLOOR = 0.10, 1e-6
+# Anomalies whose cause is measured and documented, by (method, refined key).
+EXPLAINED = {
+    ("slices-oa2d-trilinear", "render.slices"):
+        "slice counts other than m (L - 1) + 1 leave the L voxel layers, so a larger count is no refinement of a "
+        "smaller one (docs/SLICING.md, Accuracy: the maxima and narrow peaks sit on the layers)",
+}
 
 
 def anomalies(points):
@@ -182,10 +188,12 @@ def anomaly_section(scenes):
     rows = [(scene, c, f, key) for scene, points in scenes.items() for c, f, key in anomalies(points)]
     if not rows:
         return lines + ["None.", ""]
-    lines += ["| scene | point | coarser | RMSE coarser | RMSE finer |", "|---|---|---|---|---|"]
+    lines += ["| scene | point | coarser | RMSE coarser | RMSE finer | explained |", "|---|---|---|---|---|---|"]
     for scene, c, f, key in rows:
-        lines.append(f"| {scene} | {label(f)} | {key.split('.')[-1]} {c['params'][key]} | {c['rmse']:.3g} | {f['rmse']:.3g} |")
-    return lines + [""]
+        why = EXPLAINED.get((f["method"], key), "**not explained**")
+        lines.append(f"| {scene} | {label(f)} | {key.split('.')[-1]} {c['params'][key]} | {c['rmse']:.3g} | {f['rmse']:.3g} | {why} |")
+    unexplained = sum((f["method"], key) not in EXPLAINED for _, _, f, key in rows)
+    return lines + ["", f"{len(rows)} anomalies, {unexplained} not explained.", ""]
 
 
 # An RMSE a display cannot show: under half a step of an 8-bit channel.

@@ -43,4 +43,5 @@ for q in r["points"]:
 json.dump(r, open("bad.json", "w"))'
 /usr/bin/python3 "$src/tools/charts.py" charts BAD.md bad.json >/dev/null 2>&1
 check "a grown error is listed as an anomaly, and only it" '[ $(grep -c "^| exact | raycast-cpu (step 1) | step 2 \|^| cpu-ref | raycast-cpu (step 1) | step 2 " BAD.md) -eq 2 ] && ! grep -q "^None\.$" BAD.md && grep -q "^None\.$" RESULTS.md'
+check "an anomaly without a documented cause is marked so" 'grep -q "not explained" BAD.md && grep -q "2 anomalies, 2 not explained" BAD.md'
 exit $failures

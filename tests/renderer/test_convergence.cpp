@@ -15,11 +15,7 @@
 // planes leave the layers (2L, 4L) are not refinements of L: see MipOnTheLayers below.
 // Not here: slices-oa2d (one slice per voxel layer, nothing to refine), fli (its refinement is
 // the database's, sweeps/fli-directions.json) and analytic (exact).
-// Open anomaly, printed and not asserted (issue 10): the iso-surface of Shepp-Logan (isovalue
-// 1.5, the skull, about one voxel thick) with slices-oa2d-trilinear under perspective stops
-// converging (RMSE 2.6e-2, 1.2e-2, 2.5e-2, 2.3e-2, 2.9e-2 at 2, 4, 8, 16, 32 slices per layer):
-// 4 to 8 pixels where every ray-caster step finds the skull find none, at any slice count. Under
-// orthographic projection it converges to 4.8e-3 (one pixel off by 0.27). Cause not yet found.
+// The phantom's iso-surface is at 1.501, not 1.5: see IsoValueOnASample below.
 #include "cpu/loaders.h"
 #include "cpu/raycast.h"
 #include "renderer/render.h"
@@ -43,7 +39,7 @@ const std::string kData = std::string(SLICECAST_SOURCE_DIR) + "/../shared/data";
 json base_scene(const Case& c) {
     json j;
     if (std::string(c.volume) == "shepp-logan") {
-        j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {64, 64, 64}}}}, {"render", {{"isovalue", 1.5}}}};
+        j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {64, 64, 64}}}}, {"render", {{"isovalue", 1.501}}}};
     } else {
         j = {{"volume", {{"file", kData + "/ct-chest-lidc2/lidc2.nhdr"}}},
              {"transfer_function",
@@ -93,10 +89,6 @@ TEST_P(Convergence, ErrorDoesNotGrowAsTheStepShrinks) {
             errors.push_back(diff_images(img, ref).rmse);
         }
         double f = std::string(method) == "raycast-cpu" ? 0.0 : floor;
-        if (std::string(method) == "slices-oa2d-trilinear" && std::string(c.mode) == "iso" && std::string(c.volume) == "shepp-logan") {
-            std::printf("  open anomaly (issue 10): not asserted\n");
-            continue;
-        }
         std::printf("%s %s %s: RMSE %.3g %.3g %.3g %.3g (floor %.3g)\n", c.volume, c.mode, method, errors[0], errors[1], errors[2],
                     errors[3], f);
         for (int i = 0; i + 1 < 4; ++i)
@@ -125,6 +117,36 @@ TEST_F(Convergence, MipOnTheLayers) {
     std::printf("slices-oa2d-trilinear mip: RMSE %.3g at 64 slices, %.3g at 128, %.3g at 127\n", on, off, nested);
     EXPECT_GT(off, 1.3 * on);
     EXPECT_LE(nested, on);
+    EXPECT_EQ(ctx.validation_errors, 0);
+}
+
+// The signature of a sample that equals the isovalue. A slicing fragment computes its own sample
+// and, for the crossing test, its predecessor's, which the previous slice computed itself: the
+// same value through different arithmetic (interpolated attributes against a position stepped
+// back along the ray). Where a sample lies on the isovalue to within rounding, the two may fall
+// on different sides of it, and the crossing is found by neither slice. Shepp-Logan's voxels (0
+// and 2 at the skull) and slice positions at dyadic fractions of a layer (m (L - 1) + 1 slices)
+// make trilinear samples of exactly 1.5, so at isovalue 1.5 pixels lose the skull at every slice
+// count, and the error stops falling: RMSE 5.7e-2, 2.6e-2, 1.2e-2, 2.5e-2, 2.3e-2, 2.9e-2 at 1 to
+// 32 slices per layer (perspective, 48 x 48), with 7, 1, 0, 2, 2, 3 pixels where raycast-cpu
+// finds the surface and the slices do not. At 1.501 the same series falls to 6.1e-5 with none.
+// (The ray caster computes each sample once, so its decisions are consistent.) Asserted: at 16
+// slices per layer, isovalue 1.5 loses pixels and 1.501 loses none.
+TEST_F(Convergence, IsoValueOnASample) {
+    for (double iso : {1.5, 1.501}) {
+        json j = base_scene({"shepp-logan", "iso"});
+        j["render"]["isovalue"] = iso;
+        Scene ref_scene = with(j, "raycast-cpu", 0.25 / 8);
+        Volume vol = load_scene_volume(ref_scene.volume);
+        Image ref = raycast_cpu(ref_scene, vol);
+        Image img = render_on(ctx, with(j, "slices-oa2d-trilinear", 0.5, 16 * 63 + 1), vol);
+        int lost = 0;
+        for (int y = 0; y < ref.height; ++y)
+            for (int x = 0; x < ref.width; ++x) lost += ref.at(x, y, 3) > 0 && img.at(x, y, 3) == 0;
+        std::printf("isovalue %g: %d pixels lose the surface\n", iso, lost);
+        if (iso == 1.5) EXPECT_GT(lost, 0);
+        else EXPECT_EQ(lost, 0);
+    }
     EXPECT_EQ(ctx.validation_errors, 0);
 }
 

@@ -163,6 +163,46 @@ TEST_F(SlicingPaths, TakeTheRayCastersSamplesAtTheBoxFaces) {
     }
 }
 
+// The stack switch against its neighbours, where it shows (tools/stack-switch computes the same
+// from the command line): with e(a) the X-ray error image (method minus raycast-cpu at step 1/32)
+// at azimuth a, J = |e(45.5) - e(44.5)| / mean(|e(44.5) - e(43.5)|, |e(46.5) - e(45.5)|). On the
+// lung1 CT, whose x and y layers (0.57 mm) are far finer than a pixel, the error changes little
+// within a stack and jumps at the switch. Measured on lavapipe, 64 x 64, perspective, elevation 0:
+// slices-oa2d J = 2.00, slices-va3d J = 1.13 (at 128 x 128: 1.59 and 1.06; docs/SLICING.md).
+// Asserted: slices-oa2d over 1.4, slices-va3d under 1.25.
+TEST_F(SlicingPaths, StackSwitchJumpsOnFineLayers) {
+    const std::string lung1 = std::string(SLICECAST_SOURCE_DIR) + "/../shared/data/ct-lung1-hu/lung1_image.nrrd";
+    if (!std::filesystem::exists(lung1)) GTEST_SKIP() << lung1 << " is absent (../shared/data): stack switch on CT not tested";
+    nlohmann::json x = {{"volume", {{"file", lung1}, {"phantom", nullptr}, {"size", nullptr}}},
+                        {"xray", {{"mu_scale", 1.9e-5}, {"mu_offset", 0.019}}},
+                        {"camera", {{"elevation_deg", 0}, {"distance_mm", 900}, {"fov_deg", 30}}},
+                        {"render", {{"mode", "xray"}}}, {"output", {{"width", 64}, {"height", 64}}}};
+    Scene ref = scene("raycast-cpu", x);
+    ref.render.step = 0.5 / 16;
+    Volume vol = load_scene_volume(ref.volume);
+    const double az[] = {43.5, 44.5, 45.5, 46.5};
+    std::vector<Image> refs;
+    for (double a : az) {
+        ref.camera.azimuth_deg = a;
+        refs.push_back(raycast_cpu(ref, vol));
+    }
+    for (const char* method : {"slices-oa2d", "slices-va3d"}) {
+        Scene s = scene(method, x);
+        std::vector<Image> e;
+        for (int i = 0; i < 4; ++i) {
+            s.camera.azimuth_deg = az[i];
+            Image img = render_on(ctx, s, vol);
+            for (size_t k = 0; k < img.pixels.size(); ++k) img.pixels[k] -= refs[size_t(i)].pixels[k];
+            e.push_back(img);
+        }
+        double before = rmse(e[0], e[1]), across = rmse(e[1], e[2]), after = rmse(e[2], e[3]);
+        double jump = across / ((before + after) / 2);
+        std::printf("lung1 %s: change %.3g, across the switch %.3g, %.3g; J = %.3f\n", method, before, across, after, jump);
+        if (std::string(method) == "slices-oa2d") EXPECT_GT(jump, 1.4);
+        else EXPECT_LT(jump, 1.25);
+    }
+}
+
 TEST_F(SlicingPaths, BadInputIsRefused) {
     Volume vol = load_scene_volume(scene("shells").volume);
     EXPECT_THROW(render_on(ctx, scene("shells", {{"camera", {{"projection", "orthographic"}}}}), vol), UserError);

@@ -89,8 +89,11 @@ FliDatabase read_fli(const std::string& path) {
         FliParams& p = db.params;
         p.block = h.at("block"), p.overlap = h.at("overlap"), p.res_theta = h.at("res_theta"), p.res_phi = h.at("res_phi");
         p.threshold = h.at("threshold");
-        p.layout = h.at("layout") == "position-first" ? FliLayout::PositionFirst : FliLayout::DirectionFirst;
-        p.filter = h.at("filter") == "tricubic" ? Filter::Tricubic : Filter::Trilinear;
+        std::string layout = h.at("layout"), filter = h.at("filter");
+        if (layout != "position-first" && layout != "direction-first") fail(path, "header: layout: unknown '" + layout + "'");
+        if (filter != "tricubic" && filter != "trilinear") fail(path, "header: filter: unknown '" + filter + "'");
+        p.layout = layout == "position-first" ? FliLayout::PositionFirst : FliLayout::DirectionFirst;
+        p.filter = filter == "tricubic" ? Filter::Tricubic : Filter::Trilinear;
         db.dims = {h.at("dims")[0], h.at("dims")[1], h.at("dims")[2]};
         db.spacing = {h.at("spacing")[0], h.at("spacing")[1], h.at("spacing")[2]};
         db.xray = {h.at("mu_scale"), h.at("mu_offset")};

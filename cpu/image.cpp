@@ -7,6 +7,7 @@
 #include <cfloat>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <unistd.h>
 
 namespace sc {
@@ -23,6 +24,26 @@ std::string temporary_path_for(const std::string& path) {
     fs::path p(path);
     // Keep the extension last: OpenImageIO picks the format from it.
     return (p.parent_path() / ("." + p.stem().string() + ".tmp" + std::to_string(getpid()) + p.extension().string())).string();
+}
+
+void write_text_atomically(const std::string& path, const std::string& text, const std::string& what) {
+    std::string tmp = temporary_path_for(path);
+    {
+        std::ofstream f(tmp, std::ios::binary);
+        f << text;
+        f.flush();
+        if (!f) {
+            std::error_code ignore;
+            fs::remove(tmp, ignore);
+            fail(path, "cannot write the " + what + " (disk full, or no permission?)");
+        }
+    }
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) {
+        fs::remove(tmp, ec);
+        fail(path, "cannot move the " + what + " into place: " + ec.message());
+    }
 }
 
 void check_writable(const std::string& path) {

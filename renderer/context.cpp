@@ -1,5 +1,6 @@
 #include "renderer/context.h"
 #include "cpu/error.h"
+#include <atomic>
 #include <cstring>
 
 namespace sc {
@@ -17,12 +18,17 @@ const char* vk_result_name(VkResult r) {
     }
 }
 
+// Every context's errors together, so that the command line can fail a run that had any.
+static std::atomic<int> g_validation_errors{0};
+int process_validation_errors() { return g_validation_errors; }
+
 static VKAPI_ATTR VkBool32 VKAPI_CALL on_validation_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                                             VkDebugUtilsMessageTypeFlagsEXT,
                                                             const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
     auto* ctx = static_cast<Context*>(user);
     if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) {
         ++ctx->validation_errors;
+        ++g_validation_errors;
         std::fprintf(stderr, "validation error: %s\n", data->pMessage);
     } else if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
         std::fprintf(stderr, "validation warning: %s\n", data->pMessage);

@@ -8,6 +8,9 @@
 
 namespace sc {
 
+// Messages of error severity the validation layer reported to any context of this process.
+int process_validation_errors();
+
 struct Context {
     VkInstance instance = VK_NULL_HANDLE;
     VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;

@@ -3,6 +3,7 @@
 #include "cpu/error.h"
 #include "cpu/loaders.h"
 #include "renderer/render.h"
+#include "tools/args.h"
 #include "tools/commands.h"
 #include "tools/machine_load.h"
 #include "tools/measure.h"
@@ -50,7 +51,7 @@ int cmd_bench(const std::vector<std::string>& args) {
             for (size_t j = 0; j < args.size(); ++j) {
                 if (args[j] == "--sweep" && j + 1 < args.size()) sweep = args[++j];
                 else if (args[j] == "-o" && j + 1 < args.size()) out = args[++j];
-                else if (args[j] == "--device" && j + 1 < args.size()) device = std::stoi(args[++j]);
+                else if (args[j] == "--device" && j + 1 < args.size()) device = int(parse_integer("--device", args[++j], 0, 1 << 20));
                 else throw UserError(args[j] + ": not an option of bench --sweep");
             }
             return cmd_sweep(sweep, out, device);

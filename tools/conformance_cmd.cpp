@@ -1,6 +1,7 @@
 // slicecast conformance: the GPU paths against the CPU reference on any Vulkan device.
 #include "cpu/error.h"
 #include "renderer/conformance.h"
+#include "tools/args.h"
 #include "tools/commands.h"
 #include <cstdio>
 
@@ -14,14 +15,13 @@ int cmd_conformance(const std::vector<std::string>& args) {
             if (i + 1 >= args.size()) throw UserError(args[i] + ": needs a value");
             return args[++i];
         };
-        if (args[i] == "--device") device = std::stoi(value());
-        else if (args[i] == "--size") size = std::stoi(value());
+        if (args[i] == "--device") device = int(parse_integer("--device", value(), 0, 1 << 20));
+        else if (args[i] == "--size") size = int(parse_integer("--size", value(), 8, 2048));
         else if (args[i] == "--failures") failures = value();
         else if (args[i] == "--data") data = value();
         else if (args[i] == "--only") only = value();
         else throw UserError(args[i] + ": unknown option");
     }
-    if (size < 8 || size > 2048) throw UserError("--size: must lie in 8..2048");
     Context ctx;
     create_context(ctx, device, true);
     std::printf("device %s, subTexelPrecisionBits %u, validation on\n", ctx.properties.deviceName,

@@ -3,6 +3,7 @@
 #include "cpu/fli_build.h"
 #include "cpu/fli_file.h"
 #include "cpu/loaders.h"
+#include "tools/args.h"
 #include "tools/commands.h"
 #include <atomic>
 #include <chrono>
@@ -35,13 +36,7 @@ BuildArgs parse_build_args(const std::vector<std::string>& args) {
             if (i + 1 >= args.size()) throw UserError(x + ": needs a value");
             return args[++i];
         };
-        auto number = [&]() {
-            const std::string& v = value();
-            char* end = nullptr;
-            double d = std::strtod(v.c_str(), &end);
-            if (end == v.c_str() || *end || !std::isfinite(d)) throw UserError(x + ": '" + v + "' is not a number");
-            return d;
-        };
+        auto number = [&]() { return parse_number(x, value()); };
         auto integer = [&]() {
             double d = number();
             if (d != std::floor(d) || std::abs(d) > 1e9) throw UserError(x + ": must be an integer");

@@ -3,6 +3,7 @@
 #include "cpu/image.h"
 #include "cpu/loaders.h"
 #include "renderer/context.h"
+#include "tools/args.h"
 #include "tools/commands.h"
 #include <cmath>
 #include <cstdio>
@@ -28,9 +29,8 @@ int cmd_info(const std::vector<std::string>& args) {
 }
 
 static double parse_tolerance(const std::string& flag, const std::string& text) {
-    char* end = nullptr;
-    double v = std::strtod(text.c_str(), &end);
-    if (end == text.c_str() || *end || !(v >= 0)) throw UserError(flag + ": '" + text + "' is not a non-negative number");
+    double v = parse_number(flag, text);
+    if (!(v >= 0)) throw UserError(flag + ": '" + text + "' is not a non-negative number");
     return v;
 }
 

@@ -2,6 +2,7 @@
 #include "cpu/error.h"
 #include "cpu/loaders.h"
 #include "renderer/render.h"
+#include "tools/args.h"
 #include "tools/commands.h"
 #include <algorithm>
 #include <chrono>
@@ -19,13 +20,7 @@ SceneArgs parse_scene_args(const std::string& command, const std::vector<std::st
             if (i + 1 >= args.size()) throw UserError(x + ": needs a value");
             return args[++i];
         };
-        auto integer = [&](int lo) {
-            const std::string& v = value();
-            char* end = nullptr;
-            long n = std::strtol(v.c_str(), &end, 10);
-            if (end == v.c_str() || *end || n < lo || n > 1000000) throw UserError(x + ": '" + v + "' is not a valid number");
-            return int(n);
-        };
+        auto integer = [&](int lo) { return int(parse_integer(x, value(), lo, 1000000)); };
         if (x == "-o" || x == "--output") a.output = value();
         else if (x == "--set") a.overrides.push_back(value());
         else if (x == "--device") a.device = integer(0);
@@ -35,11 +30,7 @@ SceneArgs parse_scene_args(const std::string& command, const std::vector<std::st
         else if (x == "--orbit" && command == "render") a.orbit = integer(1);
         else if (x == "--orbit-axis" && command == "render") a.orbit_axis = value();
         else if ((x == "--from-deg" || x == "--to-deg") && command == "render") {
-            const std::string& v = value();
-            char* end = nullptr;
-            double d = std::strtod(v.c_str(), &end);
-            if (end == v.c_str() || *end || !std::isfinite(d)) throw UserError(x + ": '" + v + "' is not a number");
-            (x == "--from-deg" ? a.from_deg : a.to_deg) = d;
+            (x == "--from-deg" ? a.from_deg : a.to_deg) = parse_number(x, value());
         } else if (x == "--poses" && command == "render") a.poses = value();
         else if (x == "--out-dir" && command == "render") a.out_dir = value();
         else if (x == "--png" && command == "render") a.png = true;

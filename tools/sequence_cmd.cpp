@@ -43,19 +43,7 @@ void lower_priority() {
     pthread_setschedparam(pthread_self(), SCHED_IDLE, &none);
 }
 
-void write_manifest(const json& m, const std::string& path) {
-    std::string tmp = temporary_path_for(path);
-    {
-        std::ofstream f(tmp);
-        f << m.dump(1) << "\n";
-        f.flush();
-        if (!f) {
-            fs::remove(tmp);
-            fail(path, "cannot write the manifest (disk full?)");
-        }
-    }
-    fs::rename(tmp, path);
-}
+void write_manifest(const json& m, const std::string& path) { write_text_atomically(path, m.dump(1) + "\n", "manifest"); }
 
 }  // namespace
 

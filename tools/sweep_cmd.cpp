@@ -98,7 +98,7 @@ std::string fli_database(const Point& p, const std::string& cache, double* build
     *build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     *bytes = fli_bytes(db);
     write_fli(db, path);
-    std::ofstream(info) << json{{"build_s", *build_s}, {"bytes", *bytes}}.dump() << "\n";
+    write_text_atomically(info, json{{"build_s", *build_s}, {"bytes", *bytes}}.dump() + "\n", "database's cache record");
     return path;
 }
 
@@ -143,8 +143,15 @@ Image reference_image(const Point& p, double finest_step, const std::string& cac
 
 }  // namespace
 
+// A string member a sweep file must have, or a UserError naming the file and the field.
+static std::string required_string(const json& j, const char* key, const std::string& where) {
+    if (!j.is_object() || !j.contains(key) || !j[key].is_string()) fail(where, std::string(key) + ": needs a string");
+    return j[key];
+}
+
 int cmd_sweep(const std::string& sweep_path, const std::string& out_path, int device) {
     if (out_path.empty()) throw UserError("--sweep: -o results.json is required");
+    check_writable(out_path);  // before any work
     json sweep;
     try {
         sweep = json::parse(read_file(sweep_path, sweep_path));
@@ -160,11 +167,11 @@ int cmd_sweep(const std::string& sweep_path, const std::string& out_path, int de
     std::vector<Point> points;
     std::map<std::string, double> finest;  // per scene name: the smallest step any of its points tries
     for (const json& sc : sweep["scenes"]) {
-        std::string name = sc.at("name"), file = (base / std::string(sc.at("scene"))).string();
+        std::string name = required_string(sc, "name", sweep_path + ": scenes"), file = (base / required_string(sc, "scene", sweep_path + ": " + name)).string();
         json sset = sc.value("set", json::object()), svary = sc.value("vary", json::object());
         std::string ref = sc.value("reference", "raycast-cpu");
         for (const json& m : sweep["methods"]) {
-            std::string method = m.at("method");
+            std::string method = required_string(m, "method", sweep_path + ": methods");
             json only = m.value("scenes", json::array());
             if (!only.empty() && std::find(only.begin(), only.end(), name) == only.end()) continue;
             for (auto& [sa, sv] : grid(svary, sweep_path + ": " + name))
@@ -239,10 +246,7 @@ int cmd_sweep(const std::string& sweep_path, const std::string& out_path, int de
         }
         release(list);
     }
-    std::string tmp = temporary_path_for(out_path);
-    check_writable(out_path);
-    std::ofstream(tmp) << results.dump(1) << "\n";
-    std::filesystem::rename(tmp, out_path);
+    write_text_atomically(out_path, results.dump(1) + "\n", "results");
     std::printf("%s: %zu points, %zu skipped\n", out_path.c_str(), results["points"].size(), results["skipped"].size());
     return 0;
 }

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Bad input through the command line: each case must exit non-zero with one line on stderr
 # naming the file or field, leave no output file, and not crash (exit code 1, not a signal).
+# Runs with SLICECAST_VALIDATION=1 (ctest sets it): a validation message would be a second line on
+# stderr and fail the case, and a good run must leave stderr empty and exit 0.
 set -u
 bin="$1"; root="$2"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
@@ -10,7 +12,7 @@ expect_error() {  # name, expected substring, command...
     local name="$1" want="$2"; shift 2
     rm -rf out.exr out.png
     "$@" >stdout.txt 2>stderr.txt; local rc=$?
-    local lines; lines=$(grep -vc '^validation' stderr.txt)
+    local lines; lines=$(wc -l < stderr.txt)
     if [ "$rc" -ne 1 ] || [ "$lines" -ne 1 ] || ! grep -q -- "$want" stderr.txt || [ -e out.exr ] || [ -e out.png ]; then
         echo "FAIL $name: rc=$rc, stderr lines=$lines, want '$want'"; sed 's/^/  /' stderr.txt; failures=$((failures+1))
     else
@@ -60,11 +62,29 @@ head -c 200 /dev/zero > short.nii
 expect_error "truncated nifti header" "short.nii" "$bin" info short.nii
 expect_error "diff of missing files" "a.exr" "$bin" diff a.exr b.exr
 
-# A camera inside the volume under perspective renders (it is allowed).
-if "$bin" render good.json -o inside.exr --no-preview --set camera.distance_mm=10 >/dev/null 2>&1 && [ -s inside.exr ]; then
-    echo "ok   camera inside the volume renders"
+# Numbers on the command line, and sweep files without their fields: one line, exit 1.
+expect_error "conformance size not a number" "--size: 'x' is not an integer" "$bin" conformance --size x
+expect_error "conformance size out of range" "--size: 4 must lie in 8..2048" "$bin" conformance --size 4
+expect_error "bench device not a number" "--device: 'x' is not an integer" "$bin" bench --sweep s.json -o r.json --device x
+expect_error "orbit not an integer" "--orbit: '1e3' is not an integer" "$bin" render good.json --orbit 1e3
+echo '{"scenes": [{"scene": "good.json"}], "methods": []}' > noname.json
+expect_error "sweep scene without a name" "noname.json: scenes: name: needs a string" "$bin" bench --sweep noname.json -o r.json
+echo '{"scenes": [{"name": "a", "scene": "good.json"}], "methods": [{"vary": {}}]}' > nomethod.json
+expect_error "sweep method without a method" "nomethod.json: methods: method: needs a string" "$bin" bench --sweep nomethod.json -o r.json
+
+# A camera inside the volume under perspective renders (it is allowed), with validation on and
+# nothing on stderr.
+if "$bin" render good.json -o inside.exr --no-preview --set camera.distance_mm=10 >/dev/null 2>stderr.txt && [ -s inside.exr ] && [ ! -s stderr.txt ]; then
+    echo "ok   camera inside the volume renders, stderr empty"
 else
-    echo "FAIL camera inside the volume"; failures=$((failures+1))
+    echo "FAIL camera inside the volume"; sed 's/^/  /' stderr.txt; failures=$((failures+1))
 fi
+for m in raycast-gpu slices-va3d shells slices-oa2d-trilinear; do
+    if "$bin" render good.json -o ok.exr --no-preview --set render.method=$m >/dev/null 2>stderr.txt && [ ! -s stderr.txt ]; then
+        echo "ok   $m renders with validation on, stderr empty"
+    else
+        echo "FAIL $m with validation on"; sed 's/^/  /' stderr.txt; failures=$((failures+1))
+    fi
+done
 echo "$failures failed"
 [ "$failures" -eq 0 ]

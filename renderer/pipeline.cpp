@@ -118,18 +118,39 @@ static VkPipelineColorBlendAttachmentState blend_state(Blend b) {
     return s;
 }
 
-VkPipeline create_graphics_pipeline(Context& ctx, const GraphicsPipelineSpec& spec) {
-    VkShaderModule modules[2];
-    const ShaderCode* code[2] = {&spec.vertex, &spec.fragment};
-    for (int i = 0; i < 2; ++i) {
-        VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-        mi.codeSize = code[i]->bytes;
-        mi.pCode = code[i]->words;
-        VK_CHECK(vkCreateShaderModule(ctx.device, &mi, nullptr, &modules[i]));
-    }
+static VkShaderModule create_module(Context& ctx, ShaderCode code) {
+    VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    mi.codeSize = code.bytes;
+    mi.pCode = code.words;
+    VkShaderModule module;
+    VK_CHECK(vkCreateShaderModule(ctx.device, &mi, nullptr, &module));
+    return module;
+}
+
+// Specialisation constants 0..n-1, one int each; `entries` must outlive the returned info.
+static VkSpecializationInfo specialisation(const std::vector<int>& constants, std::vector<VkSpecializationMapEntry>& entries) {
+    entries.clear();
+    for (uint32_t i = 0; i < constants.size(); ++i) entries.push_back({i, uint32_t(i * sizeof(int)), sizeof(int)});
+    return {uint32_t(entries.size()), entries.data(), constants.size() * sizeof(int), constants.data()};
+}
+
+VkPipeline create_compute_pipeline(Context& ctx, VkPipelineLayout layout, ShaderCode code, const std::vector<int>& constants) {
+    VkShaderModule module = create_module(ctx, code);
     std::vector<VkSpecializationMapEntry> entries;
-    for (uint32_t i = 0; i < spec.constants.size(); ++i) entries.push_back({i, uint32_t(i * sizeof(int)), sizeof(int)});
-    VkSpecializationInfo si{uint32_t(entries.size()), entries.data(), spec.constants.size() * sizeof(int), spec.constants.data()};
+    VkSpecializationInfo si = specialisation(constants, entries);
+    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", &si};
+    ci.layout = layout;
+    VkPipeline pipeline;
+    VK_CHECK(vkCreateComputePipelines(ctx.device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline));
+    vkDestroyShaderModule(ctx.device, module, nullptr);
+    return pipeline;
+}
+
+VkPipeline create_graphics_pipeline(Context& ctx, const GraphicsPipelineSpec& spec) {
+    VkShaderModule modules[2] = {create_module(ctx, spec.vertex), create_module(ctx, spec.fragment)};
+    std::vector<VkSpecializationMapEntry> entries;
+    VkSpecializationInfo si = specialisation(spec.constants, entries);
     VkPipelineShaderStageCreateInfo stages[2] = {
         {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, modules[0], "main", &si},
         {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, modules[1], "main", &si}};

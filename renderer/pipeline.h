@@ -47,5 +47,7 @@ struct GraphicsPipelineSpec {
     Blend blend = Blend::None;
 };
 VkPipeline create_graphics_pipeline(Context& ctx, const GraphicsPipelineSpec& spec);
+// A compute pipeline of one shader; `constants` are specialisation constants 0..n-1.
+VkPipeline create_compute_pipeline(Context& ctx, VkPipelineLayout layout, ShaderCode code, const std::vector<int>& constants = {});
 
 }  // namespace sc

@@ -1,4 +1,5 @@
 #include "renderer/raycast_gpu.h"
+#include "renderer/pipeline.h"
 #include "cpu/camera.h"
 #include "cpu/error.h"
 #include "cpu/raycast.h"
@@ -25,19 +26,7 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) 
     pli.pSetLayouts = &gpu.set_layout;
     VK_CHECK(vkCreatePipelineLayout(ctx.device, &pli, nullptr, &gpu.pipeline_layout));
 
-    VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-    mi.codeSize = sizeof(spirv_raycast_comp);
-    mi.pCode = spirv_raycast_comp;
-    VkShaderModule module;
-    VK_CHECK(vkCreateShaderModule(ctx.device, &mi, nullptr, &module));
-    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-    int constants[2] = {mode, flags};
-    VkSpecializationMapEntry entries[2] = {{0, 0, sizeof(int)}, {1, sizeof(int), sizeof(int)}};
-    VkSpecializationInfo spec{2, entries, sizeof constants, constants};
-    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", &spec};
-    ci.layout = gpu.pipeline_layout;
-    VK_CHECK(vkCreateComputePipelines(ctx.device, VK_NULL_HANDLE, 1, &ci, nullptr, &gpu.pipeline));
-    vkDestroyShaderModule(ctx.device, module, nullptr);
+    gpu.pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, {mode, flags});
 
     VkDescriptorPoolSize sizes[3] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
                                      {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3},

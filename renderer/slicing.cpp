@@ -114,23 +114,9 @@ static bool samples_as_ray_caster(const SlicingGpu& gpu) {
            (!perspective && (gpu.geometry == SliceGeometry::Va3d || gpu.geometry == SliceGeometry::Va3dClip));
 }
 
-static VkPipeline create_range_pipeline(Context& ctx, const SlicingGpu& gpu) {
-    VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-    mi.codeSize = sizeof(spirv_slice_range_comp);
-    mi.pCode = spirv_slice_range_comp;
-    VkShaderModule module;
-    VK_CHECK(vkCreateShaderModule(ctx.device, &mi, nullptr, &module));
-    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", nullptr};
-    ci.layout = gpu.pipeline_layout;
-    VkPipeline pipeline;
-    VK_CHECK(vkCreateComputePipelines(ctx.device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline));
-    vkDestroyShaderModule(ctx.device, module, nullptr);
-    return pipeline;
-}
-
 static void create_pipelines(Context& ctx, SlicingGpu& gpu) {
-    if (samples_as_ray_caster(gpu)) gpu.range_pipeline = create_range_pipeline(ctx, gpu);
+    if (samples_as_ray_caster(gpu))
+        gpu.range_pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_slice_range_comp, sizeof(spirv_slice_range_comp)});
     bool clip = gpu.geometry == SliceGeometry::Va3dClip;
     ShaderCode vert = clip ? ShaderCode{spirv_slice_clip_vert, sizeof(spirv_slice_clip_vert)}
                            : ShaderCode{spirv_slice_vert, sizeof(spirv_slice_vert)};

@@ -7,6 +7,8 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 option(SLICECAST_SHADER_DEBUG "Compile shaders with debug info (-g)" OFF)
+option(SLICECAST_WERROR "Treat compiler warnings as errors (CI builds)" OFF)
+set(SLICECAST_SANITIZE "" CACHE STRING "Sanitizers to build with, as -fsanitize takes them (e.g. address,undefined)")
 
 find_package(Vulkan REQUIRED)
 find_package(glm REQUIRED)
@@ -21,6 +23,14 @@ find_package(GTest REQUIRED)
 find_program(GLSLANG glslangValidator REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
+if(SLICECAST_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(SLICECAST_SANITIZE)
+  # Frame pointers and no recovery: a report names its stack and fails the test that caused it.
+  add_compile_options(-fsanitize=${SLICECAST_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${SLICECAST_SANITIZE})
+endif()
 add_compile_definitions(GLM_FORCE_DEPTH_ZERO_TO_ONE)
 
 # cpu/: everything that needs no Vulkan.

@@ -23,7 +23,13 @@ Image make_image(int width, int height, std::vector<std::string> channels) {
 std::string temporary_path_for(const std::string& path) {
     fs::path p(path);
     // Keep the extension last: OpenImageIO picks the format from it.
-    return (p.parent_path() / ("." + p.stem().string() + ".tmp" + std::to_string(getpid()) + p.extension().string())).string();
+    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict, its bug 105329) on "." + string.
+    std::string name = ".";
+    name += p.stem().string();
+    name += ".tmp";
+    name += std::to_string(getpid());
+    name += p.extension().string();
+    return (p.parent_path() / name).string();
 }
 
 void write_text_atomically(const std::string& path, const std::string& text, const std::string& what) {

@@ -63,7 +63,9 @@ TEST(Fli, ConstantVolumeGivesDensityTimesPathLength) {
             FliParams p;
             p.block = 4, p.overlap = 2, p.res_theta = 7, p.res_phi = 6, p.layout = layout, p.threshold = threshold;
             FliDatabase db = build_fli(vol, xray, p, nullptr, nullptr);
-            if (threshold > 0) EXPECT_EQ(db.stored_blocks, 0u) << "a constant volume compresses to means";
+            if (threshold > 0) {
+                EXPECT_EQ(db.stored_blocks, 0u) << "a constant volume compresses to means";
+            }
             for (bool persp : {false, true})
                 for (const char* dir : {"nearest", "bilinear"})
                     for (const char* pos : {"nearest", "trilinear", "bilinear-major-axis"}) {
@@ -317,7 +319,9 @@ TEST(Fli, DirectionGridsRoundTrip) {
                     EXPECT_NEAR(g.y, j, 1e-9) << i << "," << j;
                 }
                 glm::dvec2 o = fli_grid_coordinates(p, -d);
-                if (!pole && !equator_twin) EXPECT_NEAR(glm::length(o - g), 0.0, 1e-9);
+                if (!pole && !equator_twin) {
+                    EXPECT_NEAR(glm::length(o - g), 0.0, 1e-9);
+                }
             }
     }
     // Area of a cell: its two flat triangles between the four corner directions; ratio of the

@@ -1,5 +1,5 @@
 #pragma once
-// The built-in analytic volumes of docs/CONVENTIONS.md ("Built-in phantoms").
+// The built-in analytic volumes of docs/CONVENTIONS.md ("Phantoms").
 #include "cpu/volume.h"
 
 namespace sc {

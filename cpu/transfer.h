@@ -1,6 +1,6 @@
 #pragma once
 // Transfer functions: piecewise-linear RGBA over the scalar value, opacity per opacity_unit_mm
-// of path (docs/CONVENTIONS.md, "Compositing and modes").
+// of path (docs/CONVENTIONS.md, "Classification and compositing").
 #include <glm/glm.hpp>
 #include <string>
 #include <vector>

@@ -1,6 +1,6 @@
 #pragma once
 // A scalar volume on a regular grid, axis-aligned and centred on the world origin
-// (docs/CONVENTIONS.md, "World, volume, voxels"). Values are kept as read, as float.
+// (docs/CONVENTIONS.md, "Space and voxels"). Values are kept as read, as float.
 #include <glm/glm.hpp>
 #include <cstdint>
 #include <string>

@@ -99,7 +99,7 @@ vec4 correct(vec4 s, float length) {
 bool inside_box(vec3 world) { return all(lessThanEqual(abs(world), p.box_half.xyz)); }
 
 // Geometries whose samples are the ray caster's: view-aligned planes under orthographic
-// projection and spherical shells (docs/CONVENTIONS.md, Where samples are taken).
+// projection and spherical shells (docs/CONVENTIONS.md, "Samples").
 // (A function, not a constant: glslang 11 emits invalid SPIR-V for this expression over
 // specialisation constants.)
 bool ray_caster_samples() {

@@ -1,6 +1,6 @@
 // Regression: small raycast-cpu images against EXR references in tests/regression/. On failure
 // the actual and difference images are written beside the test output (build/tests/regression-failures).
-// Regenerate after an intended change: SLICECAST_REGENERATE=1 build/tests/slicecast_tests --gtest_filter='Regression.*'
+// Regenerate after an intended change: SLICECAST_REGENERATE=1 build/tests/slicecast_tests --gtest_filter='Modes/Regression.*'
 // (tools/regenerate-references does that).
 #include "cpu/loaders.h"
 #include "cpu/raycast.h"

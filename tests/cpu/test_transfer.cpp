@@ -44,7 +44,33 @@ TEST(Transfer, ResamplingError) {
     EXPECT_GT(worst2, 0.5 * slope_change * h / 4) << "the kink's error must show";
 }
 
-TEST(Transfer, PresetsExistAndUnknownFails) {
-    for (auto& name : tf_preset_names()) EXPECT_FALSE(tf_preset(name).points.empty()) << name;
+// Every preset is a valid transfer function (two or more points, strictly increasing values,
+// colours and opacities in [0, 1]) and means what its name says: the CT presets (in Hounsfield
+// units) leave air (-1000 HU) and lung (-700 HU) clear; ct-bone shows cortical bone (1000 HU) far
+// more opaque than soft tissue (40 HU); ct-soft-tissue shows soft tissue; the phantom preset shows
+// the skull (2.0); marschner-lobb peaks at its isovalue 0.5.
+TEST(Transfer, PresetsAreValidAndMeanTheirNames) {
+    for (auto& name : tf_preset_names()) {
+        TransferFunction tf = tf_preset(name);
+        ASSERT_GE(tf.points.size(), 2u) << name;
+        for (size_t i = 0; i < tf.points.size(); ++i) {
+            if (i) EXPECT_GT(tf.points[i].value, tf.points[i - 1].value) << name << " point " << i;
+            for (int c = 0; c < 4; ++c) {
+                EXPECT_GE(tf.points[i].rgba[c], 0.0) << name;
+                EXPECT_LE(tf.points[i].rgba[c], 1.0) << name;
+            }
+        }
+    }
+    auto alpha = [](const char* preset, double value) { return evaluate(tf_preset(preset), value).a; };
+    for (const char* ct : {"ct-bone", "ct-soft-tissue"}) {
+        EXPECT_EQ(alpha(ct, -1000), 0.0) << ct << ": air";
+        EXPECT_EQ(alpha(ct, -700), 0.0) << ct << ": lung";
+    }
+    EXPECT_GT(alpha("ct-bone", 1000), 10 * alpha("ct-bone", 40));
+    EXPECT_GT(alpha("ct-soft-tissue", 40), 0.0);
+    EXPECT_GT(alpha("phantom", 2.0), 0.0);
+    EXPECT_EQ(alpha("phantom", 0.0), 0.0);
+    EXPECT_GT(alpha("marschner-lobb", 0.5), alpha("marschner-lobb", 0.3));
+    EXPECT_GT(alpha("marschner-lobb", 0.5), alpha("marschner-lobb", 0.7));
     EXPECT_THROW(tf_preset("nope"), std::runtime_error);
 }

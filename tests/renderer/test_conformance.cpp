@@ -1,8 +1,12 @@
-// raycast-gpu against the CPU reference on the device the tests run on (lavapipe here), with
-// validation layers on. The per-pixel tolerance comes from cpu/bounds.cpp (derivation there
-// and in docs/CONFORMANCE.md); no pixel outside the flagged set may exceed it.
+// The GPU paths (raycast-gpu, and the slicing paths that take its samples) against the CPU
+// reference on the device the tests run on (lavapipe here), with validation layers on. The
+// per-pixel tolerance comes from cpu/bounds.cpp (derivation there and in docs/CONFORMANCE.md); no
+// pixel outside the flagged set may exceed it. And determinism on one device.
 #include "renderer/conformance.h"
+#include "cpu/loaders.h"
+#include "renderer/render.h"
 #include <gtest/gtest.h>
+#include <cstring>
 #include <filesystem>
 
 using namespace sc;
@@ -47,4 +51,39 @@ TEST_F(Conformance, WrongImagesFail) {
         shifted.render.jitter = true;
         EXPECT_GT(run_conformance_case(ctx, c, "", &shifted).failing_pixels, 0) << c.name << " jittered";
     }
+}
+
+// Determinism: the same frame rendered twice on one device is bit-identical, by every GPU path
+// and mode, both from one initialised renderer and from a fresh one (nothing in a frame may depend
+// on timing, threads or memory left from an earlier frame).
+TEST_F(Conformance, FramesAreBitIdenticalOnOneDevice) {
+    for (const char* method : {"raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells", "slices-oa2d", "slices-oa2d-trilinear"})
+        for (const char* mode : {"composite", "xray", "mip", "iso"}) {
+            nlohmann::json j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {32, 32, 32}}}},
+                                {"camera", {{"azimuth_deg", 30}, {"elevation_deg", 20}, {"distance_mm", 700}}},
+                                {"render", {{"method", method}, {"mode", mode}, {"isovalue", 1.501}}},
+                                {"output", {{"width", 40}, {"height", 32}}}};
+            Scene s = parse_scene(j, "determinism");
+            Volume vol = load_scene_volume(s.volume);
+            Image a = render_on(ctx, s, vol), b = render_on(ctx, s, vol);
+            ASSERT_EQ(a.pixels.size(), b.pixels.size());
+            EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(float)), 0) << method << " " << mode << ", two inits";
+            float sum = 0;
+            for (float x : a.pixels) sum += std::abs(x);
+            EXPECT_GT(sum, 0.0f) << method << " " << mode << ": an empty image proves nothing";
+            if (std::string(method) == "raycast-gpu") {
+                RaycastGpu gpu;
+                init_raycast_gpu(ctx, gpu, s, vol);
+                Image c = render_raycast_gpu(ctx, gpu, s, vol), d = render_raycast_gpu(ctx, gpu, s, vol);
+                destroy_raycast_gpu(ctx, gpu);
+                EXPECT_EQ(std::memcmp(c.pixels.data(), d.pixels.data(), c.pixels.size() * sizeof(float)), 0) << method << " " << mode;
+            } else {
+                SlicingGpu gpu;
+                init_slicing(ctx, gpu, s, vol);
+                Image c = render_slicing(ctx, gpu, s, vol), d = render_slicing(ctx, gpu, s, vol);
+                destroy_slicing(ctx, gpu);
+                EXPECT_EQ(std::memcmp(c.pixels.data(), d.pixels.data(), c.pixels.size() * sizeof(float)), 0) << method << " " << mode;
+            }
+        }
+    EXPECT_EQ(ctx.validation_errors, 0);
 }

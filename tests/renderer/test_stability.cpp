@@ -181,13 +181,31 @@ TEST_F(Stability, ThinAndAnisotropicVolumes) {
     thin.spacing = {2, 2, 2};
     thin.data.resize(32 * 32);
     for (size_t i = 0; i < thin.data.size(); ++i) thin.data[i] = float((i % 7) * 0.1);
+    // A volume one voxel thick is a plane: a ray meets it at one point, so no method may add more
+    // than one sample to L, mu_max times the longest length of ray a sample stands for (delta,
+    // or an object-aligned layer spacing seen at an angle: at most sqrt(3) times the spacing).
     Scene s = scene({{"render", {{"mode", "xray"}}}});
+    double mu_max = s.xray.mu_scale * 0.6 + s.xray.mu_offset, one_sample = mu_max * std::sqrt(3.0) * 2.0;
     for (const char* method : {"raycast-gpu", "slices-va3d", "shells", "slices-oa2d"}) {
         Scene m = s;
         m.render.method = method;
         Image img = render_on(ctx, m, thin);
-        for (float x : img.pixels) ASSERT_TRUE(std::isfinite(x)) << method;
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x) {
+                float l = img.at(x, y, 0);
+                ASSERT_TRUE(std::isfinite(l)) << method;
+                ASSERT_GE(l, 0.0f) << method;
+                ASSERT_LE(l, one_sample) << method << ": more than one sample of a plane at pixel " << x << ", " << y;
+            }
     }
+    Scene g = s;
+    g.render.method = "raycast-gpu";
+    Image cpu_thin = cpu(s, thin), gpu_thin = render_on(ctx, g, thin);
+    ConformanceBound tb = conformance_bound(s, thin, {int(ctx.properties.limits.subTexelPrecisionBits)});
+    int thin_beyond = 0;
+    for (size_t i = 0; i < gpu_thin.pixels.size(); ++i)
+        thin_beyond += !tb.flags[i / 2] && std::abs(gpu_thin.pixels[i] - cpu_thin.pixels[i]) > tb.bound.pixels[i];
+    EXPECT_EQ(thin_beyond, 0) << "raycast-gpu on the thin volume, against the reference";
     Volume aniso = make_phantom("shepp-logan", {48, 48, 12}, 256);
     aniso.spacing = {1, 1, 10};
     for (const char* method : {"raycast-gpu", "shells"}) {

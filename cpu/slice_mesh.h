@@ -4,16 +4,14 @@
 #include "cpu/scene.h"
 #include "cpu/slicing.h"
 #include "cpu/volume.h"
+#include "glsl/shared.h"
 
 namespace sc {
 
 enum class SliceGeometry { Va3d, Va3dClip, Shells, Oa2d, Oa2dTrilinear };
 
-// Matches shader::SliceVertex (glsl/shared.h).
-struct SliceVertex {
-    glm::vec4 position;  // xyz world mm; w: shell radius (shells) or fractional layer (object-aligned)
-    glm::vec4 attr;      // texture coordinate (va3d), direction (shells), (u, v, layer) (object-aligned)
-};
+// The vertex layout the slicing shaders read, defined once in glsl/shared.h.
+using SliceVertex = shader::SliceVertex;
 
 // One draw of part of the index list as one instance (shells: the grid cells of one radius).
 struct DrawRange {

@@ -1,4 +1,6 @@
 #include "renderer/pipeline.h"
+#include "glsl/shared.h"
+#include <cstddef>
 
 namespace sc {
 
@@ -24,6 +26,17 @@ void create_descriptor_set(Context& ctx, const std::vector<BindingSpec>& binding
     ai.descriptorSetCount = 1;
     ai.pSetLayouts = &layout;
     VK_CHECK(vkAllocateDescriptorSets(ctx.device, &ai, &set));
+}
+
+void write_descriptor_set(Context& ctx, VkDescriptorSet set, const std::vector<DescriptorWrite>& writes) {
+    std::vector<VkWriteDescriptorSet> w;
+    for (const DescriptorWrite& d : writes) {
+        VkWriteDescriptorSet x{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        x.dstSet = set, x.dstBinding = d.binding, x.descriptorCount = d.count, x.descriptorType = d.type;
+        x.pImageInfo = d.images, x.pBufferInfo = d.buffers;
+        w.push_back(x);
+    }
+    vkUpdateDescriptorSets(ctx.device, uint32_t(w.size()), w.data(), 0, nullptr);
 }
 
 VkPipelineLayout create_pipeline_layout(Context& ctx, VkDescriptorSetLayout layout) {
@@ -155,7 +168,9 @@ VkPipeline create_graphics_pipeline(Context& ctx, const GraphicsPipelineSpec& sp
         {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, modules[0], "main", &si},
         {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, modules[1], "main", &si}};
     VkVertexInputBindingDescription vb{0, spec.vertex_stride, VK_VERTEX_INPUT_RATE_VERTEX};
-    VkVertexInputAttributeDescription va[2] = {{0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 0}, {1, 0, VK_FORMAT_R32G32B32A32_SFLOAT, 16}};
+    VkVertexInputAttributeDescription va[2] = {
+        {0, 0, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::SliceVertex, position))},
+        {1, 0, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(offsetof(shader::SliceVertex, attr))}};
     VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
     vi.vertexBindingDescriptionCount = 1, vi.pVertexBindingDescriptions = &vb;
     vi.vertexAttributeDescriptionCount = 2, vi.pVertexAttributeDescriptions = va;

@@ -16,6 +16,16 @@ void create_descriptor_set(Context& ctx, const std::vector<BindingSpec>& binding
                            VkDescriptorPool& pool, VkDescriptorSet& set);
 VkPipelineLayout create_pipeline_layout(Context& ctx, VkDescriptorSetLayout layout);
 
+// One binding's resources: `count` images or buffers.
+struct DescriptorWrite {
+    uint32_t binding;
+    VkDescriptorType type;
+    uint32_t count;
+    const VkDescriptorImageInfo* images = nullptr;
+    const VkDescriptorBufferInfo* buffers = nullptr;
+};
+void write_descriptor_set(Context& ctx, VkDescriptorSet set, const std::vector<DescriptorWrite>& writes);
+
 // One RGBA32F colour attachment, cleared to 0, left for a transfer.
 VkRenderPass create_colour_pass(Context& ctx);
 // MIP: subpass 0 takes the maximum into an R32F attachment (cleared to -FLT_MAX); subpass 1
@@ -43,7 +53,7 @@ struct GraphicsPipelineSpec {
     ShaderCode vertex{}, fragment{};
     std::vector<int> constants;  // specialisation constants 0..n-1, for both stages
     int width = 0, height = 0;
-    uint32_t vertex_stride = 0;  // two vec4 attributes at offsets 0 and 16
+    uint32_t vertex_stride = 0;  // shader::SliceVertex: its two vec4 attributes, locations 0 and 1
     Blend blend = Blend::None;
 };
 VkPipeline create_graphics_pipeline(Context& ctx, const GraphicsPipelineSpec& spec);

@@ -16,7 +16,6 @@
 
 namespace sc {
 
-static_assert(sizeof(SliceVertex) == sizeof(shader::SliceVertex), "cpu/slice_mesh.h and glsl/shared.h disagree");
 
 // Object-aligned stacks (thesis section 3.2.1): for axis a, n_a layers of n_b x n_c texels,
 // b and c the next two axes. Three copies of the volume, the method's memory price.
@@ -63,22 +62,16 @@ static void write_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
         si[a] = {gpu.tex.volume_sampler, gpu.stacks[a].view, ro};
         csi[a] = {gpu.tex.volume_sampler, gpu.classified_stacks[a].view, ro};
     }
-    std::vector<VkWriteDescriptorSet> w;
-    auto add = [&](uint32_t binding, VkDescriptorType type, uint32_t count, const VkDescriptorImageInfo* img, const VkDescriptorBufferInfo* buf) {
-        VkWriteDescriptorSet x{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-        x.dstSet = gpu.set, x.dstBinding = binding, x.descriptorCount = count, x.descriptorType = type;
-        x.pImageInfo = img, x.pBufferInfo = buf;
-        w.push_back(x);
-    };
-    add(shader::kSliceBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, nullptr, &ub);
-    add(shader::kSliceBindingVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &vi, nullptr);
-    add(shader::kSliceBindingClassified, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ci, nullptr);
-    add(shader::kSliceBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ti, nullptr);
-    add(shader::kSliceBindingStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, si, nullptr);
-    add(shader::kSliceBindingClassifiedStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, csi, nullptr);
-    add(shader::kSliceBindingRanges, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &rb);
-    if (mip) add(shader::kSliceBindingMax, VK_DESCRIPTOR_TYPE_INPUT_ATTACHMENT, 1, &mi, nullptr);
-    vkUpdateDescriptorSets(ctx.device, uint32_t(w.size()), w.data(), 0, nullptr);
+    std::vector<DescriptorWrite> w = {
+        {shader::kSliceBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, nullptr, &ub},
+        {shader::kSliceBindingVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &vi},
+        {shader::kSliceBindingClassified, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ci},
+        {shader::kSliceBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ti},
+        {shader::kSliceBindingStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, si},
+        {shader::kSliceBindingClassifiedStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, csi},
+        {shader::kSliceBindingRanges, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &rb}};
+    if (mip) w.push_back({shader::kSliceBindingMax, VK_DESCRIPTOR_TYPE_INPUT_ATTACHMENT, 1, &mi});
+    write_descriptor_set(ctx, gpu.set, w);
 }
 
 static void create_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {

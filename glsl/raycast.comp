@@ -7,8 +7,8 @@
 
 layout(local_size_x = kWorkgroupSize, local_size_y = kWorkgroupSize) in;
 // Specialisation constants, so each pipeline holds only the branch of its mode and flags.
-layout(constant_id = 0) const int kMode = 0;
-layout(constant_id = 1) const int kFlags = 0;
+layout(constant_id = kSpecMode) const int kMode = 0;
+layout(constant_id = kSpecFlags) const int kFlags = 0;
 
 layout(std140, binding = kBindingParams) uniform Params { RaycastParams p; };
 layout(binding = kBindingVolume) uniform sampler3D volume_tex;

@@ -21,6 +21,12 @@ SC_CONST kBindingTransfer = 3;    // transfer-function table, sampler1D
 SC_CONST kBindingOutput = 4;      // vec4 per pixel
 SC_CONST kBindingSamples = 5;     // uint per pixel: samples taken
 
+// Specialisation-constant ids: the mode, the flags below and (slicing) the geometry. The C++ side
+// fills its constants by these indices (renderer/pipeline.h: constant i has id i).
+SC_CONST kSpecMode = 0;
+SC_CONST kSpecFlags = 1;
+SC_CONST kSpecGeometry = 2;
+
 SC_CONST kModeComposite = 0;
 SC_CONST kModeXray = 1;
 SC_CONST kModeMip = 2;

@@ -1,8 +1,8 @@
 // Declarations shared by the slicing shaders: the parameters and the specialisation constants
 // that pick mode, flags and geometry, so each pipeline holds only its own branch.
-layout(constant_id = 0) const int kMode = 0;
-layout(constant_id = 1) const int kFlags = 0;
-layout(constant_id = 2) const int kGeometry = 0;
+layout(constant_id = kSpecMode) const int kMode = 0;
+layout(constant_id = kSpecFlags) const int kFlags = 0;
+layout(constant_id = kSpecGeometry) const int kGeometry = 0;
 
 layout(std140, binding = kSliceBindingParams) uniform Params { SliceParams p; };
 

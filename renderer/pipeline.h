@@ -51,13 +51,13 @@ struct GraphicsPipelineSpec {
     VkRenderPass render_pass = VK_NULL_HANDLE;
     uint32_t subpass = 0;
     ShaderCode vertex{}, fragment{};
-    std::vector<int> constants;  // specialisation constants 0..n-1, for both stages
+    std::vector<int> constants;  // specialisation constant i has id i (glsl/shared.h, kSpec*), for both stages
     int width = 0, height = 0;
     uint32_t vertex_stride = 0;  // shader::SliceVertex: its two vec4 attributes, locations 0 and 1
     Blend blend = Blend::None;
 };
 VkPipeline create_graphics_pipeline(Context& ctx, const GraphicsPipelineSpec& spec);
-// A compute pipeline of one shader; `constants` are specialisation constants 0..n-1.
+// A compute pipeline of one shader; specialisation constant i of `constants` has id i.
 VkPipeline create_compute_pipeline(Context& ctx, VkPipelineLayout layout, ShaderCode code, const std::vector<int>& constants = {});
 
 }  // namespace sc

@@ -22,7 +22,9 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) 
                            {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
-    gpu.pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, {mode, flags});
+    std::vector<int> constants(2);
+    constants[shader::kSpecMode] = mode, constants[shader::kSpecFlags] = flags;
+    gpu.pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, constants);
 }
 
 static void write_descriptors(Context& ctx, RaycastGpu& gpu) {

@@ -118,7 +118,10 @@ static void create_pipelines(Context& ctx, SlicingGpu& gpu) {
     spec.render_pass = gpu.render_pass;
     spec.vertex = vert;
     spec.fragment = {spirv_slice_frag, sizeof(spirv_slice_frag)};
-    spec.constants = {gpu.mode, gpu.flags, geometry_constant(gpu.geometry)};
+    spec.constants.resize(3);
+    spec.constants[shader::kSpecMode] = gpu.mode;
+    spec.constants[shader::kSpecFlags] = gpu.flags;
+    spec.constants[shader::kSpecGeometry] = geometry_constant(gpu.geometry);
     spec.width = gpu.width, spec.height = gpu.height;
     spec.vertex_stride = sizeof(SliceVertex);
     switch (gpu.mode) {
@@ -131,7 +134,7 @@ static void create_pipelines(Context& ctx, SlicingGpu& gpu) {
     if (gpu.mode == shader::kModeMip) {
         spec.subpass = 1;
         spec.fragment = {spirv_slice_mip_frag, sizeof(spirv_slice_mip_frag)};
-        spec.constants[1] = gpu.flags | shader::kFlagMipSecondPass;
+        spec.constants[shader::kSpecFlags] = gpu.flags | shader::kFlagMipSecondPass;
         spec.blend = Blend::None;
         gpu.mip_colour_pipeline = create_graphics_pipeline(ctx, spec);
     }

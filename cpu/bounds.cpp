@@ -286,8 +286,7 @@ ConformanceBound conformance_bound(const Scene& s, const Volume& vol, DevicePrec
     }
     ConformanceBound out;
     int W = s.output.width, H = s.output.height;
-    out.bound = make_image(W, H, s.render.mode == Mode::Xray ? std::vector<std::string>{"L", "I"}
-                                                             : std::vector<std::string>{"R", "G", "B", "A"});
+    out.bound = make_image(W, H, output_channels(s.render.mode));
     out.flags.assign(size_t(W) * H, 0);
     const CameraFrame frame = make_frame(s.camera, vol, W, H);
     parallel_rows(H, [&](int v) {

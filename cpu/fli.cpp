@@ -1,3 +1,4 @@
+#include "cpu/checksum.h"
 #include "cpu/fli.h"
 #include "cpu/error.h"
 #include <zlib.h>
@@ -71,14 +72,9 @@ FliEstimate fli_estimate(const FliParams& p, glm::ivec3 dims, double sample_spac
 }
 
 uint32_t volume_checksum(const Volume& vol) {
-    uLong crc = crc32(0L, Z_NULL, 0);
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(&vol.dims), sizeof vol.dims);
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(&vol.spacing), sizeof vol.spacing);
-    // zlib takes lengths of 32 bits: feed the voxels in chunks.
-    const auto* bytes = reinterpret_cast<const Bytef*>(vol.data.data());
-    size_t n = vol.data.size() * sizeof(float);
-    for (size_t at = 0; at < n; at += size_t(1) << 30) crc = crc32(crc, bytes + at, uInt(std::min(n - at, size_t(1) << 30)));
-    return uint32_t(crc);
+    uint32_t crc = crc32_of(&vol.dims, sizeof vol.dims);
+    crc = crc32_of(&vol.spacing, sizeof vol.spacing, crc);
+    return crc32_of(vol.data.data(), vol.data.size() * sizeof(float), crc);
 }
 
 uint64_t fli_bytes(const FliDatabase& db) {

@@ -1,3 +1,4 @@
+#include "cpu/checksum.h"
 #include "cpu/fli_file.h"
 #include "cpu/error.h"
 #include "cpu/image.h"
@@ -48,9 +49,7 @@ void write_fli(const FliDatabase& db, const std::string& path) {
     append(out, db.code_lo.data(), db.code_lo.size());
     append(out, db.code_step.data(), db.code_step.size());
     append(out, db.codes.data(), db.codes.size());
-    uint32_t crc = 0;
-    for (size_t at = 0; at < out.size(); at += size_t(1) << 30)
-        crc = uint32_t(crc32(crc, reinterpret_cast<const Bytef*>(out.data() + at), uInt(std::min(out.size() - at, size_t(1) << 30))));
+    uint32_t crc = crc32_of(out.data(), out.size());
     append(out, &crc, 1);
 
     check_writable(path);
@@ -116,10 +115,8 @@ FliDatabase read_fli(const std::string& path) {
     if (file.size() != expected)
         fail(path, (file.size() < expected ? "truncated: " : "trailing bytes: ") + std::to_string(file.size()) + " bytes, expected " +
                        std::to_string(expected));
-    uint32_t stored_crc, crc = 0;
+    uint32_t stored_crc, crc = crc32_of(file.data(), file.size() - 4);
     std::memcpy(&stored_crc, file.data() + file.size() - 4, 4);
-    for (size_t at = 0; at < file.size() - 4; at += size_t(1) << 30)
-        crc = uint32_t(crc32(crc, reinterpret_cast<const Bytef*>(file.data() + at), uInt(std::min(file.size() - 4 - at, size_t(1) << 30))));
     if (crc != stored_crc) fail(path, "checksum mismatch: the file is corrupt");
     const char* at = file.data() + 16 + header_bytes;
     db.means.resize(nb), db.slot.resize(nb);

@@ -75,7 +75,7 @@ Image render_fli(const Scene& s, const FliDatabase& db, FliRenderStats* stats) {
     const glm::dvec3 half = half_extent(shape);
     const CameraFrame frame = make_frame(s.camera, shape, W, H);
     const FliSettings& fs = s.render.fli;
-    Image img = make_image(W, H, {"L", "I"});
+    Image img = make_image(W, H, output_channels(Mode::Xray));
     std::atomic<uint64_t> lookups{0};
     auto block_coord = [&](glm::dvec3 p) { return world_to_index(shape, p) / stride; };
     parallel_rows(H, [&](int v) {

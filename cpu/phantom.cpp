@@ -103,7 +103,7 @@ Image shepp_logan_xray_image(const Scene& s) {
     shape.dims = s.volume.size;
     shape.spacing = glm::dvec3(s.volume.extent_mm) / glm::dvec3(s.volume.size - 1);
     const CameraFrame f = make_frame(s.camera, shape, s.output.width, s.output.height);
-    Image img = make_image(s.output.width, s.output.height, {"L", "I"});
+    Image img = make_image(s.output.width, s.output.height, output_channels(Mode::Xray));
     parallel_rows(s.output.height, [&](int v) {
         for (int u = 0; u < s.output.width; ++u) {
             Ray r = pixel_ray(f, u, v);

@@ -107,8 +107,7 @@ Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats) {
     const int W = s.output.width, H = s.output.height;
     const double delta = sample_distance(s, vol);
     const Field field = make_field(s, vol, delta);
-    Image img = make_image(W, H, s.render.mode == Mode::Xray ? std::vector<std::string>{"L", "I"}
-                                                             : std::vector<std::string>{"R", "G", "B", "A"});
+    Image img = make_image(W, H, output_channels(s.render.mode));
     const CameraFrame frame = make_frame(s.camera, vol, W, H);
     const glm::dvec3 half = half_extent(vol);
     std::atomic<uint64_t> samples{0};

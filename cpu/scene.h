@@ -32,6 +32,10 @@ struct Camera {
 };
 
 enum class Mode { Composite, Xray, Mip, Iso };
+// The channels of a frame (docs/CONVENTIONS.md, "Output"): L and I for X-ray, else premultiplied RGBA.
+inline std::vector<std::string> output_channels(Mode m) {
+    return m == Mode::Xray ? std::vector<std::string>{"L", "I"} : std::vector<std::string>{"R", "G", "B", "A"};
+}
 enum class Filter { Nearest, Trilinear, Tricubic };
 
 // render.fli: how the fragmented-line renderer reads its database (thesis section 4.2.3).

@@ -109,7 +109,7 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
     auto end = std::chrono::steady_clock::now();
 
     bool xray = scene.render.mode == Mode::Xray;
-    Image img = make_image(gpu.width, gpu.height, xray ? std::vector<std::string>{"L", "I"} : std::vector<std::string>{"R", "G", "B", "A"});
+    Image img = make_image(gpu.width, gpu.height, output_channels(xray ? Mode::Xray : Mode::Composite));
     const auto* out = static_cast<const glm::vec4*>(gpu.output.data);
     const auto* counts = static_cast<const uint32_t*>(gpu.samples.data);
     size_t pixels = size_t(gpu.width) * gpu.height, nc = img.channels.size();

@@ -264,7 +264,7 @@ static void record_draw(VkCommandBuffer cmd, const SlicingGpu& gpu, const SliceM
 // The colour target as an image: RGBA, or for X-ray L and the display image I = exp(-L).
 static Image read_back(const SlicingGpu& gpu) {
     bool xray = gpu.mode == shader::kModeXray;
-    Image img = make_image(gpu.width, gpu.height, xray ? std::vector<std::string>{"L", "I"} : std::vector<std::string>{"R", "G", "B", "A"});
+    Image img = make_image(gpu.width, gpu.height, output_channels(xray ? Mode::Xray : Mode::Composite));
     const auto* px = static_cast<const glm::vec4*>(gpu.readback.data);
     for (size_t i = 0; i < size_t(gpu.width) * gpu.height; ++i) {
         if (xray) {

@@ -1,6 +1,7 @@
 // slicecast render SCENE --orbit N | --poses FILE: frame sequences rendered in one process, the
 // volume, transfer function and pipelines set up once; numbered EXRs and a manifest.json that
 // makes an interrupted run resumable (docs/SEQUENCES.md).
+#include "cpu/checksum.h"
 #include "cpu/error.h"
 #include "cpu/loaders.h"
 #include "cpu/poses.h"
@@ -31,7 +32,7 @@ extern "C" void on_stop_signal(int) { g_stop = true; }
 
 // CRC-32 of the pixels, so that a frame is recognised whatever its header says (render time).
 uint32_t pixel_checksum(const Image& img) {
-    return uint32_t(crc32(0, reinterpret_cast<const Bytef*>(img.pixels.data()), uInt(img.pixels.size() * sizeof(float))));
+    return crc32_of(img.pixels.data(), img.pixels.size() * sizeof(float));
 }
 
 // The writer yields the cores to the renderer (SCHED_IDLE: it runs only when a core is idle). On a

@@ -54,7 +54,9 @@ TEST(Transfer, PresetsAreValidAndMeanTheirNames) {
         TransferFunction tf = tf_preset(name);
         ASSERT_GE(tf.points.size(), 2u) << name;
         for (size_t i = 0; i < tf.points.size(); ++i) {
-            if (i) EXPECT_GT(tf.points[i].value, tf.points[i - 1].value) << name << " point " << i;
+            if (i) {
+                EXPECT_GT(tf.points[i].value, tf.points[i - 1].value) << name << " point " << i;
+            }
             for (int c = 0; c < 4; ++c) {
                 EXPECT_GE(tf.points[i].rgba[c], 0.0) << name;
                 EXPECT_LE(tf.points[i].rgba[c], 1.0) << name;

@@ -80,19 +80,10 @@ size_t voxel_type_size(const std::string& t) {
     return 0;
 }
 
-template <class T>
-static T load_sample(const char* p, bool swap) {
-    unsigned char b[sizeof(T)];
-    std::memcpy(b, p, sizeof(T));
-    if (swap) std::reverse(b, b + sizeof(T));
-    T v;
-    std::memcpy(&v, b, sizeof(T));
-    return v;
-}
 
 template <class T>
 static void decode_as(const char* bytes, size_t count, bool swap, float* out) {
-    for (size_t i = 0; i < count; ++i) out[i] = float(load_sample<T>(bytes + i * sizeof(T), swap));
+    for (size_t i = 0; i < count; ++i) out[i] = float(load_value<T>(bytes + i * sizeof(T), swap));
 }
 
 std::vector<float> decode_samples(const char* bytes, size_t count, const std::string& type, bool big_endian,

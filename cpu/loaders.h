@@ -3,6 +3,8 @@
 // Every failure is a UserError naming the file and the field.
 #include "cpu/scene.h"
 #include "cpu/volume.h"
+#include <algorithm>
+#include <cstring>
 #include <string>
 
 namespace sc {
@@ -23,6 +25,17 @@ std::string read_file(const std::string& path, const std::string& where);
 // Inflates gzip or zlib data; `expected` bytes are required (a short stream is "truncated").
 std::string gunzip(const std::string& data, size_t expected, const std::string& where);
 size_t voxel_type_size(const std::string& type);  // 0 when unsupported
+// One value of type T read from unaligned bytes, its bytes reversed when `swap` (the file's byte
+// order is not this machine's).
+template <class T>
+T load_value(const char* p, bool swap) {
+    unsigned char b[sizeof(T)];
+    std::memcpy(b, p, sizeof(T));
+    if (swap) std::reverse(b, b + sizeof(T));
+    T v;
+    std::memcpy(&v, b, sizeof(T));
+    return v;
+}
 // Converts `count` samples of `type` at `bytes` to float, rejecting NaN and Inf.
 std::vector<float> decode_samples(const char* bytes, size_t count, const std::string& type, bool big_endian,
                                   const std::string& where);

@@ -28,14 +28,7 @@ struct Reader {
     const std::string& bytes;
     bool swap;
     template <class T>
-    T at(size_t offset) const {
-        unsigned char b[sizeof(T)];
-        std::memcpy(b, bytes.data() + offset, sizeof(T));
-        if (swap) std::reverse(b, b + sizeof(T));
-        T v;
-        std::memcpy(&v, b, sizeof(T));
-        return v;
-    }
+    T at(size_t offset) const { return load_value<T>(bytes.data() + offset, swap); }
 };
 
 const char* datatype_name(int code) {

@@ -114,11 +114,22 @@ def pareto(points):
     return front
 
 
+def series_label(point):
+    """A point's method and settings without its refinement parameter: one line per such series,
+    so that a method's filters or classifications are not joined into one zig-zag. Fragmented-line
+    points stay one series: each has its own database, and their own charts separate them."""
+    if point["method"] == "fli":
+        return "fli"
+    params = ", ".join(f"{SHORT.get(k, k.split('.')[-1])} {v}" for k, v in point["params"].items()
+                       if k not in REFINE and k != "camera.azimuth_deg")
+    return point["method"] + (f" ({params})" if params else "")
+
+
 def speed_accuracy_chart(scene, points, out_dir):
     fig, ax = plt.subplots(figsize=(7, 4.5))
     by_method = defaultdict(list)
     for p in points:
-        by_method[p["method"]].append(p)
+        by_method[series_label(p)].append(p)
     for method, ps in sorted(by_method.items()):
         ps.sort(key=lambda q: q["median_ms"])
         ax.plot([q["median_ms"] for q in ps], [max(q["rmse"], 1e-9) for q in ps], "o-", label=method)

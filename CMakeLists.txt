@@ -34,7 +34,7 @@ endif()
 add_compile_definitions(GLM_FORCE_DEPTH_ZERO_TO_ONE)
 
 # cpu/: everything that needs no Vulkan.
-file(GLOB CPU_SOURCES CONFIGURE_DEPENDS cpu/*.cpp)
+file(GLOB_RECURSE CPU_SOURCES CONFIGURE_DEPENDS cpu/*.cpp)
 add_library(slicecast_cpu STATIC ${CPU_SOURCES})
 target_include_directories(slicecast_cpu PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(slicecast_cpu PUBLIC glm::glm nlohmann_json::nlohmann_json
@@ -51,7 +51,7 @@ target_include_directories(slicecast_renderer PUBLIC ${CMAKE_BINARY_DIR}/shaders
 target_link_libraries(slicecast_renderer PUBLIC slicecast_cpu Vulkan::Vulkan)
 
 # tools/: the command-line entry point.
-file(GLOB TOOL_SOURCES CONFIGURE_DEPENDS tools/*.cpp)
+file(GLOB_RECURSE TOOL_SOURCES CONFIGURE_DEPENDS tools/cli/*.cpp tools/runs/*.cpp)
 add_executable(slicecast ${TOOL_SOURCES})
 target_link_libraries(slicecast PRIVATE slicecast_renderer)
 

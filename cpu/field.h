@@ -1,6 +1,7 @@
 #pragma once
-// What a ray samples: the volume through a filter, its pre-classified copy, the X-ray mapping,
-// gradients and shading. Shared by the reference ray caster and its error bounds.
+// What a ray samples, and where: the volume through a filter, its pre-classified copy, the X-ray
+// mapping, gradients and shading, the sample distance and the jitter offset. Shared by the
+// reference ray caster, its error bounds, and the GPU paths that must sample as it does.
 #include "cpu/filter.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"
@@ -57,6 +58,15 @@ inline glm::dvec3 shade(glm::dvec3 colour, glm::dvec3 gradient, glm::dvec3 dir) 
     constexpr double ka = 0.1, kd = 0.7, ks = 0.2, shininess = 32;
     return colour * (ka + kd * ndotl) + ks * std::pow(ndotl, shininess);
 }
+
+// Distance between samples in mm: step times the finest spacing.
+double sample_distance(const Scene& scene, const Volume& vol);
+
+// The classified form a mode samples (see transfer.h).
+Classified classified_kind(Mode m);
+
+// The jitter offset in [0, 1) of a pixel, the same integer hash the shader uses.
+double jitter_offset(uint32_t seed, uint32_t pixel);
 
 // Builds the per-voxel copies that pre-classification samples.
 Field make_field(const Scene& s, const Volume& vol, double delta);

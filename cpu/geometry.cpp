@@ -30,10 +30,15 @@ SampleRange sample_range(Interval iv, double delta, double offset) {
     return {(long long)std::ceil(iv.t0 / delta - offset), (long long)std::floor(iv.t1 / delta - offset)};
 }
 
-SampleRange ray_samples(const Ray& ray, glm::dvec3 half, double delta, double offset, bool perspective) {
+Interval ray_path(const Ray& ray, glm::dvec3 half, bool perspective) {
     Interval iv = ray_box(ray, half);
+    if (perspective) iv.t0 = std::max(iv.t0, 0.0);
+    return iv;
+}
+
+SampleRange ray_samples(const Ray& ray, glm::dvec3 half, double delta, double offset, bool perspective) {
+    Interval iv = ray_path(ray, half, perspective);
     if (!perspective) return sample_range(iv, delta, offset);
-    iv.t0 = std::max(iv.t0, 0.0);
     SampleRange r = sample_range(iv, delta, offset);
     r.first = std::max(r.first, offset > 0 ? 0LL : 1LL);
     return r;

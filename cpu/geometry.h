@@ -17,6 +17,10 @@ Interval ray_box(const Ray& ray, glm::dvec3 half);
 // The same for the box lo <= p <= hi.
 Interval ray_aabb(const Ray& ray, glm::dvec3 lo, glm::dvec3 hi);
 
+// The part of a pixel's ray inside the box: under perspective only what lies in front of the eye
+// (t >= 0), since the ray starts there.
+Interval ray_path(const Ray& ray, glm::dvec3 half, bool perspective);
+
 // The sample indices k with t_k = (k + offset)*delta in [t0, t1], offset in [0, 1) (jitter).
 struct SampleRange { long long first = 0, last = -1; };
 SampleRange sample_range(Interval iv, double delta, double offset);

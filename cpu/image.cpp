@@ -1,5 +1,6 @@
 #include "cpu/image.h"
 #include "cpu/error.h"
+#include "cpu/io.h"
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
@@ -18,48 +19,6 @@ Image make_image(int width, int height, std::vector<std::string> channels) {
     Image img{width, height, std::move(channels), {}};
     img.pixels.assign(size_t(width) * height * img.channels.size(), 0.0f);
     return img;
-}
-
-std::string temporary_path_for(const std::string& path) {
-    fs::path p(path);
-    // Keep the extension last: OpenImageIO picks the format from it.
-    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict, its bug 105329) on "." + string.
-    std::string name = ".";
-    name += p.stem().string();
-    name += ".tmp";
-    name += std::to_string(getpid());
-    name += p.extension().string();
-    return (p.parent_path() / name).string();
-}
-
-void write_text_atomically(const std::string& path, const std::string& text, const std::string& what) {
-    std::string tmp = temporary_path_for(path);
-    {
-        std::ofstream f(tmp, std::ios::binary);
-        f << text;
-        f.flush();
-        if (!f) {
-            std::error_code ignore;
-            fs::remove(tmp, ignore);
-            fail(path, "cannot write the " + what + " (disk full, or no permission?)");
-        }
-    }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        fail(path, "cannot move the " + what + " into place: " + ec.message());
-    }
-}
-
-void check_writable(const std::string& path) {
-    fs::path parent = fs::path(path).parent_path();
-    if (parent.empty()) parent = ".";
-    std::error_code ec;
-    fs::create_directories(parent, ec);
-    if (ec) fail(path, "cannot create folder '" + parent.string() + "': " + ec.message());
-    if (access(parent.c_str(), W_OK) != 0) fail(path, "folder '" + parent.string() + "' is not writable");
-    if (fs::is_directory(path, ec)) fail(path, "is a folder");
 }
 
 static void write_buffer(const ImageBuf& buf, const std::string& path) {

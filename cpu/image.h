@@ -40,14 +40,4 @@ DiffResult diff_images(const Image& a, const Image& b, double over_threshold = I
 // |a - b| per pixel and channel, for a difference image written beside a failing test.
 Image difference_image(const Image& a, const Image& b);
 
-// The temporary name an output is written under before it is renamed into place.
-std::string temporary_path_for(const std::string& path);
-// Writes `text` to `path` through a temporary file renamed into place, so that a reader never sees
-// a partial file; a failed write (disk full) removes the temporary and throws UserError naming
-// `path` and `what` it is.
-void write_text_atomically(const std::string& path, const std::string& text, const std::string& what);
-// Checks, before any work, that `path` can be written: its folder exists or can be made, and is
-// writable. Throws UserError naming the path.
-void check_writable(const std::string& path);
-
 }  // namespace sc

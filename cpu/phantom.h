@@ -16,11 +16,4 @@ Volume make_phantom(const std::string& name, glm::ivec3 dims, double extent_mm);
 // (world mm, d a unit vector): each ellipsoid adds its density times its chord length.
 double shepp_logan_line_integral(glm::dvec3 o, glm::dvec3 d, double t0, double t1, double extent_mm);
 
-// The exact X-ray image (L, I) of a Shepp-Logan scene: mu_scale times each pixel ray's exact
-// chord integrals within the reconstruction domain, plus mu_offset times its path length there
-// (valid while mu stays non-negative, as it does for mu_offset >= 0). render.method "analytic".
-struct Scene;
-struct Image;
-Image shepp_logan_xray_image(const Scene& scene);
-
 }  // namespace sc

@@ -1,6 +1,7 @@
 #include "cpu/scene.h"
 #include "cpu/error.h"
-#include "cpu/loaders.h"
+#include "cpu/formats/loaders.h"
+#include "cpu/io.h"
 #include <cmath>
 #include <set>
 

@@ -1,7 +1,7 @@
 #version 450
 // Compute ray caster: one invocation per pixel. Samples lie exactly where docs/CONVENTIONS.md
 // puts them (t_k = (k + jitter) * delta from the ray origin), as in the CPU reference
-// cpu/raycast.cpp, so the two agree to float rounding and filter precision.
+// cpu/reference/raycast.cpp, so the two agree to float rounding and filter precision.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 

@@ -1,5 +1,5 @@
 // Rays, texture coordinates, classification and shading of the compute ray caster.
-// Mirrors cpu/camera.cpp, cpu/geometry.cpp and cpu/raycast.cpp.
+// Mirrors cpu/camera.cpp, cpu/geometry.cpp and cpu/field.cpp.
 
 #include "ray.glsl"
 
@@ -25,7 +25,7 @@ vec4 classify(float value) {
     return textureLod(transfer_tex, (x * (size - 1.0) + 0.5) / size, 0.0);
 }
 
-// The same 24-bit hash as jitter_offset() in cpu/raycast.cpp.
+// The same 24-bit hash as jitter_offset() in cpu/field.cpp.
 float jitter_offset(uint seed, uint pixel) {
     uint x = seed * 0x9E3779B9u + pixel;
     x ^= x >> 16; x *= 0x7feb352du; x ^= x >> 15; x *= 0x846ca68bu; x ^= x >> 16;

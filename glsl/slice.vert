@@ -1,6 +1,6 @@
 #version 450
 // Proxy geometry of view-aligned polygons, object-aligned rectangles and spherical shells: the
-// vertices come from the CPU (cpu/slice_mesh.cpp); shells are one grid drawn once per radius.
+// vertices come from the CPU (cpu/slicing/); shells are one grid drawn once per radius.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 #include "slice_common.glsl"

@@ -1,7 +1,7 @@
 #include "renderer/conformance.h"
-#include "cpu/bounds.h"
-#include "cpu/loaders.h"
-#include "cpu/raycast.h"
+#include "cpu/reference/bounds.h"
+#include "cpu/formats/loaders.h"
+#include "cpu/reference/raycast.h"
 #include "renderer/render.h"
 #include <algorithm>
 #include <cmath>

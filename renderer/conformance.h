@@ -1,6 +1,6 @@
 #pragma once
 // The conformance suite: raycast-gpu against the CPU reference for every mode, classification
-// and filter it supports, each pixel within the bound of cpu/bounds.h.
+// and filter it supports, each pixel within the bound of cpu/reference/bounds.h.
 #include "cpu/scene.h"
 #include "renderer/context.h"
 #include <string>

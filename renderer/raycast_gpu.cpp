@@ -2,7 +2,7 @@
 #include "renderer/pipeline.h"
 #include "cpu/camera.h"
 #include "cpu/error.h"
-#include "cpu/raycast.h"
+#include "cpu/field.h"
 #include "glsl/shared.h"
 #include "raycast.comp.h"
 #include <chrono>

@@ -1,8 +1,8 @@
 #include "renderer/render.h"
-#include "cpu/fli_file.h"
-#include "cpu/fli_render.h"
-#include "cpu/phantom.h"
-#include "cpu/raycast.h"
+#include "cpu/fli/file.h"
+#include "cpu/fli/render.h"
+#include "cpu/reference/analytic.h"
+#include "cpu/reference/raycast.h"
 #include <chrono>
 
 namespace sc {

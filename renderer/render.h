@@ -1,6 +1,6 @@
 #pragma once
 // Renders a scene with the method it names. The Vulkan context is created only for GPU methods.
-#include "cpu/fli.h"
+#include "cpu/fli/fli.h"
 #include "cpu/image.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"

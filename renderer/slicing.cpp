@@ -1,7 +1,7 @@
 #include "renderer/slicing.h"
 #include "cpu/camera.h"
 #include "cpu/error.h"
-#include "cpu/raycast.h"
+#include "cpu/field.h"
 #include "glsl/shared.h"
 #include "renderer/pipeline.h"
 #include "slice.frag.h"

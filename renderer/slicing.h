@@ -5,7 +5,7 @@
 // the CPU every frame); destroy.
 #include "cpu/image.h"
 #include "cpu/scene.h"
-#include "cpu/slice_mesh.h"
+#include "cpu/slicing/mesh.h"
 #include "cpu/volume.h"
 #include "renderer/volume_textures.h"
 

@@ -1,7 +1,6 @@
 #include "renderer/volume_textures.h"
 #include "cpu/error.h"
 #include "cpu/field.h"
-#include "cpu/raycast.h"
 
 namespace sc {
 

@@ -1,12 +1,12 @@
 #include "tests/exact.h"
 #include "cpu/camera.h"
 #include "cpu/error.h"
-#include "cpu/fli_build.h"
-#include "cpu/fli_file.h"
-#include "cpu/fli_render.h"
+#include "cpu/fli/build.h"
+#include "cpu/fli/file.h"
+#include "cpu/fli/render.h"
 #include "cpu/geometry.h"
 #include "cpu/phantom.h"
-#include "cpu/raycast.h"
+#include "cpu/reference/raycast.h"
 #include <gtest/gtest.h>
 #include <cstring>
 #include <filesystem>

@@ -2,8 +2,8 @@
 // the actual and difference images are written beside the test output (build/tests/regression-failures).
 // Regenerate after an intended change: SLICECAST_REGENERATE=1 build/tests/slicecast_tests --gtest_filter='Modes/Regression.*'
 // (tools/regenerate-references does that).
-#include "cpu/loaders.h"
-#include "cpu/raycast.h"
+#include "cpu/formats/loaders.h"
+#include "cpu/reference/raycast.h"
 #include <gtest/gtest.h>
 #include <cstdlib>
 #include <filesystem>

@@ -1,8 +1,8 @@
 #include "cpu/geometry.h"
 #include "cpu/phantom.h"
-#include "cpu/raycast.h"
-#include "cpu/slice_mesh.h"
-#include "cpu/slicing.h"
+#include "cpu/field.h"
+#include "cpu/slicing/mesh.h"
+#include "cpu/slicing/geometry.h"
 #include <gtest/gtest.h>
 #include <cmath>
 #include <random>

@@ -1,4 +1,4 @@
-#include "cpu/raycast.h"
+#include "cpu/field.h"
 #include "cpu/transfer.h"
 #include <gtest/gtest.h>
 #include <cmath>

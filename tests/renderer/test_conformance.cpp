@@ -1,9 +1,9 @@
 // The GPU paths (raycast-gpu, and the slicing paths that take its samples) against the CPU
 // reference on the device the tests run on (lavapipe here), with validation layers on. The
-// per-pixel tolerance comes from cpu/bounds.cpp (derivation there and in docs/CONFORMANCE.md); no
+// per-pixel tolerance comes from cpu/reference/bounds.cpp (derivation there and in docs/CONFORMANCE.md); no
 // pixel outside the flagged set may exceed it. And determinism on one device.
 #include "renderer/conformance.h"
-#include "cpu/loaders.h"
+#include "cpu/formats/loaders.h"
 #include "renderer/render.h"
 #include <gtest/gtest.h>
 #include <cstring>

@@ -16,8 +16,8 @@
 // Not here: slices-oa2d (one slice per voxel layer, nothing to refine), fli (its refinement is
 // the database's, sweeps/fli-directions.json) and analytic (exact).
 // The phantom's iso-surface is at 1.501, not 1.5: see IsoValueOnASample below.
-#include "cpu/loaders.h"
-#include "cpu/raycast.h"
+#include "cpu/formats/loaders.h"
+#include "cpu/reference/raycast.h"
 #include "renderer/render.h"
 #include <gtest/gtest.h>
 #include <filesystem>

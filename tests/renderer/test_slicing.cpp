@@ -1,8 +1,9 @@
 // Texture slicing where it departs from the ray caster's sample points: planar slices under
 // perspective, object-aligned stacks, and the stack switch. Validation layers on.
 #include "cpu/error.h"
-#include "cpu/loaders.h"
-#include "cpu/raycast.h"
+#include "cpu/field.h"
+#include "cpu/formats/loaders.h"
+#include "cpu/reference/raycast.h"
 #include "renderer/render.h"
 #include <gtest/gtest.h>
 #include <cmath>

@@ -1,10 +1,10 @@
 // Stability: what breaks methods, and the signature each break leaves (issue 5). Validation on.
-#include "cpu/bounds.h"
+#include "cpu/reference/bounds.h"
 #include "cpu/error.h"
-#include "cpu/loaders.h"
+#include "cpu/formats/loaders.h"
 #include "cpu/metrics.h"
 #include "cpu/phantom.h"
-#include "cpu/raycast.h"
+#include "cpu/reference/raycast.h"
 #include "renderer/conformance.h"
 #include "renderer/render.h"
 #include <gtest/gtest.h>

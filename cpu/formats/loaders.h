@@ -1,0 +1,42 @@
+#pragma once
+// Volume file loaders: NRRD (.nrrd, .nhdr), NIfTI-1 (.nii, .nii.gz), raw data with a JSON sidecar.
+// Every failure is a UserError naming the file and the field.
+#include "cpu/scene.h"
+#include "cpu/volume.h"
+#include <algorithm>
+#include <cstring>
+#include <string>
+
+namespace sc {
+
+Volume load_volume(const std::string& path);
+// The scene's volume: its file, or the phantom it names.
+Volume load_scene_volume(const VolumeSpec& spec);
+
+Volume load_nrrd(const std::string& path);
+Volume load_nifti(const std::string& path);
+// `path` is the raw data; its sidecar is `path + ".json"` or the path with its extension
+// replaced by ".json": {"sizes": [nx,ny,nz], "type": "uint16", "spacing": [sx,sy,sz],
+// "endian": "little"|"big", "encoding": "raw"|"gzip", "byte_skip": 0}.
+Volume load_raw(const std::string& path);
+
+// Shared by the loaders.
+// Inflates gzip or zlib data; `expected` bytes are required (a short stream is "truncated").
+std::string gunzip(const std::string& data, size_t expected, const std::string& where);
+size_t voxel_type_size(const std::string& type);  // 0 when unsupported
+// One value of type T read from unaligned bytes, its bytes reversed when `swap` (the file's byte
+// order is not this machine's).
+template <class T>
+T load_value(const char* p, bool swap) {
+    unsigned char b[sizeof(T)];
+    std::memcpy(b, p, sizeof(T));
+    if (swap) std::reverse(b, b + sizeof(T));
+    T v;
+    std::memcpy(&v, b, sizeof(T));
+    return v;
+}
+// Converts `count` samples of `type` at `bytes` to float, rejecting NaN and Inf.
+std::vector<float> decode_samples(const char* bytes, size_t count, const std::string& type, bool big_endian,
+                                  const std::string& where);
+
+}  // namespace sc

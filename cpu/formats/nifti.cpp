@@ -1,0 +1,113 @@
+// NIfTI-1 reader (single-file .nii and .nii.gz): https://nifti.nimh.nih.gov/nifti-1/ (nifti1.h).
+#include "cpu/error.h"
+#include "cpu/formats/loaders.h"
+#include "cpu/io.h"
+#include <zlib.h>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <bit>
+
+namespace sc {
+namespace {
+
+std::string read_gzip_file(const std::string& path) {
+    gzFile f = gzopen(path.c_str(), "rb");
+    if (!f) fail(path, std::string("cannot open: ") + std::strerror(errno));
+    std::string out;
+    char buf[1 << 16];
+    int n;
+    while ((n = gzread(f, buf, sizeof buf)) > 0) out.append(buf, size_t(n));
+    int err = 0;
+    const char* msg = gzerror(f, &err);
+    gzclose(f);
+    if (n < 0 || (err != Z_OK && err != Z_STREAM_END)) fail(path, std::string("gzip data is corrupt (") + msg + ")");
+    return out;
+}
+
+struct Reader {
+    const std::string& bytes;
+    bool swap;
+    template <class T>
+    T at(size_t offset) const { return load_value<T>(bytes.data() + offset, swap); }
+};
+
+const char* datatype_name(int code) {
+    switch (code) {
+        case 2: return "uint8";
+        case 4: return "int16";
+        case 8: return "int32";
+        case 16: return "float32";
+        case 64: return "float64";
+        case 256: return "int8";
+        case 512: return "uint16";
+        case 768: return "uint32";
+        default: return nullptr;
+    }
+}
+
+}  // namespace
+
+Volume load_nifti(const std::string& path) {
+    bool gz = path.size() > 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
+    std::string file = gz ? read_gzip_file(path) : read_file(path, path);
+    if (file.size() < 348) fail(path, "header: truncated (" + std::to_string(file.size()) + " of 348 bytes)");
+    int32_t sizeof_hdr;
+    std::memcpy(&sizeof_hdr, file.data(), 4);
+    bool swap = sizeof_hdr != 348;
+    Reader r{file, swap};
+    if (r.at<int32_t>(0) != 348) fail(path, "sizeof_hdr: not 348, not a NIfTI-1 file");
+    std::string magic(file.data() + 344, 3);
+    if (magic == "ni1") fail(path, "magic: two-file NIfTI (.hdr/.img) is not supported");
+    if (magic != "n+1") fail(path, "magic: expected 'n+1'");
+
+    int ndim = r.at<int16_t>(40);
+    if (ndim < 1 || ndim > 7) fail(path, "dim[0]: invalid dimension count " + std::to_string(ndim));
+    glm::ivec3 dims(1);
+    for (int a = 0; a < std::min(ndim, 3); ++a) dims[a] = r.at<int16_t>(42 + 2 * a);
+    for (int a = 3; a < ndim; ++a)
+        if (r.at<int16_t>(42 + 2 * a) > 1) fail(path, "dim: volumes with more than 3 dimensions are not supported");
+    size_t count = checked_voxel_count(dims, path + ": dim");
+
+    int datatype = r.at<int16_t>(70);
+    const char* type = datatype_name(datatype);
+    if (!type) fail(path, "datatype: unsupported NIfTI datatype " + std::to_string(datatype));
+
+    Volume v;
+    v.dims = dims;
+    v.voxel_type = type;
+    v.source = path;
+    for (int a = 0; a < 3; ++a) {
+        double s = std::abs(double(r.at<float>(80 + 4 * a)));
+        if (a >= ndim) s = 1.0;
+        if (!(s > 0) || !std::isfinite(s)) fail(path, "pixdim[" + std::to_string(a + 1) + "]: zero or invalid spacing");
+        v.spacing[a] = s;
+    }
+    int qform = r.at<int16_t>(252), sform = r.at<int16_t>(254);
+    bool rotated = false;
+    if (sform > 0) {
+        for (int row = 0; row < 3; ++row)
+            for (int col = 0; col < 3; ++col)
+                rotated |= row != col && r.at<float>(280 + 16 * row + 4 * col) != 0.0f;
+    } else if (qform > 0) {
+        rotated = r.at<float>(256) != 0 || r.at<float>(260) != 0 || r.at<float>(264) != 0;
+    }
+    if (rotated) v.warnings.push_back("the qform/sform has a rotation; only the spacing is applied");
+
+    float vox_offset = r.at<float>(108);
+    if (!(vox_offset >= 348) || !std::isfinite(vox_offset)) fail(path, "vox_offset: must be at least 348");
+    size_t offset = size_t(vox_offset), bytes = count * voxel_type_size(type);
+    if (file.size() < offset + bytes)
+        fail(path, "data truncated: " + std::to_string(file.size() > offset ? file.size() - offset : 0) + " of " +
+                       std::to_string(bytes) + " bytes");
+    bool big_endian = swap != (std::endian::native == std::endian::big);
+    v.data = decode_samples(file.data() + offset, count, type, big_endian, path);
+
+    // scl_slope = 0 means "no scaling" (nifti1.h).
+    float slope = r.at<float>(112), inter = r.at<float>(116);
+    if (std::isfinite(slope) && slope != 0 && std::isfinite(inter) && (slope != 1 || inter != 0))
+        for (float& x : v.data) x = x * slope + inter;
+    return v;
+}
+
+}  // namespace sc

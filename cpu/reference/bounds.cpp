@@ -1,0 +1,304 @@
+// Per-pixel error bounds for comparing a GPU path with the CPU reference.
+//
+// Per sample, the GPU's interpolated value differs from the reference's exact one by
+//   eps_v = R * (3 * 2^-b + 3 * e_pos) + 4 * 2^-24 * |v|
+// where R is the range of the 8 voxels around the sample (the interpolant's change across the
+// cell bounds each partial derivative), 2^-b the weight quantisation of a sampler with b
+// subtexel bits (Vulkan spec, "Texel Filtering": weights have b fractional bits), e_pos the
+// float error of the sample position in voxels, and the last term float rounding of the result.
+// Those errors then travel through classification and compositing to first order, with every
+// factor bounded from the values the reference actually saw along the ray.
+#include "cpu/reference/bounds.h"
+#include "cpu/camera.h"
+#include "cpu/field.h"
+#include "cpu/geometry.h"
+#include "cpu/parallel.h"
+#include <algorithm>
+#include <cmath>
+
+namespace sc {
+namespace {
+
+constexpr double kUlp = 1.0 / (1 << 23);  // float relative rounding (2^-23 covers both directions)
+
+struct BoundContext {
+    const Scene& s;
+    const Field& field;
+    double delta, w_quant;
+    TfTable table;
+    std::vector<double> table_step;  // per table cell: max over channels of |entry_{i+1} - entry_i|
+};
+
+// Range of the 8 cell corners around c, of the scalar volume.
+double cell_range(const Volume& v, glm::dvec3 c) {
+    glm::ivec3 i0(glm::floor(c));
+    double lo = INFINITY, hi = -INFINITY;
+    for (int d = 0; d < 8; ++d) {
+        float x = voxel(v, clamp_index(i0.x + (d & 1), v.dims.x), clamp_index(i0.y + (d >> 1 & 1), v.dims.y),
+                        clamp_index(i0.z + (d >> 2), v.dims.z));
+        lo = std::min(lo, double(x)), hi = std::max(hi, double(x));
+    }
+    return hi - lo;
+}
+
+// The same for the pre-classified copy, the largest range over the four channels.
+double cell_range_rgba(const Field& f, glm::dvec3 c) {
+    glm::ivec3 i0(glm::floor(c));
+    glm::dvec4 lo(INFINITY), hi(-INFINITY);
+    for (int d = 0; d < 8; ++d) {
+        size_t i = voxel_index(f.vol, clamp_index(i0.x + (d & 1), f.vol.dims.x), clamp_index(i0.y + (d >> 1 & 1), f.vol.dims.y),
+                               clamp_index(i0.z + (d >> 2), f.vol.dims.z));
+        glm::dvec4 x = f.mu.empty() ? glm::dvec4(f.classified[i]) : glm::dvec4(f.mu[i], 0, 0, 0);
+        lo = glm::min(lo, x), hi = glm::max(hi, x);
+    }
+    glm::dvec4 r = hi - lo;
+    return std::max(std::max(r.x, r.y), std::max(r.z, r.w));
+}
+
+// Interpolation error, as a fraction of the cell's range: weight quantisation on 3 axes plus
+// position error. Nearest picks a voxel exactly unless the position lies within rounding of a
+// face between two voxels; then it may pick either, an error of up to the cell's range.
+double interp_factor(const BoundContext& k, glm::dvec3 c, double e_pos) {
+    if (k.s.render.filter == Filter::Nearest) {
+        for (int a = 0; a < 3; ++a)
+            if (std::abs(c[a] - std::floor(c[a]) - 0.5) <= e_pos) return 1.0;
+        return 0;
+    }
+    return 3 * k.w_quant + 3 * e_pos;
+}
+
+// Error of the classified sample of value v whose own error is eps_v (post-classification): the
+// table's steepest slope within [v - eps_v, v + eps_v] times eps_v, the table's own resampling
+// error at v, and the lookup's weight quantisation on the steepest cell it may land in.
+double classified_error(const BoundContext& k, double v, double eps_v) {
+    glm::dvec4 exact = classify(k.s.tf, v, k.field.kind, k.delta), approx = lookup(k.table, v);
+    glm::dvec4 d = glm::abs(exact - approx);
+    double table_err = std::max(std::max(d.x, d.y), std::max(d.z, d.w));
+    const double n = double(k.table_step.size()), cell = (k.table.hi - k.table.lo) / n;
+    auto cell_of = [&](double x) { return std::clamp((x - k.table.lo) / cell, 0.0, n - 1); };
+    size_t lo = size_t(cell_of(v - eps_v)), hi = size_t(cell_of(v + eps_v));
+    double step = 0;
+    for (size_t i = lo; i <= hi; ++i) step = std::max(step, k.table_step[i]);
+    return step / cell * eps_v + table_err + k.w_quant * step + 2 * kUlp;
+}
+
+struct PixelBound {
+    glm::dvec4 bound{0};
+    bool flagged = false;
+};
+
+// One sample as the reference sees it, with the error bound of its interpolated scalar.
+struct Sample {
+    double t;
+    glm::dvec3 c;   // continuous voxel index
+    double v;       // interpolated scalar
+    double factor;  // interpolation error per unit of cell range (interp_factor)
+    double eps_v;   // bound on the GPU's error in v
+};
+
+struct Walk {
+    const BoundContext& k;
+    const Ray& ray;
+    double offset, origin_len, smin;
+
+    glm::dvec3 index_at(double t) const {
+        const Volume& vol = k.field.vol;
+        return glm::clamp(world_to_index(vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(vol.dims - 1));
+    }
+    Sample at(long long i) const {
+        Sample s;
+        s.t = (double(i) + offset) * k.delta;
+        s.c = index_at(s.t);
+        double e_pos = 8 * kUlp * (origin_len + std::abs(s.t)) / smin;
+        s.factor = interp_factor(k, s.c, e_pos);
+        s.v = k.field.scalar(s.c);
+        s.eps_v = cell_range(k.field.vol, s.c) * s.factor + 4 * kUlp * std::abs(s.v);
+        return s;
+    }
+    double rgba_error(const Sample& s) const { return cell_range_rgba(k.field, s.c) * s.factor + 2 * kUlp; }
+};
+
+// Front-to-back over to first order: A' = A + (1-A) a, C' = C + (1-A) c, each sample's
+// classified value off by at most e.
+PixelBound bound_composite(const Walk& w, SampleRange range) {
+    const BoundContext& k = w.k;
+    const bool pre = k.s.render.pre_classification, et = k.s.render.early_termination;
+    glm::dvec4 acc{0};
+    double dC = 0, dA = 0, et_slack = 0;
+    for (long long i = range.first; i <= range.last; ++i) {
+        Sample x = w.at(i);
+        glm::dvec4 smp = pre ? k.field.rgba(x.c) : classify(k.s.tf, x.v, Classified::Composite, k.delta);
+        double e = pre ? w.rgba_error(x) : classified_error(k, x.v, x.eps_v);
+        double nA = dA * (1 - smp.a) + (1 - acc.a) * e + dA * e + 2 * kUlp;
+        double nC = dC + dA * std::max({smp.r, smp.g, smp.b}) + (1 - acc.a) * e + dA * e + 2 * kUlp;
+        acc += (1 - acc.a) * smp;
+        dA = nA, dC = nC;
+        // Near the threshold the GPU may stop a sample earlier or go on: what it adds or leaves
+        // out is bounded by the transmittance left, at most 1 - threshold + dA.
+        if (et && std::abs(acc.a - kEarlyTerminationAlpha) <= dA) et_slack = 1 - kEarlyTerminationAlpha + dA;
+        if (et && acc.a >= kEarlyTerminationAlpha) break;
+    }
+    return {glm::dvec4(dC, dC, dC, dA) + et_slack, false};
+}
+
+// X-ray: each sample's mu errs by mu_scale * eps_v (post) or by the mu volume's interpolation
+// error (pre); the float sum adds 2^-23 of the running total per step.
+PixelBound bound_xray(const Walk& w, SampleRange range) {
+    const BoundContext& k = w.k;
+    const bool pre = k.s.render.pre_classification;
+    double L = 0, dL = 0;
+    for (long long i = range.first; i <= range.last; ++i) {
+        Sample x = w.at(i);
+        double e = pre ? w.rgba_error(x) : std::abs(k.s.xray.mu_scale) * x.eps_v;
+        double mu = pre ? k.field.mu_pre(x.c) : mu_of(k.s.xray, x.v);
+        L += mu * k.delta;
+        dL += (e + 2 * kUlp * mu) * k.delta + 2 * kUlp * L;
+    }
+    return {{dL, dL + 2 * kUlp, 0, 0}, false};  // I = exp(-L) moves by at most |dL|
+}
+
+// MIP: the maximum value moves by at most the largest eps_v. With pre-classification the colour
+// is the one at the maximum's sample, and any sample within the errors of the maximum may be the
+// GPU's maximum: the bound takes the largest colour difference among them.
+PixelBound bound_mip(const Walk& w, SampleRange range) {
+    const BoundContext& k = w.k;
+    const bool pre = k.s.render.pre_classification;
+    std::vector<Sample> samples;
+    for (long long i = range.first; i <= range.last; ++i) samples.push_back(w.at(i));
+    if (samples.empty()) return {};
+    const Sample* best = &samples[0];
+    double worst_eps = 0;
+    for (const Sample& x : samples) {
+        if (x.v > best->v) best = &x;
+        worst_eps = std::max(worst_eps, x.eps_v);
+    }
+    if (!pre) return {glm::dvec4(classified_error(k, best->v, worst_eps)), false};
+    glm::dvec4 at_best = k.field.rgba(best->c);
+    double e = 0;
+    for (const Sample& x : samples)
+        if (x.v >= best->v - x.eps_v - best->eps_v) {
+            glm::dvec4 d = glm::abs(k.field.rgba(x.c) - at_best);
+            e = std::max({e, d.x, d.y, d.z, d.w});
+        }
+    return {glm::dvec4(e + w.rgba_error(*best)), false};
+}
+
+// The shaded colour at the crossing ts, and how far it may move when the crossing moves by dt
+// and each gradient tap errs by tap_eps.
+PixelBound bound_iso_hit(const Walk& w, double ts, double dt, double tap_eps) {
+    const BoundContext& k = w.k;
+    const bool pre = k.s.render.pre_classification;
+    auto shaded = [&](double tt) {
+        glm::dvec3 h = w.index_at(tt);
+        glm::dvec3 col = pre ? glm::dvec3(k.field.rgba(h)) : glm::dvec3(classify(k.s.tf, k.s.render.isovalue, Classified::Iso, k.delta));
+        return glm::dvec4(shade(col, k.field.gradient(h), w.ray.dir), 1.0);
+    };
+    PixelBound out;
+    glm::dvec4 mid = shaded(ts);
+    double spread = std::max(glm::length(shaded(ts - dt) - mid), glm::length(shaded(ts + dt) - mid));
+    glm::dvec3 hc = w.index_at(ts);
+    glm::dvec3 g = k.field.gradient(hc);
+    // Central differences over two voxels: each component errs by at most 2 tap_eps / (2 s);
+    // n.l then moves by at most 2|dg|/|g|, and the shading by 0.7 + 0.2*32 = 7.1 per unit of n.l.
+    double dg = std::sqrt(3.0) * tap_eps / (2 * w.smin), len = glm::length(g);
+    out.flagged = len < 4 * dg;  // the normal is not determined
+    double shading = len > 0 ? 7.1 * 2 * dg / len : 0;
+    double colour = pre ? cell_range_rgba(k.field, hc) * 3 * k.w_quant : 0;
+    out.bound = glm::dvec4(glm::dvec3(spread + shading + colour + 1e-5), 0);
+    return out;
+}
+
+// Iso: the first pair of samples with prev < iso <= v. A sample within its error of the isovalue
+// may lie on the other side on the GPU. Where its two neighbours lie on one side (or it has only
+// one), that makes or removes a crossing: flagged. Where they lie on opposite sides, the crossing
+// only moves to the neighbouring pair, where it sits at the same sample: continuous, into dt.
+PixelBound bound_iso(const Walk& w, SampleRange range) {
+    const BoundContext& k = w.k;
+    const double iso = k.s.render.isovalue;
+    std::vector<Sample> xs;
+    long long hit = -1;
+    for (long long i = range.first; i <= range.last && (hit < 0 || long(xs.size()) <= hit + 1); ++i) {
+        xs.push_back(w.at(i));
+        size_t j = xs.size() - 1;
+        if (hit < 0 && j > 0 && xs[j - 1].v < iso && xs[j].v >= iso) hit = (long long)j;
+    }
+    bool flagged = false;
+    size_t last = hit < 0 ? xs.size() : std::min(xs.size(), size_t(hit) + 1);
+    for (size_t j = 0; j < last; ++j) {
+        if (std::abs(xs[j].v - iso) > xs[j].eps_v) continue;
+        bool both = j > 0 && j + 1 < xs.size();
+        if (!both || (xs[j - 1].v < iso) == (xs[j + 1].v < iso)) flagged = true;
+    }
+    if (hit < 0) return {glm::dvec4(0), flagged};  // no crossing: both images are empty
+    const Sample &prev = xs[size_t(hit) - 1], &x = xs[size_t(hit)];
+    double frac = (iso - prev.v) / (x.v - prev.v), ts = x.t - (1 - frac) * k.delta;
+    double dt = k.delta * (prev.eps_v + x.eps_v) / std::abs(x.v - prev.v) + 4 * kUlp * std::abs(ts);
+    if (std::abs(prev.v - iso) <= prev.eps_v && hit >= 2) {
+        const Sample& p2 = xs[size_t(hit) - 2];
+        dt += k.delta * (prev.eps_v + p2.eps_v) / std::max(std::abs(prev.v - p2.v), 1e-300);
+    }
+    if (std::abs(x.v - iso) <= x.eps_v && size_t(hit) + 1 < xs.size()) {
+        const Sample& n = xs[size_t(hit) + 1];
+        dt += k.delta * (x.eps_v + n.eps_v) / std::max(std::abs(n.v - x.v), 1e-300);
+    }
+    double tap_eps = 2 * std::max(x.eps_v, prev.eps_v) + cell_range(k.field.vol, w.index_at(ts)) * x.factor;
+    PixelBound out = bound_iso_hit(w, ts, std::min(dt, 2 * k.delta), tap_eps);
+    out.flagged |= flagged;
+    return out;
+}
+
+PixelBound bound_pixel(const BoundContext& k, const Ray& ray, double offset) {
+    const Volume& vol = k.field.vol;
+    // An eye inside the box starts its ray at exactly t = 0 on both sides: no ambiguity there.
+    bool starts_at_eye = k.s.camera.perspective && ray_box(ray, half_extent(vol)).t0 < 0;
+    Interval iv = ray_path(ray, half_extent(vol), k.s.camera.perspective);
+    if (iv.empty()) return {};
+    Walk w{k, ray, offset, glm::length(ray.origin), std::min({vol.spacing.x, vol.spacing.y, vol.spacing.z})};
+    // t/delta within rounding of an integer: the GPU may take one sample more or fewer. Its t0 is
+    // (+-half - origin)/dir in float, a few roundings of numbers as large as |origin|.
+    bool flagged = false;
+    double t_err = 8 * kUlp * (w.origin_len + std::abs(iv.t1)) / k.delta;
+    double ends[2] = {iv.t0 / k.delta - offset, iv.t1 / k.delta - offset};
+    for (int e = starts_at_eye ? 1 : 0; e < 2; ++e) flagged |= std::abs(ends[e] - std::round(ends[e])) <= t_err;
+    SampleRange range = ray_samples(ray, half_extent(vol), k.delta, offset, k.s.camera.perspective);
+    PixelBound out;
+    switch (k.s.render.mode) {
+        case Mode::Composite: out = bound_composite(w, range); break;
+        case Mode::Xray: out = bound_xray(w, range); break;
+        case Mode::Mip: out = bound_mip(w, range); break;
+        case Mode::Iso: out = bound_iso(w, range); break;
+    }
+    out.flagged |= flagged;
+    return out;
+}
+
+}  // namespace
+
+ConformanceBound conformance_bound(const Scene& s, const Volume& vol, DevicePrecision precision) {
+    const double delta = sample_distance(s, vol);
+    const Field field = make_field(s, vol, delta);
+    BoundContext k{s, field, delta, std::ldexp(1.0, -precision.subtexel_bits), {}, {}};
+    k.table = resample(s.tf, kTransferTableSize, field.kind, delta);
+    for (size_t i = 0; i + 1 < k.table.entries.size(); ++i) {
+        glm::dvec4 d = glm::abs(glm::dvec4(k.table.entries[i + 1]) - glm::dvec4(k.table.entries[i]));
+        k.table_step.push_back(std::max({d.x, d.y, d.z, d.w}));
+    }
+    ConformanceBound out;
+    int W = s.output.width, H = s.output.height;
+    out.bound = make_image(W, H, output_channels(s.render.mode));
+    out.flags.assign(size_t(W) * H, 0);
+    const CameraFrame frame = make_frame(s.camera, vol, W, H);
+    parallel_for(size_t(H), [&](size_t row) {
+        const int v = int(row);
+        for (int u = 0; u < W; ++u) {
+            uint32_t pixel = uint32_t(v) * uint32_t(W) + uint32_t(u);
+            double offset = s.render.jitter ? jitter_offset(s.render.seed, pixel) : 0.0;
+            PixelBound b = bound_pixel(k, pixel_ray(frame, u, v), offset);
+            for (size_t c = 0; c < out.bound.channels.size(); ++c) out.bound.at(u, v, int(c)) = float(b.bound[int(c)]);
+            out.flags[pixel] = b.flagged;
+        }
+    });
+    return out;
+}
+
+}  // namespace sc

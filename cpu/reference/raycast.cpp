@@ -1,0 +1,91 @@
+#include "cpu/reference/raycast.h"
+#include "cpu/camera.h"
+#include "cpu/field.h"
+#include "cpu/geometry.h"
+#include "cpu/parallel.h"
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+namespace sc {
+
+namespace {
+
+struct PixelResult { glm::dvec4 value{0}; uint64_t samples = 0; };
+
+PixelResult trace(const Scene& s, const Field& field, const Ray& ray, double delta, double offset, glm::dvec3 half) {
+    PixelResult out;
+    SampleRange range = ray_samples(ray, half, delta, offset, s.camera.perspective);
+    const Mode mode = s.render.mode;
+    const bool pre = s.render.pre_classification;
+    double prev = 0, best = -std::numeric_limits<double>::infinity();
+    glm::dvec3 best_c{0};
+    for (long long k = range.first; k <= range.last; ++k) {
+        double t = (double(k) + offset) * delta;
+        glm::dvec3 c = glm::clamp(world_to_index(field.vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(field.vol.dims - 1));
+        ++out.samples;
+        switch (mode) {
+            case Mode::Composite: {
+                glm::dvec4 smp = pre ? field.rgba(c) : classify(s.tf, field.scalar(c), Classified::Composite, delta);
+                out.value += (1 - out.value.a) * smp;
+                if (s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
+                break;
+            }
+            case Mode::Xray:
+                out.value.x += (pre ? field.mu_pre(c) : mu_of(s.xray, field.scalar(c))) * delta;
+                break;
+            case Mode::Mip: {
+                double v = field.scalar(c);
+                if (v > best) best = v, best_c = c;
+                break;
+            }
+            case Mode::Iso: {
+                double v = field.scalar(c);
+                if (k > range.first && prev < s.render.isovalue && v >= s.render.isovalue) {
+                    // The first crossing from below to at-or-above, refined linearly between its two samples.
+                    double w = (s.render.isovalue - prev) / (v - prev);
+                    glm::dvec3 hit = world_to_index(field.vol, ray.origin + (t - (1 - w) * delta) * ray.dir);
+                    hit = glm::clamp(hit, glm::dvec3(0), glm::dvec3(field.vol.dims - 1));
+                    glm::dvec3 colour = pre ? glm::dvec3(field.rgba(hit))
+                                            : glm::dvec3(classify(s.tf, s.render.isovalue, Classified::Iso, delta));
+                    out.value = {shade(colour, field.gradient(hit), ray.dir), 1.0};
+                    return out;
+                }
+                prev = v;
+                break;
+            }
+        }
+    }
+    if (mode == Mode::Xray) out.value.y = std::exp(-out.value.x);
+    if (mode == Mode::Mip && out.samples > 0)
+        out.value = pre ? field.rgba(best_c) : classify(s.tf, best, Classified::Mip, delta);
+    return out;
+}
+
+}  // namespace
+
+Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats) {
+    const int W = s.output.width, H = s.output.height;
+    const double delta = sample_distance(s, vol);
+    const Field field = make_field(s, vol, delta);
+    Image img = make_image(W, H, output_channels(s.render.mode));
+    const CameraFrame frame = make_frame(s.camera, vol, W, H);
+    const glm::dvec3 half = half_extent(vol);
+    std::atomic<uint64_t> samples{0};
+    parallel_for(size_t(H), [&](size_t row) {
+        const int v = int(row);
+        uint64_t local = 0;
+        for (int u = 0; u < W; ++u) {
+            uint32_t pixel = uint32_t(v) * uint32_t(W) + uint32_t(u);
+            double offset = s.render.jitter ? jitter_offset(s.render.seed, pixel) : 0.0;
+            PixelResult r = trace(s, field, pixel_ray(frame, u, v), delta, offset, half);
+            local += r.samples;
+            for (size_t c = 0; c < img.channels.size(); ++c) img.at(u, v, int(c)) = float(r.value[int(c)]);
+        }
+        samples += local;
+    });
+    if (stats) stats->samples = samples;
+    return img;
+}
+
+}  // namespace sc

@@ -1,0 +1,61 @@
+#include "cpu/slicing/mesh.h"
+#include "cpu/error.h"
+#include "cpu/field.h"
+#include <algorithm>
+#include <cmath>
+
+namespace sc {
+
+SliceGeometry slice_geometry(const std::string& m) {
+    if (m == "slices-va3d") return SliceGeometry::Va3d;
+    if (m == "slices-va3d-clip") return SliceGeometry::Va3dClip;
+    if (m == "shells") return SliceGeometry::Shells;
+    if (m == "slices-oa2d") return SliceGeometry::Oa2d;
+    if (m == "slices-oa2d-trilinear") return SliceGeometry::Oa2dTrilinear;
+    throw UserError("render.method: '" + m + "' is not a slicing method");
+}
+
+glm::dvec3 texcoord_of(const Volume& vol, glm::dvec3 p) { return (world_to_index(vol, p) + 0.5) / glm::dvec3(vol.dims); }
+
+double coverage_margin(const CameraFrame& f, const Volume& vol, bool object_aligned) {
+    glm::dvec3 half = half_extent(vol);
+    double pixel;
+    if (f.perspective) {
+        double far = 0;
+        for (int c = 0; c < 8; ++c) {
+            glm::dvec3 corner((c & 1 ? 1 : -1) * half.x, (c & 2 ? 1 : -1) * half.y, (c & 4 ? 1 : -1) * half.z);
+            far = std::max(far, glm::dot(corner - f.eye, f.forward));
+        }
+        pixel = 2 * far * f.tan_half_fov / f.height;
+    } else {
+        pixel = 2 * f.half_height_mm / f.height;
+    }
+    return pixel * (object_aligned ? std::sqrt(3.0) : 1.0);
+}
+
+void check_slice_count(size_t n, const Scene& s) {
+    if (n > kMaxSlices)
+        throw UserError(s.path + ": render: this view needs " + std::to_string(n) + " slices, more than the " +
+                        std::to_string(kMaxSlices) + " slicing draws per frame (raise render.step)");
+}
+
+SliceVertex slice_vertex(glm::dvec3 p, double w, glm::dvec3 attr, double attr_w) {
+    return {glm::vec4(glm::vec3(p), float(w)), glm::vec4(glm::vec3(attr), float(attr_w))};
+}
+
+SliceMesh build_slice_mesh(SliceGeometry g, const Scene& s, const Volume& vol, const CameraFrame& f) {
+    SliceMesh m;
+    double delta = sample_distance(s, vol);
+    m.spacing_mm = delta;
+    m.reach_mm = coverage_margin(f, vol, g == SliceGeometry::Oa2d || g == SliceGeometry::Oa2dTrilinear);
+    switch (g) {
+        case SliceGeometry::Va3d: build_view_aligned(m, s, vol, f, delta); break;
+        case SliceGeometry::Va3dClip: build_clipped_quads(m, s, vol, f, delta); break;
+        case SliceGeometry::Shells: build_shells(m, s, vol, f, delta); break;
+        case SliceGeometry::Oa2d: build_object_aligned(m, s, vol, f, false); break;
+        case SliceGeometry::Oa2dTrilinear: build_object_aligned(m, s, vol, f, true); break;
+    }
+    return m;
+}
+
+}  // namespace sc

@@ -1,0 +1,193 @@
+#include "tools/runs/sequence.h"
+#include "cpu/checksum.h"
+#include "cpu/error.h"
+#include "cpu/formats/loaders.h"
+#include "cpu/io.h"
+#include "cpu/poses.h"
+#include "renderer/render.h"
+#include "tools/runs/machine_load.h"
+#include "tools/runs/measure.h"
+#include <zlib.h>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <map>
+#include <memory>
+#include <pthread.h>
+#include <sched.h>
+
+namespace sc {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop_signal(int) { g_stop = true; }
+
+// CRC-32 of the pixels, so that a frame is recognised whatever its header says (render time).
+uint32_t pixel_checksum(const Image& img) {
+    return crc32_of(img.pixels.data(), img.pixels.size() * sizeof(float));
+}
+
+// The writer yields the cores to the renderer (SCHED_IDLE: it runs only when a core is idle). On a
+// device that renders off the CPU nothing changes; on lavapipe, whose threads render on every core,
+// the writing fills the gaps of the frame (submission, read-back) rather than slowing the rendering
+// (docs/SEQUENCES.md measures both priorities).
+void lower_priority() {
+    sched_param none{};
+    pthread_setschedparam(pthread_self(), SCHED_IDLE, &none);
+}
+
+void write_manifest(const json& m, const std::string& path) { write_text_atomically(path, m.dump(1) + "\n", "manifest"); }
+
+}  // namespace
+
+int run_sequence(const SequenceRequest& a) {
+    if (a.orbit > 0 && !a.poses.empty()) throw UserError("--orbit and --poses: give one");
+    if (a.orbit_axis != "z")
+        throw UserError("--orbit-axis: only z; the camera keeps +z up (docs/CONVENTIONS.md), so it cannot orbit another axis");
+    json base = json::parse(read_file(a.scene, a.scene), nullptr, false);
+    if (base.is_discarded()) load_scene(a.scene);  // reports the JSON error
+    Scene scene = load_scene(a.scene, a.overrides);
+    std::vector<Pose> poses = a.orbit > 0 ? orbit_poses(a.orbit, a.from_deg, a.to_deg) : read_poses(a.poses, base);
+    // Every pose is checked with the scene's overrides before any frame is rendered.
+    for (Pose& p : poses) {
+        std::vector<std::string> sets = a.overrides;
+        sets.insert(sets.end(), p.sets.begin(), p.sets.end());
+        parse_scene(base, a.poses.empty() ? a.scene : a.poses + ": " + p.name, sets);
+        p.sets = sets;
+    }
+    std::string dir = a.out_dir.empty() ? fs::path(scene.output.file).replace_extension("").string() : a.out_dir;
+    std::string manifest_path = (fs::path(dir) / "manifest.json").string();
+    if (!a.dry_run) check_writable(manifest_path);
+
+    // A frame already in the manifest whose file holds the same pixels is kept.
+    std::map<std::string, json> done;
+    if (!a.dry_run && fs::exists(manifest_path)) {
+        json old = json::parse(read_file(manifest_path, manifest_path), nullptr, false);
+        if (!old.is_discarded() && old.contains("frames"))
+            for (const json& f : old["frames"]) done[f.value("name", "")] = f;
+    }
+    auto t0 = std::chrono::steady_clock::now();
+    Volume vol = load_scene_volume(scene.volume);
+    Renderer r;
+    init_renderer(r, scene, vol, a.device);
+    double setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    json manifest = {{"scene", a.scene}, {"method", scene.render.method}, {"mode", mode_name(scene.render.mode)},
+                     {"device", device_name(r)}, {"setup_ms", setup_ms}, {"shard", std::to_string(a.shard) + "/" + std::to_string(a.shards)},
+                     {"frames", json::array()}};
+    g_stop = false;
+    std::signal(SIGINT, on_stop_signal);
+    std::signal(SIGTERM, on_stop_signal);
+    size_t rendered = 0, skipped = 0, total = 0;
+    std::vector<double> frame_ms, render_ms;
+    auto start = std::chrono::steady_clock::now();
+    LoadSample load_before = sample_machine_load();
+    auto last_manifest = start;
+    int status = 0;
+    for (size_t i = 0; i < poses.size(); ++i) {
+        if (int(i % size_t(a.shards)) != a.shard) continue;
+        ++total;
+    }
+    // Frame i is written (EXR, PNG, checksum) on a second thread while frame i + 1 renders, so on a
+    // device that renders off the CPU the writing costs no frame time. One write at most is in
+    // flight; a frame enters the manifest only once its file is in place.
+    std::future<void> writing;
+    json writing_entry;
+    auto finish_write = [&] {
+        if (!writing.valid()) return;
+        writing.get();  // rethrows the writer's error (a full disk)
+        manifest["frames"].push_back(writing_entry);
+    };
+    auto last_frame = start;
+    try {
+        for (size_t i = 0; i < poses.size() && !g_stop; ++i) {
+            if (int(i % size_t(a.shards)) != a.shard) continue;
+            const Pose& p = poses[i];
+            std::string file = (fs::path(dir) / (p.name + ".exr")).string();
+            auto it = done.find(p.name);
+            if (it != done.end() && fs::exists(file) && it->second.value("checksum", 0u) == pixel_checksum(read_exr(file))) {
+                finish_write();
+                manifest["frames"].push_back(it->second);
+                ++skipped;
+                last_frame = std::chrono::steady_clock::now();
+                continue;
+            }
+            Scene s = parse_scene(base, a.scene, p.sets);
+            if (s.camera.perspective != scene.camera.perspective) {  // slicing pipelines depend on the projection
+                destroy_renderer(r);
+                init_renderer(r, s, vol, a.device);
+                scene = s;
+            }
+            FrameStats stats;
+            auto img = std::make_shared<Image>(render_frame(r, s, vol, &stats));
+            ImageAttributes attrs = frame_attributes(s, device_name(r), stats.milliseconds);
+            attrs.compression = a.compression.empty() ? "rle" : a.compression;
+            finish_write();
+            auto now = std::chrono::steady_clock::now();
+            double ms = std::chrono::duration<double, std::milli>(now - last_frame).count();
+            last_frame = now;
+            writing_entry = {{"name", p.name}, {"file", p.name + ".exr"}, {"pose", p.values}, {"method", s.render.method},
+                             {"mode", mode_name(s.render.mode)}, {"render_ms", stats.milliseconds}, {"frame_ms", ms}};
+            if (!a.dry_run)
+                writing = std::async(std::launch::async, [img, file, attrs, png = a.png, &writing_entry] {
+                    lower_priority();
+                    writing_entry["checksum"] = pixel_checksum(*img);
+                    write_exr(*img, file, attrs);
+                    if (png) write_png_preview(*img, fs::path(file).replace_extension(".png").string());
+                });
+            // The manifest is rewritten at most once a second (and at every stop): rewriting a
+            // long one after every frame costs more than the frame's own writing. A frame on disk
+            // that a crash kept out of the manifest is simply rendered again on resume.
+            if (!a.dry_run && now - last_manifest > std::chrono::seconds(1)) {
+                write_manifest(manifest, manifest_path);
+                last_manifest = std::chrono::steady_clock::now();
+            }
+            // A frame's interval is its rendering plus any wait for the previous frame's write; the
+            // first has no write before it, so the steady state starts with the second.
+            if (rendered > 0) frame_ms.push_back(ms);
+            render_ms.push_back(stats.milliseconds);
+            ++rendered;
+            double elapsed = std::chrono::duration<double>(now - start).count();
+            double fps = rendered / elapsed;
+            std::fprintf(stderr, "\r%zu/%zu frames (%zu kept), %.2f frames/s, %.0f s left ", rendered + skipped, total, skipped, fps,
+                         double(total - rendered - skipped) / fps);
+        }
+        finish_write();
+    } catch (const UserError&) {
+        if (rendered) std::fprintf(stderr, "\n");  // end the progress line before the error
+        try {
+            finish_write();  // a frame whose write succeeded is kept and listed
+        } catch (const UserError&) {
+        }
+        if (!a.dry_run) write_manifest(manifest, manifest_path);  // the frames written so far stay listed
+        destroy_renderer(r);
+        std::signal(SIGINT, SIG_DFL), std::signal(SIGTERM, SIG_DFL);
+        throw;
+    }
+    std::signal(SIGINT, SIG_DFL), std::signal(SIGTERM, SIG_DFL);
+    if (!a.dry_run) write_manifest(manifest, manifest_path);
+    destroy_renderer(r);
+    std::fprintf(stderr, "\n");
+    if (g_stop) {
+        std::fprintf(stderr, "slicecast render: interrupted after %zu of %zu frames; the manifest lists them; run again to resume\n",
+                     rendered + skipped, total);
+        status = 130;
+    }
+    double overhead = 0, others = other_process_cores(load_before, sample_machine_load());
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (!frame_ms.empty()) overhead = (median_of(frame_ms) - median_of(render_ms)) / median_of(frame_ms);
+    std::printf("%.2f frames/s over %.1f s; %.2f cores used by other processes meanwhile%s\n", rendered / seconds, seconds, others,
+                others > kDisturbedCores ? " (DISTURBED: do not quote)" : "");
+    std::printf("%s: %zu frames rendered, %zu kept from an earlier run; set-up %.1f ms, per frame median %.1f ms (render %.1f ms, "
+                "overhead %.1f%%)\n",
+                a.dry_run ? "dry run, nothing written" : manifest_path.c_str(), rendered, skipped, setup_ms, frame_ms.empty() ? 0.0 : median_of(frame_ms),
+                render_ms.empty() ? 0.0 : median_of(render_ms), 100 * overhead);
+    return status;
+}
+
+}  // namespace sc

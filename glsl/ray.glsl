@@ -1,23 +1,25 @@
 // The camera rays and the samples they take, one definition for every shader that must agree
-// with the compute ray caster sample for sample (raycast.comp, the slicing fragments).
-// Mirrors cpu/camera.cpp (pixel_ray) and cpu/geometry.cpp (ray_box, ray_samples).
+// with the compute ray caster sample for sample (raycast.comp, slice_range.comp). Reads `frame`
+// (glsl/shared.h, FrameParams). Mirrors cpu/camera.cpp (pixel_ray) and cpu/geometry.cpp
+// (ray_box, ray_samples).
 
 struct Ray { vec3 origin; vec3 dir; };
 
-// The ray through the centre of `pixel` (docs/CONVENTIONS.md, Camera). right.w is tan(fov/2)
-// (perspective) or half the image height in mm (orthographic).
-Ray camera_ray(ivec2 pixel, ivec2 size, bool perspective, vec3 eye, vec3 forward, vec4 right, vec3 up) {
-    float aspect = float(size.x) / float(size.y);
-    float x = (2.0 * (float(pixel.x) + 0.5) / float(size.x) - 1.0) * aspect;
-    float y = 1.0 - 2.0 * (float(pixel.y) + 0.5) / float(size.y);
+bool perspective() { return frame.perspective > 0.5; }
+
+// The ray through the centre of `pixel` (docs/CONVENTIONS.md, Camera).
+Ray camera_ray(ivec2 pixel) {
+    float aspect = float(frame.image.x) / float(frame.image.y);
+    float x = (2.0 * (float(pixel.x) + 0.5) / float(frame.image.x) - 1.0) * aspect;
+    float y = 1.0 - 2.0 * (float(pixel.y) + 0.5) / float(frame.image.y);
     Ray r;
-    if (perspective) {
-        r.origin = eye;
-        r.dir = normalize(forward + right.w * (x * right.xyz + y * up));
+    if (perspective()) {
+        r.origin = frame.eye;
+        r.dir = normalize(frame.forward + frame.lens * (x * frame.right + y * frame.up));
     } else {
-        vec3 q = eye + right.w * (x * right.xyz + y * up);
-        r.origin = q - dot(q, forward) * forward;  // on the plane through the world origin
-        r.dir = forward;
+        vec3 q = frame.eye + frame.lens * (x * frame.right + y * frame.up);
+        r.origin = q - dot(q, frame.forward) * frame.forward;  // on the plane through the world origin
+        r.dir = frame.forward;
     }
     return r;
 }
@@ -40,12 +42,12 @@ vec2 ray_box(Ray r, vec3 half_extent) {
 
 // The indices k of the samples t_k = (k + offset) * delta that lie in the closed box: x first,
 // y last (y < x: none). Perspective takes only samples strictly in front of the eye
-// (cpu/geometry.h, ray_samples).
-vec2 sample_range(Ray r, vec3 half_extent, float delta, float offset, bool perspective) {
-    vec2 span = ray_box(r, half_extent);
-    if (perspective) span.x = max(span.x, 0.0);
-    float first = ceil(span.x / delta - offset), last = floor(span.y / delta - offset);
-    if (perspective) first = max(first, offset > 0.0 ? 0.0 : 1.0);
+// (cpu/geometry.h, ray_path and ray_samples).
+vec2 sample_range(Ray r, float offset) {
+    vec2 span = ray_box(r, frame.box_half);
+    if (perspective()) span.x = max(span.x, 0.0);
+    float first = ceil(span.x / frame.delta - offset), last = floor(span.y / frame.delta - offset);
+    if (perspective()) first = max(first, offset > 0.0 ? 0.0 : 1.0);
     // A miss takes no sample; "last = first - 1" would not do it where first is past 2^24.
     if (!(span.y >= span.x)) return vec2(0.0, -1.0);
     return vec2(first, last);

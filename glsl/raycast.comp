@@ -10,26 +10,35 @@ layout(local_size_x = kWorkgroupSize, local_size_y = kWorkgroupSize) in;
 layout(constant_id = kSpecMode) const int kMode = 0;
 layout(constant_id = kSpecFlags) const int kFlags = 0;
 
-layout(std140, binding = kBindingParams) uniform Params { RaycastParams p; };
+layout(std140, binding = kBindingParams) uniform Params { FrameParams frame; };
 layout(binding = kBindingVolume) uniform sampler3D volume_tex;
 layout(binding = kBindingClassified) uniform sampler3D classified_tex;
 layout(binding = kBindingTransfer) uniform sampler1D transfer_tex;
 layout(std430, binding = kBindingOutput) writeonly buffer Output { vec4 pixels[]; };
 layout(std430, binding = kBindingSamples) writeonly buffer Samples { uint sample_count[]; };
 
-#include "sampling.glsl"
+#include "ray.glsl"
+#include "frame.glsl"
+#include "classify.glsl"
+
+// Explicit level 0: compute shaders have no derivatives, and lavapipe would otherwise
+// work out a level of detail per fetch.
+float scalar_at(vec3 tc) { return textureLod(volume_tex, tc, 0.0).r; }
+vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, tc, 0.0); }
+
+#include "shading.glsl"
 
 void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
-    if (pixel.x >= p.image.x || pixel.y >= p.image.y) return;
-    uint index = uint(pixel.y * p.image.x + pixel.x);
+    if (pixel.x >= frame.image.x || pixel.y >= frame.image.y) return;
+    uint index = uint(pixel.y * frame.image.x + pixel.x);
     const int flags = kFlags, mode = kMode;
     bool pre = (flags & kFlagPre) != 0;
 
-    Ray ray = pixel_ray(pixel);
-    float delta = p.box_half.w;
-    float offset = (flags & kFlagJitter) != 0 ? jitter_offset(p.misc.x, index) : 0.0;
-    vec2 range = sample_range(ray, p.box_half.xyz, delta, offset, (flags & kFlagPerspective) != 0);
+    Ray ray = camera_ray(pixel);
+    float delta = frame.delta;
+    float offset = (flags & kFlagJitter) != 0 ? jitter_offset(frame.seed, index) : 0.0;
+    vec2 range = sample_range(ray, offset);
     float first = range.x, last = range.y;
 
     vec4 result = vec4(0.0);
@@ -38,7 +47,7 @@ void main() {
     uint taken = 0u;
     // The ray in texture coordinates: tc(t) = tc_origin + t * tc_dir. Samples within half a voxel
     // outside the domain (rounding at the box faces) read the border voxel, as the CPU's clamp does.
-    vec3 tc_origin = ray.origin * p.tex_scale.xyz + p.tex_offset.xyz, tc_dir = ray.dir * p.tex_scale.xyz;
+    vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
     for (float k = first; k <= last; k += 1.0) {
         float t = (k + offset) * delta;
         vec3 tc = tc_origin + t * tc_dir;
@@ -46,21 +55,20 @@ void main() {
         if (mode == kModeComposite) {
             vec4 s = pre ? fetch_classified(tc) : classify(scalar_at(tc));
             result += (1.0 - result.a) * s;  // front-to-back "over", associated colours
-            if ((flags & kFlagEarlyTermination) != 0 && result.a >= p.tex_voxel.w) break;  // early ray termination
+            if ((flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;  // early ray termination
         } else if (mode == kModeXray) {
-            float v = scalar_at(tc);
-            float mu = pre ? fetch_classified(tc).r : max(0.0, p.xray.x * v + p.xray.y);
+            float mu = pre ? fetch_classified(tc).r : mu_of(scalar_at(tc));
             result.x += mu * delta;
         } else if (mode == kModeMip) {
             float v = scalar_at(tc);
             if (v > best) { best = v; best_tc = tc; }
         } else {
-            float v = scalar_at(tc), iso = p.transfer.w;
+            float v = scalar_at(tc), iso = frame.isovalue;
             if (k > first && prev < iso && v >= iso) {
                 // The first crossing from below to at-or-above, refined linearly between its two samples.
                 float w = (iso - prev) / (v - prev);
-                vec3 hit = to_texcoord(ray.origin + (t - (1.0 - w) * delta) * ray.dir);
-                vec3 colour = pre ? fetch_classified(hit).rgb : p.iso_colour.rgb;
+                vec3 hit = sample_texcoord(ray.origin + (t - (1.0 - w) * delta) * ray.dir);
+                vec3 colour = pre ? fetch_classified(hit).rgb : frame.iso_colour;
                 result = vec4(shade(colour, gradient(hit), ray.dir), 1.0);
                 break;
             }

@@ -1,14 +1,14 @@
 // Gradient and head-light Blinn-Phong, the formulas of cpu/field.h, for every shader that
-// defines scalar_at(texcoord) and p.tex_voxel, p.spacing.
+// defines scalar_at(texcoord) and reads `frame`.
 // World-space gradient by central differences one voxel apart, clamped at the border.
 vec3 gradient(vec3 tc) {
     vec3 g;
-    vec3 lo = 0.5 * p.tex_voxel.xyz, hi = vec3(1.0) - lo;
+    vec3 lo = 0.5 * frame.tex_voxel, hi = vec3(1.0) - lo;
     for (int a = 0; a < 3; ++a) {
         vec3 e = vec3(0.0);
-        e[a] = p.tex_voxel[a];
+        e[a] = frame.tex_voxel[a];
         vec3 tp = min(tc + e, hi), tm = max(tc - e, lo);
-        float dist = (tp[a] - tm[a]) / p.tex_voxel[a] * p.spacing[a];
+        float dist = (tp[a] - tm[a]) / frame.tex_voxel[a] * frame.spacing[a];
         g[a] = (scalar_at(tp) - scalar_at(tm)) / dist;
     }
     return g;

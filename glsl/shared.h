@@ -1,14 +1,17 @@
-// The one header shared by C++ and GLSL: bindings, mode numbers and the uniform block of the
-// compute ray caster. Only vec4/ivec4/uvec4 members, so std140 and C++ layouts coincide.
+// The one header shared by C++ and GLSL: bindings, specialisation-constant ids, mode numbers and
+// flags, the uniform blocks and the slicing vertex.
 #ifndef SLICECAST_SHARED_H
 #define SLICECAST_SHARED_H
 
 #ifdef __cplusplus
 #include <glm/glm.hpp>
+#include <cstddef>
+#include <cstdint>
 namespace sc::shader {
+using vec3 = glm::vec3;
 using vec4 = glm::vec4;
-using ivec4 = glm::ivec4;
-using uvec4 = glm::uvec4;
+using ivec2 = glm::ivec2;
+using uint = uint32_t;
 #define SC_CONST constexpr int
 #else
 #define SC_CONST const int
@@ -39,21 +42,22 @@ SC_CONST kFlagJitter = 8;
 
 SC_CONST kWorkgroupSize = 8;
 
-struct RaycastParams {
-    vec4 eye;              // xyz: camera position (mm)
-    vec4 forward;          // xyz: view direction
-    vec4 right;            // xyz: image x; w: tan(fov/2) (perspective) or half image height mm (orthographic)
-    vec4 up;               // xyz: image y
-    vec4 box_half;         // xyz: half extent of the reconstruction domain (mm); w: delta (mm)
-    vec4 tex_scale;        // texcoord = p * tex_scale + tex_offset
-    vec4 tex_offset;
-    vec4 tex_voxel;        // xyz: one voxel in texture coordinates (1/n); w: early termination alpha
-    vec4 spacing;          // xyz: voxel spacing (mm)
-    vec4 transfer;         // x: lo, y: 1/(hi - lo), z: table size, w: isovalue
-    vec4 xray;             // x: mu_scale, y: mu_offset
-    vec4 iso_colour;       // rgb: the transfer function's colour at the isovalue
-    ivec4 image;           // x: width, y: height, z: mode, w: flags
-    uvec4 misc;            // x: jitter seed
+// What every GPU path needs to sample as the reference does (docs/CONVENTIONS.md): the camera,
+// the box, the world-to-texture map, the transfer-function table and the X-ray mapping. Filled
+// once for every path (renderer/frame_params.cpp), read through glsl/frame.glsl. Every vec3 is
+// followed by a 4-byte scalar, so std140 and C++ put each member at the same offset (asserted below).
+struct FrameParams {
+    vec3 eye;        float perspective;              // camera position (mm); 1: perspective, 0: orthographic
+    vec3 forward;    float delta;                    // view direction; the sample distance (mm)
+    vec3 right;      float lens;                     // image x; tan(fov/2) (perspective) or half the image height in mm (orthographic)
+    vec3 up;         float early_termination_alpha;  // image y; the opacity at which composite rays stop
+    vec3 box_half;   float table_length;             // half extent of the box (mm); the ray length (mm) the table's opacities are corrected for
+    vec3 tex_scale;  float tf_lo;                    // texcoord = world * tex_scale + tex_offset; the value of the table's first entry
+    vec3 tex_offset; float tf_inv_range;             // 1 / (value of the last entry - tf_lo)
+    vec3 tex_voxel;  float tf_size;                  // one voxel in texture coordinates (1/n); entries in the table
+    vec3 spacing;    float isovalue;                 // voxel spacing (mm)
+    vec3 iso_colour; float mu_scale;                 // the table's colour at the isovalue; mu = max(0, mu_scale * value + mu_offset)
+    ivec2 image;     float mu_offset;  uint seed;    // image width and height; the jitter seed
 };
 
 // Texture slicing (renderer/slicing.cpp, glsl/slice.vert, glsl/slice.frag).
@@ -75,24 +79,16 @@ SC_CONST kSliceOa2dTrilinear = 4;  // object-aligned stack, two layers interpola
 
 SC_CONST kFlagMipSecondPass = 16;  // MIP: the subpass that writes the colour of the maximum
 
+// What the slicing shaders need beyond FrameParams (renderer/slicing.cpp, glsl/slice*).
 struct SliceParams {
-    vec4 view_proj[4];     // columns of the world-to-clip matrix
-    vec4 eye;              // xyz: camera position; w: 1 for perspective
-    vec4 forward;          // xyz: view direction
-    vec4 right;            // xyz: image x; w: tan(fov/2) (perspective) or half image height mm (orthographic)
-    vec4 up;               // xyz: image y; w: how far (mm) the proxy geometry reaches past the box (coverage margin)
-    vec4 box_half;         // xyz: half extent (mm); w: delta (mm), the spacing the table is corrected for
-    vec4 tex_scale;        // texcoord = p * tex_scale + tex_offset
-    vec4 tex_offset;
-    vec4 tex_voxel;        // xyz: 1/n
-    vec4 spacing;          // xyz: voxel spacing (mm); w: distance between slices along the slice normal (mm)
-    vec4 transfer;         // x: lo, y: 1/(hi - lo), z: table size, w: isovalue
-    vec4 xray;             // x: mu_scale, y: mu_offset, z: the length of ray the table's opacities are corrected for (mm)
-    vec4 iso_colour;       // rgb
-    vec4 slice_normal;     // xyz: the normal slices are perpendicular to; w: stack axis (object-aligned)
-    vec4 slice_u;          // xyz, slice_v xyz: in-plane axes of the clipped quads; w: offset (va3d-clip) or radius (shells) of instance 0
-    vec4 slice_v;          // w: how much each further instance subtracts from that
-    ivec4 config;          // x: image width, y: image height, w: layers in the stack (object-aligned)
+    vec4 view_proj[4];                  // columns of the world-to-clip matrix
+    vec3 normal;    int stack_axis;     // the slices' normal; the stack drawn (object-aligned)
+    vec3 u;         float first;        // in-plane axes of the clipped quads; offset (va3d-clip) or radius (shells) of instance 0
+    vec3 v;         float instance_step;  // how much each further instance subtracts from `first` (mm)
+    float reach;                        // how far (mm) the proxy geometry reaches past the box (coverage margin)
+    float spacing;                      // distance between neighbouring slices along their normal (mm)
+    int layers;                         // layers in the stack (object-aligned)
+    int unused;
 };
 
 // One vertex of the proxy geometry: position.xyz world (mm); attr by geometry: texture
@@ -104,8 +100,18 @@ struct SliceVertex {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(RaycastParams) == 14 * 16, "RaycastParams must match the std140 block");
-static_assert(sizeof(SliceParams) == 20 * 16, "SliceParams must match the std140 block");
+// The slicing shaders' uniform block: Params { FrameParams frame; SliceParams slice; }.
+struct SliceBlock {
+    FrameParams frame;
+    SliceParams slice;
+};
+// std140 offsets (GLSL 4.50 section 7.6.2.2, rules 1-3 and 9): a vec3 is aligned to 16 bytes and
+// a scalar after it fills the fourth slot; a struct is aligned to 16.
+static_assert(offsetof(FrameParams, perspective) == 12 && offsetof(FrameParams, forward) == 16, "vec3 + scalar pairs");
+static_assert(offsetof(FrameParams, iso_colour) == 144 && offsetof(FrameParams, image) == 160, "FrameParams std140 offsets");
+static_assert(offsetof(FrameParams, seed) == 172 && sizeof(FrameParams) == 11 * 16, "FrameParams std140 size");
+static_assert(offsetof(SliceParams, normal) == 64 && offsetof(SliceParams, reach) == 112, "SliceParams std140 offsets");
+static_assert(sizeof(SliceParams) == 8 * 16 && offsetof(SliceBlock, slice) == 11 * 16, "SliceBlock std140 layout");
 static_assert(sizeof(SliceVertex) == 32, "SliceVertex is two vec4 vertex attributes");
 }  // namespace sc::shader
 #endif

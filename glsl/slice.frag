@@ -19,7 +19,7 @@ void main() {
     if (kMode == kModeComposite) {
         out_colour = correct(kPre ? field_at(tc, true) : classify(scalar_at(tc)), spacing);
     } else if (kMode == kModeXray) {
-        float mu = kPre ? field_at(tc, true).r : max(0.0, p.xray.x * scalar_at(tc) + p.xray.y);
+        float mu = kPre ? field_at(tc, true).r : mu_of(scalar_at(tc));
         out_colour = vec4(mu * spacing, 0.0, 0.0, 0.0);
     } else if (kMode == kModeMip) {
         out_colour = vec4(scalar_at(tc), 0.0, 0.0, 0.0);
@@ -29,11 +29,11 @@ void main() {
         bool prev_taken = inside_box(prev_world);
         if (ray_caster_samples()) prev_taken = ray_caster_takes(v_k - 1.0);
         if (!prev_taken) discard;
-        float v = scalar_at(tc), prev = scalar_at(to_texcoord(prev_world)), iso = p.transfer.w;
+        float v = scalar_at(tc), prev = scalar_at(sample_texcoord(prev_world)), iso = frame.isovalue;
         if (!(prev < iso && v >= iso)) discard;
         float w = (iso - prev) / (v - prev);
-        vec3 hit = to_texcoord(world - (1.0 - w) * spacing * dir);
-        vec3 colour = kPre ? field_at(hit, true).rgb : p.iso_colour.rgb;
+        vec3 hit = sample_texcoord(world - (1.0 - w) * spacing * dir);
+        vec3 colour = kPre ? field_at(hit, true).rgb : frame.iso_colour;
         out_colour = vec4(shade(colour, gradient(hit), dir), 1.0);
     }
 }

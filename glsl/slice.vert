@@ -19,10 +19,10 @@ void main() {
     v_radius = 0.0;
     if (kGeometry == kSliceShells) {
         // Instance i is the shell of radius first - i * delta, far to near.
-        v_radius = p.slice_u.w - float(gl_InstanceIndex) * p.slice_v.w;
-        world = p.eye.xyz + v_radius * normalize(in_attr.xyz);
+        v_radius = slice.first - float(gl_InstanceIndex) * slice.instance_step;
+        world = frame.eye + v_radius * normalize(in_attr.xyz);
     }
-    v_k = kGeometry == kSliceShells ? round(v_radius / p.box_half.w) : in_attr.w;
+    v_k = kGeometry == kSliceShells ? round(v_radius / frame.delta) : in_attr.w;
     v_world = world;
     v_attr = in_attr;
     gl_Position = view_proj() * vec4(world, 1.0);

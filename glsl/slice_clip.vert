@@ -4,6 +4,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 #include "slice_common.glsl"
+#include "frame.glsl"
 
 layout(location = 0) in vec4 in_position;
 layout(location = 1) in vec4 in_attr;
@@ -19,18 +20,18 @@ out gl_PerVertex {
 
 void main() {
     // Instance i lies on the plane dot(n, x) = first - i * delta.
-    float offset = p.slice_u.w - float(gl_InstanceIndex) * p.slice_v.w;
-    vec3 world = offset * p.slice_normal.xyz + in_position.x * p.slice_u.xyz + in_position.y * p.slice_v.xyz;
+    float offset = slice.first - float(gl_InstanceIndex) * slice.instance_step;
+    vec3 world = offset * slice.normal + in_position.x * slice.u + in_position.y * slice.v;
     // Signed distances to the six faces of the box grown by the coverage margin: the fragment,
     // not the clipper, decides at the faces (glsl/slice_sample.glsl, takes_sample).
-    float reach = p.up.w;
+    float reach = slice.reach;
     for (int a = 0; a < 3; ++a) {
-        gl_ClipDistance[2 * a] = p.box_half[a] + reach - world[a];
-        gl_ClipDistance[2 * a + 1] = p.box_half[a] + reach + world[a];
+        gl_ClipDistance[2 * a] = frame.box_half[a] + reach - world[a];
+        gl_ClipDistance[2 * a + 1] = frame.box_half[a] + reach + world[a];
     }
-    v_k = round(offset / p.box_half.w);
+    v_k = round(offset / frame.delta);
     v_world = world;
-    v_attr = vec4(to_texcoord(world), 0.0);
+    v_attr = vec4(texcoord_of(world), 0.0);  // interpolated: the affine map, unclamped
     v_radius = 0.0;
     gl_Position = view_proj() * vec4(world, 1.0);
 }

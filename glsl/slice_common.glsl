@@ -4,7 +4,6 @@ layout(constant_id = kSpecMode) const int kMode = 0;
 layout(constant_id = kSpecFlags) const int kFlags = 0;
 layout(constant_id = kSpecGeometry) const int kGeometry = 0;
 
-layout(std140, binding = kSliceBindingParams) uniform Params { SliceParams p; };
+layout(std140, binding = kSliceBindingParams) uniform Params { FrameParams frame; SliceParams slice; };
 
-mat4 view_proj() { return mat4(p.view_proj[0], p.view_proj[1], p.view_proj[2], p.view_proj[3]); }
-vec3 to_texcoord(vec3 world) { return world * p.tex_scale.xyz + p.tex_offset.xyz; }
+mat4 view_proj() { return mat4(slice.view_proj[0], slice.view_proj[1], slice.view_proj[2], slice.view_proj[3]); }

@@ -7,15 +7,13 @@
 #include "shared.h"
 
 layout(local_size_x = kWorkgroupSize, local_size_y = kWorkgroupSize) in;
-layout(std140, binding = kSliceBindingParams) uniform Params { SliceParams p; };
+layout(std140, binding = kSliceBindingParams) uniform Params { FrameParams frame; SliceParams slice; };
 layout(std430, binding = kSliceBindingRanges) writeonly buffer Ranges { vec2 ranges[]; };
 
 #include "ray.glsl"
 
 void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
-    if (pixel.x >= p.config.x || pixel.y >= p.config.y) return;
-    bool perspective = p.eye.w > 0.5;
-    Ray r = camera_ray(pixel, p.config.xy, perspective, p.eye.xyz, p.forward.xyz, p.right, p.up.xyz);
-    ranges[pixel.y * p.config.x + pixel.x] = sample_range(r, p.box_half.xyz, p.box_half.w, 0.0, perspective);
+    if (pixel.x >= frame.image.x || pixel.y >= frame.image.y) return;
+    ranges[pixel.y * frame.image.x + pixel.x] = sample_range(camera_ray(pixel), 0.0);
 }

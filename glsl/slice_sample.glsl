@@ -6,6 +6,9 @@ layout(binding = kSliceBindingTransfer) uniform sampler1D transfer_tex;
 layout(binding = kSliceBindingStack) uniform sampler2DArray stack_tex[3];
 layout(binding = kSliceBindingClassifiedStack) uniform sampler2DArray classified_stack_tex[3];
 
+#include "frame.glsl"
+#include "classify.glsl"
+
 layout(location = 0) in vec3 v_world;
 layout(location = 1) in vec4 v_attr;
 layout(location = 2) flat in float v_radius;
@@ -17,13 +20,13 @@ const bool kObjectAligned = kGeometry == kSliceOa2d || kGeometry == kSliceOa2dTr
 
 // Stack coordinates (u, v, layer) of a texture coordinate on stack `a`: u, v along the next two axes.
 vec3 stack_coord(vec3 tc, int a) {
-    float layer = tc[a] * float(p.config.w) - 0.5;
+    float layer = tc[a] * float(slice.layers) - 0.5;
     return vec3(tc[(a + 1) % 3], tc[(a + 2) % 3], layer);
 }
 
 vec4 stack_fetch(bool classified, int a, vec3 sc) {
     // One layer for the bilinear method, two interpolated for the trilinear one.
-    float top = float(p.config.w - 1);
+    float top = float(slice.layers - 1);
     if (kGeometry == kSliceOa2d) {
         vec3 c = vec3(sc.xy, clamp(floor(sc.z + 0.5), 0.0, top));
         return classified ? textureLod(classified_stack_tex[a], c, 0.0) : textureLod(stack_tex[a], c, 0.0);
@@ -37,7 +40,7 @@ vec4 stack_fetch(bool classified, int a, vec3 sc) {
 // The field at a texture coordinate, through this geometry's textures.
 vec4 field_at(vec3 tc, bool classified) {
     if (kObjectAligned) {
-        int a = int(p.slice_normal.w);
+        int a = slice.stack_axis;
         // Unrolled over the three stacks: sampler arrays take only dynamically uniform indices.
         if (a == 0) return stack_fetch(classified, 0, stack_coord(tc, 0));
         if (a == 1) return stack_fetch(classified, 1, stack_coord(tc, 1));
@@ -51,16 +54,16 @@ float scalar_at(vec3 tc) { return field_at(tc, false).r; }
 void fragment_sample(out vec3 world, out vec3 tc) {
     if (kGeometry == kSliceShells) {
         // Projected onto the sphere: the flat facet only decides which pixels the shell covers.
-        world = p.eye.xyz + v_radius * normalize(v_attr.xyz);
-        tc = to_texcoord(world);
+        world = frame.eye + v_radius * normalize(v_attr.xyz);
+        tc = sample_texcoord(world);
     } else if (kGeometry == kSliceVa3dClip) {
         world = v_world;
         tc = v_attr.xyz;
     } else if (kObjectAligned) {
         // (u, v) interpolated from the rectangle's corners; the layer exact for the whole slice.
         world = v_world;
-        int a = int(p.slice_normal.w);
-        tc[a] = (v_attr.z + 0.5) * p.tex_voxel[a];
+        int a = slice.stack_axis;
+        tc[a] = (v_attr.z + 0.5) * frame.tex_voxel[a];
         tc[(a + 1) % 3] = v_attr.x;
         tc[(a + 2) % 3] = v_attr.y;
     } else {
@@ -69,34 +72,28 @@ void fragment_sample(out vec3 world, out vec3 tc) {
     }
 }
 
-vec3 ray_dir(vec3 world) { return kPerspective ? normalize(world - p.eye.xyz) : p.forward.xyz; }
+vec3 ray_dir(vec3 world) { return kPerspective ? normalize(world - frame.eye) : frame.forward; }
 
 // Distance along the ray to the neighbouring slice: exactly delta for shells and for
 // view-aligned planes under orthographic projection (no correction needed), spacing / cos for
 // planes seen at an angle (perspective, object-aligned).
 float sample_spacing(vec3 dir) {
     bool view_aligned = kGeometry == kSliceVa3d || kGeometry == kSliceVa3dClip;
-    if (kGeometry == kSliceShells || (view_aligned && !kPerspective)) return p.box_half.w;
-    return p.spacing.w / abs(dot(dir, p.slice_normal.xyz));
+    if (kGeometry == kSliceShells || (view_aligned && !kPerspective)) return frame.delta;
+    return slice.spacing / abs(dot(dir, slice.normal));
 }
 
-vec4 classify(float value) {
-    float size = p.transfer.z;
-    float x = clamp((value - p.transfer.x) * p.transfer.y, 0.0, 1.0);
-    return textureLod(transfer_tex, (x * (size - 1.0) + 0.5) / size, 0.0);
-}
-
-// The table holds opacities corrected for p.xray.z of ray (delta, or the frame's slice spacing
+// The table holds opacities corrected for frame.table_length of ray (delta, or the frame's slice spacing
 // along the view for object-aligned stacks under orthographic projection); a sample standing for
-// `length` of ray gets 1 - (1 - a)^(length/p.xray.z) (thesis section 3.2.2), its colour alike.
+// `length` of ray gets 1 - (1 - a)^(length/table_length) (thesis section 3.2.2), its colour alike.
 vec4 correct(vec4 s, float length) {
-    float f = length / p.xray.z;
-    if (f == 1.0 || s.a <= 0.0) return s;
-    float a = s.a >= 1.0 ? 1.0 : 1.0 - pow(1.0 - s.a, f);
+    float ratio = length / frame.table_length;
+    if (ratio == 1.0 || s.a <= 0.0) return s;
+    float a = s.a >= 1.0 ? 1.0 : 1.0 - pow(1.0 - s.a, ratio);
     return vec4(s.rgb * (a / s.a), a);
 }
 
-bool inside_box(vec3 world) { return all(lessThanEqual(abs(world), p.box_half.xyz)); }
+bool inside_box(vec3 world) { return all(lessThanEqual(abs(world), frame.box_half)); }
 
 // Geometries whose samples are the ray caster's: view-aligned planes under orthographic
 // projection and spherical shells (docs/CONVENTIONS.md, "Samples").
@@ -113,20 +110,20 @@ layout(std430, binding = kSliceBindingRanges) readonly buffer Ranges { vec2 rang
 // Whether the ray caster takes sample k of this fragment's pixel: its first and last index,
 // computed per pixel by the ray caster's own code (glsl/slice_range.comp).
 bool ray_caster_takes(float k) {
-    vec2 range = ranges[int(gl_FragCoord.y) * p.config.x + int(gl_FragCoord.x)];
+    vec2 range = ranges[int(gl_FragCoord.y) * frame.image.x + int(gl_FragCoord.x)];
     return k >= range.x && k <= range.y;
 }
 
 // Whether this fragment's sample is taken. The proxy geometry reaches past the box by a margin
-// (p.up.w), so the rasteriser's edge rules never decide; the fragment does: as the ray caster
+// (slice.reach), so the rasteriser's edge rules never decide; the fragment does: as the ray caster
 // where it samples the ray caster's points, else with the closed-box test on its position.
 bool takes_sample(vec3 world) {
     if (ray_caster_samples()) return ray_caster_takes(v_k);
     if (kObjectAligned) {
         // The layer lies on its voxel plane by construction (the outermost on the faces); only
         // the in-plane axes are tested.
-        int a = int(p.slice_normal.w), b = (a + 1) % 3, c = (a + 2) % 3;
-        return abs(world[b]) <= p.box_half[b] && abs(world[c]) <= p.box_half[c];
+        int a = slice.stack_axis, b = (a + 1) % 3, c = (a + 2) % 3;
+        return abs(world[b]) <= frame.box_half[b] && abs(world[c]) <= frame.box_half[c];
     }
     return inside_box(world);
 }

@@ -1,4 +1,5 @@
 #include "renderer/raycast_gpu.h"
+#include "renderer/frame_params.h"
 #include "renderer/pipeline.h"
 #include "cpu/camera.h"
 #include "cpu/error.h"
@@ -42,34 +43,8 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
                           {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &sb}});
 }
 
-static shader::RaycastParams make_params(const Scene& s, const Volume& vol) {
-    CameraFrame f = make_frame(s.camera, vol, s.output.width, s.output.height);
-    shader::RaycastParams p{};
-    p.eye = glm::vec4(glm::vec3(f.eye), 0);
-    p.forward = glm::vec4(glm::vec3(f.forward), 0);
-    p.right = glm::vec4(glm::vec3(f.right), float(f.perspective ? f.tan_half_fov : f.half_height_mm));
-    p.up = glm::vec4(glm::vec3(f.up), 0);
-    p.box_half = glm::vec4(glm::vec3(half_extent(vol)), float(sample_distance(s, vol)));
-    glm::dvec3 n(vol.dims);
-    // texcoord = (index + 0.5)/n, index = p/s + (n-1)/2
-    p.tex_scale = glm::vec4(glm::vec3(1.0 / (vol.spacing * n)), 0);
-    p.tex_offset = glm::vec4(glm::vec3(((n - 1.0) * 0.5 + 0.5) / n), 0);
-    p.tex_voxel = glm::vec4(glm::vec3(1.0 / n), float(kEarlyTerminationAlpha));
-    p.spacing = glm::vec4(glm::vec3(vol.spacing), 0);
-    double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
-    if (hi <= lo) hi = lo + 1.0;
-    p.transfer = glm::vec4(float(lo), float(1.0 / (hi - lo)), float(kTransferTableSize), float(s.render.isovalue));
-    p.xray = glm::vec4(float(s.xray.mu_scale), float(s.xray.mu_offset), 0, 0);
-    p.iso_colour = glm::vec4(classify(s.tf, s.render.isovalue, Classified::Iso, 1.0));
-    int flags = (f.perspective ? shader::kFlagPerspective : 0) | (s.render.pre_classification ? shader::kFlagPre : 0) |
-                (s.render.early_termination ? shader::kFlagEarlyTermination : 0) | (s.render.jitter ? shader::kFlagJitter : 0);
-    int mode = s.render.mode == Mode::Composite ? shader::kModeComposite
-               : s.render.mode == Mode::Xray    ? shader::kModeXray
-               : s.render.mode == Mode::Mip     ? shader::kModeMip
-                                                : shader::kModeIso;
-    p.image = glm::ivec4(s.output.width, s.output.height, mode, flags);
-    p.misc = glm::uvec4(s.render.seed, 0, 0, 0);
-    return p;
+static shader::FrameParams make_params(const Scene& s, const Volume& vol) {
+    return frame_params(s, vol, make_frame(s.camera, vol, s.output.width, s.output.height));
 }
 
 void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol) {
@@ -77,21 +52,21 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
         throw UserError(scene.path + ": render.filter: raycast-gpu filters nearest or trilinear (tricubic is raycast-cpu only)");
     gpu.width = scene.output.width;
     gpu.height = scene.output.height;
-    shader::RaycastParams p = make_params(scene, vol);
-    gpu.mode = p.image.z;
-    gpu.flags = p.image.w;
+    gpu.mode = mode_constant(scene.render.mode);
+    gpu.flags = flag_constants(scene);
     create_pipeline(ctx, gpu, gpu.mode, gpu.flags);
     create_volume_textures(ctx, gpu.tex, scene, vol);
     size_t pixels = size_t(gpu.width) * gpu.height;
-    gpu.params = create_host_buffer(ctx, sizeof(shader::RaycastParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    gpu.params = create_host_buffer(ctx, sizeof(shader::FrameParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     gpu.output = create_host_buffer(ctx, pixels * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     gpu.samples = create_host_buffer(ctx, pixels * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     write_descriptors(ctx, gpu);
 }
 
 Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol, GpuFrameStats* stats) {
-    shader::RaycastParams params = make_params(scene, vol);
-    if (scene.output.width != gpu.width || scene.output.height != gpu.height || params.image.z != gpu.mode || params.image.w != gpu.flags)
+    shader::FrameParams params = make_params(scene, vol);
+    if (scene.output.width != gpu.width || scene.output.height != gpu.height || mode_constant(scene.render.mode) != gpu.mode ||
+        flag_constants(scene) != gpu.flags)
         throw UserError("raycast-gpu: the image size, mode or flags changed since init");
     std::memcpy(gpu.params.data, &params, sizeof params);
     auto start = std::chrono::steady_clock::now();

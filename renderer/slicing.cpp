@@ -3,6 +3,7 @@
 #include "cpu/error.h"
 #include "cpu/field.h"
 #include "glsl/shared.h"
+#include "renderer/frame_params.h"
 #include "renderer/pipeline.h"
 #include "slice.frag.h"
 #include "slice.vert.h"
@@ -150,11 +151,8 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     if (gpu.geometry == SliceGeometry::Shells && !scene.camera.perspective)
         throw UserError(scene.path + ": camera.projection: shells need a perspective camera");
     gpu.width = scene.output.width, gpu.height = scene.output.height;
-    gpu.mode = scene.render.mode == Mode::Composite ? shader::kModeComposite
-               : scene.render.mode == Mode::Xray    ? shader::kModeXray
-               : scene.render.mode == Mode::Mip     ? shader::kModeMip
-                                                    : shader::kModeIso;
-    gpu.flags = (scene.render.pre_classification ? shader::kFlagPre : 0) | (scene.camera.perspective ? shader::kFlagPerspective : 0);
+    gpu.mode = mode_constant(scene.render.mode);
+    gpu.flags = flag_constants(scene);
     bool object_aligned = gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear;
     create_volume_textures(ctx, gpu.tex, scene, vol, !object_aligned);
     gpu.table_delta = sample_distance(scene, vol);
@@ -166,7 +164,7 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     gpu.render_pass = mip ? create_max_then_colour_pass(ctx) : create_colour_pass(ctx);
     std::vector<VkImageView> views = mip ? std::vector<VkImageView>{gpu.max_value.view, gpu.colour.view} : std::vector<VkImageView>{gpu.colour.view};
     gpu.framebuffer = create_framebuffer(ctx, gpu.render_pass, views, uint32_t(gpu.width), uint32_t(gpu.height));
-    gpu.params = create_host_buffer(ctx, sizeof(shader::SliceParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    gpu.params = create_host_buffer(ctx, sizeof(shader::SliceBlock), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     gpu.readback = create_host_buffer(ctx, VkDeviceSize(gpu.width) * gpu.height * sizeof(glm::vec4), VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     gpu.ranges = create_device_buffer(ctx, samples_as_ray_caster(gpu) ? VkDeviceSize(gpu.width) * gpu.height * sizeof(glm::vec2) : 256,
                                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -197,36 +195,26 @@ static glm::mat4 view_projection(const CameraFrame& f) {
     return glm::mat4(glm::transpose(rows));
 }
 
-static shader::SliceParams make_params(const SlicingGpu& gpu, const Scene& s, const Volume& vol, const CameraFrame& f,
-                                       const SliceMesh& mesh) {
-    shader::SliceParams p{};
-    double delta = sample_distance(s, vol);
+static shader::SliceBlock make_params(const SlicingGpu& gpu, const Scene& s, const Volume& vol, const CameraFrame& f,
+                                      const SliceMesh& mesh) {
+    shader::SliceBlock b{};
+    b.frame = frame_params(s, vol, f);
+    b.frame.table_length = float(gpu.table_delta);
+    shader::SliceParams& p = b.slice;
     glm::mat4 m = view_projection(f);
     for (int c = 0; c < 4; ++c) p.view_proj[c] = m[c];
-    p.eye = glm::vec4(glm::vec3(f.eye), f.perspective ? 1.f : 0.f);
-    p.forward = glm::vec4(glm::vec3(f.forward), 0);
-    p.right = glm::vec4(glm::vec3(f.right), float(f.perspective ? f.tan_half_fov : f.half_height_mm));
-    p.up = glm::vec4(glm::vec3(f.up), float(mesh.reach_mm));
-    p.box_half = glm::vec4(glm::vec3(half_extent(vol)), float(delta));
-    glm::dvec3 n(vol.dims);
-    p.tex_scale = glm::vec4(glm::vec3(1.0 / (vol.spacing * n)), 0);
-    p.tex_offset = glm::vec4(glm::vec3(((n - 1.0) * 0.5 + 0.5) / n), 0);
-    p.tex_voxel = glm::vec4(glm::vec3(1.0 / n), 0);
-    p.spacing = glm::vec4(glm::vec3(vol.spacing), float(mesh.spacing_mm));
-    double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
-    if (hi <= lo) hi = lo + 1.0;
-    p.transfer = glm::vec4(float(lo), float(1.0 / (hi - lo)), float(kTransferTableSize), float(s.render.isovalue));
-    p.xray = glm::vec4(float(s.xray.mu_scale), float(s.xray.mu_offset), float(gpu.table_delta), 0);
-    p.iso_colour = glm::vec4(classify(s.tf, s.render.isovalue, Classified::Iso, 1.0));
-    p.slice_normal = glm::vec4(glm::vec3(mesh.normal), float(std::max(mesh.stack_axis, 0)));
+    p.normal = glm::vec3(mesh.normal);
+    p.stack_axis = std::max(mesh.stack_axis, 0);
     glm::dvec3 helper = std::abs(mesh.normal.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
     glm::dvec3 u = glm::length(mesh.normal) > 0 ? glm::normalize(glm::cross(helper, mesh.normal)) : glm::dvec3(1, 0, 0);
-    glm::dvec3 v = glm::cross(mesh.normal, u);
-    p.slice_u = glm::vec4(glm::vec3(u), float(mesh.first_offset));
-    p.slice_v = glm::vec4(glm::vec3(v), float(delta));
-    int layers = mesh.stack_axis >= 0 ? vol.dims[mesh.stack_axis] : 0;
-    p.config = glm::ivec4(gpu.width, gpu.height, 0, layers);
-    return p;
+    p.u = glm::vec3(u);
+    p.v = glm::vec3(glm::cross(mesh.normal, u));
+    p.first = float(mesh.first_offset);
+    p.instance_step = float(sample_distance(s, vol));
+    p.reach = float(mesh.reach_mm);
+    p.spacing = float(mesh.spacing_mm);
+    p.layers = mesh.stack_axis >= 0 ? vol.dims[mesh.stack_axis] : 0;
+    return b;
 }
 
 // Object-aligned stacks under orthographic projection: every sample of the frame stands for the
@@ -292,7 +280,7 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
         std::memcpy(gpu.indices.data, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
     }
     retune_table(ctx, gpu, scene, f, mesh);
-    shader::SliceParams params = make_params(gpu, scene, vol, f, mesh);
+    shader::SliceBlock params = make_params(gpu, scene, vol, f, mesh);
     std::memcpy(gpu.params.data, &params, sizeof params);
     bool mip = gpu.mode == shader::kModeMip;
     if (ctx.pipeline_statistics && !gpu.statistics) {

@@ -1,0 +1,55 @@
+#include "renderer/frame_params.h"
+#include "cpu/field.h"
+#include "cpu/transfer.h"
+
+namespace sc {
+
+shader::FrameParams frame_params(const Scene& s, const Volume& vol, const CameraFrame& f) {
+    shader::FrameParams p{};
+    double delta = sample_distance(s, vol);
+    p.eye = glm::vec3(f.eye);
+    p.perspective = f.perspective ? 1.f : 0.f;
+    p.forward = glm::vec3(f.forward);
+    p.delta = float(delta);
+    p.right = glm::vec3(f.right);
+    p.lens = float(f.perspective ? f.tan_half_fov : f.half_height_mm);
+    p.up = glm::vec3(f.up);
+    p.early_termination_alpha = float(kEarlyTerminationAlpha);
+    p.box_half = glm::vec3(half_extent(vol));
+    p.table_length = float(delta);
+    // texcoord = (index + 0.5)/n with index = world/spacing + (n - 1)/2 (docs/CONVENTIONS.md).
+    glm::dvec3 n(vol.dims);
+    p.tex_scale = glm::vec3(1.0 / (vol.spacing * n));
+    p.tex_offset = glm::vec3(((n - 1.0) * 0.5 + 0.5) / n);
+    p.tex_voxel = glm::vec3(1.0 / n);
+    p.spacing = glm::vec3(vol.spacing);
+    double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
+    if (hi <= lo) hi = lo + 1.0;
+    p.tf_lo = float(lo);
+    p.tf_inv_range = float(1.0 / (hi - lo));
+    p.tf_size = float(kTransferTableSize);
+    p.isovalue = float(s.render.isovalue);
+    p.iso_colour = glm::vec3(classify(s.tf, s.render.isovalue, Classified::Iso, 1.0));
+    p.mu_scale = float(s.xray.mu_scale);
+    p.mu_offset = float(s.xray.mu_offset);
+    p.image = glm::ivec2(s.output.width, s.output.height);
+    p.seed = s.render.seed;
+    return p;
+}
+
+int mode_constant(Mode m) {
+    switch (m) {
+        case Mode::Composite: return shader::kModeComposite;
+        case Mode::Xray: return shader::kModeXray;
+        case Mode::Mip: return shader::kModeMip;
+        case Mode::Iso: return shader::kModeIso;
+    }
+    return shader::kModeComposite;
+}
+
+int flag_constants(const Scene& s) {
+    return (s.camera.perspective ? shader::kFlagPerspective : 0) | (s.render.pre_classification ? shader::kFlagPre : 0) |
+           (s.render.early_termination ? shader::kFlagEarlyTermination : 0) | (s.render.jitter ? shader::kFlagJitter : 0);
+}
+
+}  // namespace sc

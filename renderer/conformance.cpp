@@ -131,6 +131,39 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
     return cases;
 }
 
+void compare_with_bound(const Image& g, const Image& ref, const ConformanceBound& b, ConformanceResult& r) {
+    size_t nc = ref.channels.size(), pixels = size_t(ref.width) * ref.height, flagged = 0;
+    double sq = 0, signed_sum = 0, bound_sq = 0;
+    size_t compared = 0;
+    std::vector<float> bounds;
+    for (size_t p = 0; p < pixels; ++p) {
+        flagged += b.flags[p];
+        bool bad = false;
+        for (size_t ch = 0; ch < nc; ++ch) {
+            double d = std::abs(double(g.pixels[p * nc + ch]) - ref.pixels[p * nc + ch]), bound = b.bound.pixels[p * nc + ch];
+            r.max_abs = std::max(r.max_abs, d);
+            sq += d * d;
+            bounds.push_back(float(bound));
+            if (b.flags[p]) continue;
+            signed_sum += double(g.pixels[p * nc + ch]) - ref.pixels[p * nc + ch];
+            bound_sq += bound * bound;
+            ++compared;
+            r.worst_ratio = std::max(r.worst_ratio, bound > 0 ? d / bound : (d > 0 ? INFINITY : 0));
+            bad |= !(d <= bound);
+        }
+        r.failing_pixels += bad;
+    }
+    std::nth_element(bounds.begin(), bounds.begin() + bounds.size() / 2, bounds.end());
+    r.median_bound = bounds[bounds.size() / 2];
+    r.rmse = std::sqrt(sq / double(pixels * nc));
+    r.flagged_fraction = double(flagged) / double(pixels);
+    if (compared) {
+        r.bias = signed_sum / double(compared);
+        r.bias_bound = std::sqrt(2 * std::log(2 / kBiasConfidence) * bound_sq) / double(compared);
+    }
+    r.passed = std::abs(r.bias) <= r.bias_bound && r.failing_pixels == 0 && r.flagged_fraction <= kMaxFlaggedFraction;
+}
+
 ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, const std::string& failure_dir,
                                        const Scene* gpu_scene) {
     ConformanceResult r;
@@ -147,28 +180,8 @@ ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, c
 
     Image ref = raycast_cpu(c.scene, vol);
     ConformanceBound b = conformance_bound(c.scene, vol, {int(ctx.properties.limits.subTexelPrecisionBits)});
-    size_t nc = ref.channels.size(), pixels = size_t(ref.width) * ref.height, flagged = 0;
-    double sq = 0;
-    std::vector<float> bounds;
-    for (size_t p = 0; p < pixels; ++p) {
-        flagged += b.flags[p];
-        bool bad = false;
-        for (size_t ch = 0; ch < nc; ++ch) {
-            double d = std::abs(double(g.pixels[p * nc + ch]) - ref.pixels[p * nc + ch]), bound = b.bound.pixels[p * nc + ch];
-            r.max_abs = std::max(r.max_abs, d);
-            sq += d * d;
-            bounds.push_back(float(bound));
-            if (b.flags[p]) continue;
-            r.worst_ratio = std::max(r.worst_ratio, bound > 0 ? d / bound : (d > 0 ? INFINITY : 0));
-            bad |= !(d <= bound);
-        }
-        r.failing_pixels += bad;
-    }
-    std::nth_element(bounds.begin(), bounds.begin() + bounds.size() / 2, bounds.end());
-    r.median_bound = bounds[bounds.size() / 2];
-    r.rmse = std::sqrt(sq / double(pixels * nc));
-    r.flagged_fraction = double(flagged) / double(pixels);
-    r.passed = r.failing_pixels == 0 && r.flagged_fraction <= kMaxFlaggedFraction && r.validation_errors == 0;
+    compare_with_bound(g, ref, b, r);
+    r.passed = r.passed && r.validation_errors == 0;
     if (!r.passed && !failure_dir.empty()) {
         std::string stem = failure_dir + "/";
         for (char ch : c.name) stem += std::isalnum((unsigned char)ch) ? ch : '_';

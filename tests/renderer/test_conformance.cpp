@@ -4,8 +4,10 @@
 // pixel outside the flagged set may exceed it. And determinism on one device.
 #include "renderer/conformance.h"
 #include "cpu/formats/loaders.h"
+#include "cpu/reference/raycast.h"
 #include "renderer/render.h"
 #include <gtest/gtest.h>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 
@@ -32,6 +34,8 @@ TEST_P(Conformance, GpuWithinBoundOfCpu) {
     EXPECT_EQ(r.validation_errors, 0) << c.name;
     EXPECT_EQ(r.failing_pixels, 0) << c.name << ": pixels beyond the bound (images in build/tests/conformance-failures)";
     EXPECT_LE(r.flagged_fraction, kMaxFlaggedFraction) << c.name;
+    EXPECT_LE(std::abs(r.bias), r.bias_bound) << c.name << ": a systematic error (kBiasConfidence in renderer/conformance.h)";
+    EXPECT_TRUE(r.passed) << c.name;
     EXPECT_GT(r.max_abs, 0.0) << c.name << ": identical images suggest the GPU path did not run";
 }
 
@@ -51,6 +55,39 @@ TEST_F(Conformance, WrongImagesFail) {
         shifted.render.jitter = true;
         EXPECT_GT(run_conformance_case(ctx, c, "", &shifted).failing_pixels, 0) << c.name << " jittered";
     }
+}
+
+// The signed-bias check can fail where the per-pixel bound cannot: every pixel of a GPU image moved
+// the same way by a third of its own bound stays within that bound (on the cases whose worst
+// pixel uses less than two thirds of it), yet its mean error is a systematic one.
+TEST_F(Conformance, ABiasWithinThePixelBoundsFails) {
+    int tried = 0;
+    for (const ConformanceCase& c : conformance_cases(48, kData)) {
+        if (!c.data_file.empty() || c.scene.render.method != "raycast-gpu") continue;
+        Volume vol = load_scene_volume(c.scene.volume);
+        Image g = render_on(ctx, c.scene, vol), ref = raycast_cpu(c.scene, vol);
+        ConformanceBound b = conformance_bound(c.scene, vol, {int(ctx.properties.limits.subTexelPrecisionBits)});
+        ConformanceResult honest;
+        compare_with_bound(g, ref, b, honest);
+        ASSERT_TRUE(honest.passed) << c.name;
+        if (honest.worst_ratio > 2.0 / 3.0) continue;
+        // The shift's mean must exceed the allowed bias by more than the honest image's own bias
+        // (at most bias_bound) to be certain to show; where a few pixels hold most of the bound
+        // (nearest filtering) it does not, and the check is rightly blind to a shift that small.
+        double shift = 0;
+        size_t compared = 0;
+        for (size_t p = 0; p < b.flags.size(); ++p)
+            for (size_t ch = 0; !b.flags[p] && ch < g.channels.size(); ++ch, ++compared) shift += b.bound.pixels[p * g.channels.size() + ch] / 3;
+        if (shift / double(compared) <= 2 * honest.bias_bound) continue;
+        for (size_t i = 0; i < g.pixels.size(); ++i) g.pixels[i] += float(b.bound.pixels[i] / 3);
+        ConformanceResult biased;
+        compare_with_bound(g, ref, b, biased);
+        // float rounding of the moved pixels may push one at exactly 1/3 + 2/3 of its bound over
+        EXPECT_LE(biased.failing_pixels, honest.failing_pixels + 1) << c.name;
+        EXPECT_FALSE(biased.passed) << c.name << ": bias " << biased.bias << ", allowed " << biased.bias_bound;
+        ++tried;
+    }
+    EXPECT_GE(tried, 4) << "too few cases to show the check";
 }
 
 // Determinism: the same frame rendered twice on one device is bit-identical, by every GPU path

@@ -3,6 +3,7 @@
 #include "renderer/conformance.h"
 #include "tools/cli/args.h"
 #include "tools/cli/commands.h"
+#include <cmath>
 #include <cstdio>
 
 namespace sc {
@@ -26,7 +27,8 @@ int cmd_conformance(const std::vector<std::string>& args) {
     create_context(ctx, device, true);
     std::printf("device %s, subTexelPrecisionBits %u, validation on\n", ctx.properties.deviceName,
                 ctx.properties.limits.subTexelPrecisionBits);
-    std::printf("%-44s %10s %10s %12s %10s %8s  %s\n", "case", "max abs", "rmse", "median bound", "err/bound", "flagged", "result");
+    std::printf("%-44s %10s %10s %12s %10s %11s %8s  %s\n", "case", "max abs", "rmse", "median bound", "err/bound", "bias/bound",
+                "flagged", "result");
     int failed = 0, skipped = 0;
     for (const ConformanceCase& c : conformance_cases(size, data)) {
         if (c.name.find(only) == std::string::npos) continue;
@@ -37,9 +39,10 @@ int cmd_conformance(const std::vector<std::string>& args) {
             continue;
         }
         failed += !r.passed;
-        std::printf("%-44s %10.3g %10.3g %12.3g %10.3f %7.2f%%  %s\n", r.name.c_str(), r.max_abs, r.rmse, r.median_bound,
-                    r.worst_ratio, 100 * r.flagged_fraction,
-                    r.passed ? "pass" : (r.validation_errors ? "FAIL (validation errors)" : "FAIL"));
+        const char* why = r.validation_errors ? "FAIL (validation errors)" : r.failing_pixels ? "FAIL" : "FAIL (bias)";
+        std::printf("%-44s %10.3g %10.3g %12.3g %10.3f %11.3f %7.2f%%  %s\n", r.name.c_str(), r.max_abs, r.rmse, r.median_bound,
+                    r.worst_ratio, r.bias_bound > 0 ? std::abs(r.bias) / r.bias_bound : 0.0, 100 * r.flagged_fraction,
+                    r.passed ? "pass" : why);
         std::fflush(stdout);
     }
     destroy_context(ctx);

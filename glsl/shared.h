@@ -78,6 +78,9 @@ SC_CONST kSliceOa2d = 3;        // object-aligned stack, bilinear in one layer
 SC_CONST kSliceOa2dTrilinear = 4;  // object-aligned stack, two layers interpolated
 
 SC_CONST kFlagMipSecondPass = 16;  // MIP: the subpass that writes the colour of the maximum
+// The geometry samples the ray caster's points (renderer/slicing.cpp decides, docs/CONVENTIONS.md
+// "Samples"): fragments decide at the box faces by the ray caster's sample range.
+SC_CONST kFlagRayCasterSamples = 32;
 
 // What the slicing shaders need beyond FrameParams (renderer/slicing.cpp, glsl/slice*).
 struct SliceParams {

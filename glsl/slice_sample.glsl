@@ -95,15 +95,9 @@ vec4 correct(vec4 s, float length) {
 
 bool inside_box(vec3 world) { return all(lessThanEqual(abs(world), frame.box_half)); }
 
-// Geometries whose samples are the ray caster's: view-aligned planes under orthographic
-// projection and spherical shells (docs/CONVENTIONS.md, "Samples").
-// (A function, not a constant: glslang 11 emits invalid SPIR-V for this expression over
-// specialisation constants.)
-bool ray_caster_samples() {
-    if (kGeometry == kSliceShells) return true;
-    if (kPerspective) return false;
-    return kGeometry == kSliceVa3d || kGeometry == kSliceVa3dClip;
-}
+// Whether this geometry samples the ray caster's points (kFlagRayCasterSamples, set by
+// renderer/slicing.cpp: view-aligned planes under orthographic projection and spherical shells).
+bool ray_caster_samples() { return (kFlags & kFlagRayCasterSamples) != 0; }
 
 layout(std430, binding = kSliceBindingRanges) readonly buffer Ranges { vec2 ranges[]; };
 

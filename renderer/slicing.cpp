@@ -101,12 +101,13 @@ static int geometry_constant(SliceGeometry g) {
     return 0;
 }
 
-// The geometries whose samples are the ray caster's (glsl/slice_sample.glsl, ray_caster_samples).
-static bool samples_as_ray_caster(const SlicingGpu& gpu) {
-    bool perspective = gpu.flags & shader::kFlagPerspective;
-    return gpu.geometry == SliceGeometry::Shells ||
-           (!perspective && (gpu.geometry == SliceGeometry::Va3d || gpu.geometry == SliceGeometry::Va3dClip));
+// The geometries whose samples are the ray caster's (docs/CONVENTIONS.md, "Samples"): spherical
+// shells, and view-aligned planes under orthographic projection. The shaders read the decision
+// from kFlagRayCasterSamples.
+static bool samples_as_ray_caster(SliceGeometry g, bool perspective) {
+    return g == SliceGeometry::Shells || (!perspective && (g == SliceGeometry::Va3d || g == SliceGeometry::Va3dClip));
 }
+static bool samples_as_ray_caster(const SlicingGpu& gpu) { return gpu.flags & shader::kFlagRayCasterSamples; }
 
 static void create_pipelines(Context& ctx, SlicingGpu& gpu) {
     if (samples_as_ray_caster(gpu))
@@ -152,7 +153,7 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
         throw UserError(scene.path + ": camera.projection: shells need a perspective camera");
     gpu.width = scene.output.width, gpu.height = scene.output.height;
     gpu.mode = mode_constant(scene.render.mode);
-    gpu.flags = flag_constants(scene);
+    gpu.flags = flag_constants(scene) | (samples_as_ray_caster(gpu.geometry, scene.camera.perspective) ? shader::kFlagRayCasterSamples : 0);
     bool object_aligned = gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear;
     create_volume_textures(ctx, gpu.tex, scene, vol, !object_aligned);
     gpu.table_delta = sample_distance(scene, vol);

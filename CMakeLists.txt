@@ -8,6 +8,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 option(SLICECAST_SHADER_DEBUG "Compile shaders with debug info (-g)" OFF)
 option(SLICECAST_WERROR "Treat compiler warnings as errors (CI builds)" OFF)
+option(SLICECAST_FUZZ "Build only the CPU library and the libFuzzer targets fuzz_<parser> (clang; tools/fuzz)" OFF)
 set(SLICECAST_SANITIZE "" CACHE STRING "Sanitizers to build with, as -fsanitize takes them (e.g. address,undefined)")
 
 find_package(Vulkan REQUIRED)
@@ -31,6 +32,10 @@ if(SLICECAST_SANITIZE)
   add_compile_options(-fsanitize=${SLICECAST_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${SLICECAST_SANITIZE})
 endif()
+if(SLICECAST_FUZZ)
+  # Coverage instrumentation for libFuzzer in everything the parsers run.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 add_compile_definitions(GLM_FORCE_DEPTH_ZERO_TO_ONE)
 
 # cpu/: everything that needs no Vulkan.
@@ -39,6 +44,19 @@ add_library(slicecast_cpu STATIC ${CPU_SOURCES})
 target_include_directories(slicecast_cpu PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(slicecast_cpu PUBLIC glm::glm nlohmann_json::nlohmann_json
   PkgConfig::OIIO ZLIB::ZLIB Threads::Threads)
+
+# tests/fuzz/: one libFuzzer target per parser, all through the harness the test suite also runs.
+if(SLICECAST_FUZZ)
+  add_library(slicecast_fuzz_harness STATIC tests/fuzz/harness.cpp)
+  target_link_libraries(slicecast_fuzz_harness PUBLIC slicecast_cpu)
+  foreach(target nrrd nrrd_detached nifti raw scene poses fli)
+    add_executable(fuzz_${target} tests/fuzz/entry.cpp)
+    target_compile_definitions(fuzz_${target} PRIVATE SLICECAST_FUZZ_TARGET="${target}")
+    target_link_libraries(fuzz_${target} PRIVATE slicecast_fuzz_harness)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+  return()
+endif()
 
 # glsl/: shaders compiled to SPIR-V at build time and embedded as uint32_t arrays.
 include(cmake/shaders.cmake)

@@ -1,6 +1,7 @@
 #include "cpu/image.h"
 #include "cpu/error.h"
 #include "cpu/io.h"
+#include "cpu/scene.h"
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
@@ -8,8 +9,6 @@
 #include <cfloat>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <unistd.h>
 
 namespace sc {
 namespace fs = std::filesystem;
@@ -26,16 +25,11 @@ static void write_buffer(const ImageBuf& buf, const std::string& path) {
     std::error_code ec;
     if (!parent.empty()) fs::create_directories(parent, ec);
     if (ec) fail(path, "cannot create folder '" + parent.string() + "': " + ec.message());
-    std::string tmp = temporary_path_for(path);
-    if (!buf.write(tmp)) {
-        fs::remove(tmp, ec);
-        fail(path, "cannot write: " + buf.geterror());
-    }
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        fail(path, "cannot rename the temporary file into place: " + ec.message());
-    }
+    write_through_temporary(path, "image", [&](const std::string& tmp) {
+        if (buf.write(tmp)) return std::string();
+        std::string error = buf.geterror();
+        return error.empty() ? std::string("OpenImageIO could not write it") : error;
+    });
 }
 
 void write_exr(const Image& img, const std::string& path, const ImageAttributes& attrs) {
@@ -84,7 +78,7 @@ Image read_exr(const std::string& path) {
     Image file = make_image(spec.width, spec.height, spec.channelnames);
     buf.get_pixels(ROI::All(), TypeDesc::FLOAT, file.pixels.data());
     // OpenEXR keeps channels sorted by name (I before L); give them back in slicecast's order.
-    for (const std::vector<std::string>& order : {std::vector<std::string>{"R", "G", "B", "A"}, std::vector<std::string>{"L", "I"}}) {
+    for (const std::vector<std::string>& order : {output_channels(Mode::Composite), output_channels(Mode::Xray)}) {
         std::vector<std::string> sorted_order = order, sorted_file = file.channels;
         std::sort(sorted_order.begin(), sorted_order.end());
         std::sort(sorted_file.begin(), sorted_file.end());

@@ -21,6 +21,22 @@ std::string read_file(const std::string& path, const std::string& where) {
     return ss.str();
 }
 
+nlohmann::json parse_json(const std::string& text, const std::string& where) {
+    try {
+        return nlohmann::json::parse(text);
+    } catch (const nlohmann::json::exception& e) {
+        fail(where, std::string("invalid JSON: ") + e.what());
+    }
+}
+
+nlohmann::json try_parse_json(const std::string& text) {
+    try {
+        return nlohmann::json::parse(text, nullptr, false);
+    } catch (const nlohmann::json::exception&) {
+        return nlohmann::json(nlohmann::json::value_t::discarded);
+    }
+}
+
 std::string temporary_path_for(const std::string& path) {
     fs::path p(path);
     // Keep the extension last: OpenImageIO picks the format from it.
@@ -33,24 +49,27 @@ std::string temporary_path_for(const std::string& path) {
     return (p.parent_path() / name).string();
 }
 
-void write_text_atomically(const std::string& path, const std::string& text, const std::string& what) {
+void write_through_temporary(const std::string& path, const std::string& what, const std::function<std::string(const std::string&)>& write) {
     std::string tmp = temporary_path_for(path);
-    {
-        std::ofstream f(tmp, std::ios::binary);
-        f << text;
-        f.flush();
-        if (!f) {
-            std::error_code ignore;
-            fs::remove(tmp, ignore);
-            fail(path, "cannot write the " + what + " (disk full, or no permission?)");
-        }
-    }
     std::error_code ec;
+    if (std::string error = write(tmp); !error.empty()) {
+        fs::remove(tmp, ec);
+        fail(path, "cannot write the " + what + ": " + error);
+    }
     fs::rename(tmp, path, ec);
     if (ec) {
         fs::remove(tmp, ec);
         fail(path, "cannot move the " + what + " into place: " + ec.message());
     }
+}
+
+void write_file_atomically(const std::string& path, const std::string& bytes, const std::string& what) {
+    write_through_temporary(path, what, [&](const std::string& tmp) {
+        std::ofstream f(tmp, std::ios::binary);
+        f.write(bytes.data(), std::streamsize(bytes.size()));
+        f.flush();
+        return f ? std::string() : std::string("disk full, or no permission?");
+    });
 }
 
 void check_writable(const std::string& path) {

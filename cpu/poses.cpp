@@ -66,7 +66,7 @@ std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base
     std::vector<Pose> out;
     bool json_file = path.size() > 5 && path.compare(path.size() - 5, 5, ".json") == 0;
     if (json_file) {
-        nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+        nlohmann::json j = try_parse_json(text);
         if (j.is_discarded() || !j.is_array()) fail(path, "must be a JSON array of pose objects");
         for (size_t i = 0; i < j.size(); ++i) {
             std::string where = path + ": pose " + std::to_string(i);

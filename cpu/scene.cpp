@@ -81,7 +81,7 @@ void apply_override(json& j, const std::string& assignment, const std::string& f
     size_t eq = assignment.find('=');
     if (eq == std::string::npos || eq == 0) throw UserError("--set " + assignment + ": expected key.path=value");
     std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
-    json value = json::parse(text, nullptr, false);
+    json value = try_parse_json(text);
     if (value.is_discarded()) value = text;  // a bare word is a string
     json* node = &j;
     size_t start = 0;
@@ -258,13 +258,7 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
 
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
     std::string text = read_file(path, path);
-    json j;
-    try {
-        j = json::parse(text);
-    } catch (const json::parse_error& e) {
-        fail(path, std::string("invalid JSON: ") + e.what());
-    }
-    return parse_scene(j, path, overrides);
+    return parse_scene(parse_json(text, path), path, overrides);
 }
 
 const char* mode_name(Mode m) {

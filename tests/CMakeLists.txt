@@ -1,5 +1,6 @@
 include(GoogleTest)
-file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpu/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/renderer/*.cpp)
+file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpu/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/renderer/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/harness.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/test_corpus.cpp)
 add_executable(slicecast_tests ${TEST_SOURCES})
 target_link_libraries(slicecast_tests PRIVATE slicecast_renderer GTest::gtest_main)
 target_compile_definitions(slicecast_tests PRIVATE SLICECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

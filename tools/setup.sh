@@ -7,6 +7,7 @@ packages=(
   libglm-dev libopenimageio-dev libopenexr-dev openimageio-tools
   nlohmann-json3-dev zlib1g-dev libgtest-dev
   python3 python3-matplotlib
+  clang-14 libclang-rt-14-dev
 )
 missing=()
 for p in "${packages[@]}"; do

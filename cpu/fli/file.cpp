@@ -1,16 +1,12 @@
-#include "cpu/checksum.h"
 #include "cpu/fli/file.h"
+#include "cpu/checksum.h"
 #include "cpu/error.h"
-#include "cpu/image.h"
-#include "cpu/formats/loaders.h"
 #include "cpu/io.h"
 #include <nlohmann/json.hpp>
 #include <zlib.h>
 #include <bit>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 
 namespace sc {
 namespace {
@@ -54,22 +50,7 @@ void write_fli(const FliDatabase& db, const std::string& path) {
     append(out, &crc, 1);
 
     check_writable(path);
-    std::string tmp = temporary_path_for(path);
-    {
-        std::ofstream f(tmp, std::ios::binary);
-        f.write(out.data(), std::streamsize(out.size()));
-        f.flush();
-        if (!f) {
-            std::filesystem::remove(tmp);
-            fail(path, "cannot write (disk full?)");
-        }
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, path, ec);
-    if (ec) {
-        std::filesystem::remove(tmp);
-        fail(path, "cannot rename the temporary file into place: " + ec.message());
-    }
+    write_file_atomically(path, out, "database");
 }
 
 FliDatabase read_fli(const std::string& path) {
@@ -82,7 +63,7 @@ FliDatabase read_fli(const std::string& path) {
         fail(path, "database version " + std::to_string(version) + "; this slicecast reads version " + std::to_string(kFliVersion) +
                        " (rebuild it with slicecast fli build)");
     if (16 + size_t(header_bytes) > file.size()) fail(path, "truncated in its header");
-    nlohmann::json h = nlohmann::json::parse(file.substr(16, header_bytes), nullptr, false);
+    nlohmann::json h = try_parse_json(file.substr(16, header_bytes));
     if (h.is_discarded() || !h.is_object()) fail(path, "header: not valid JSON");
     FliDatabase db;
     try {
@@ -120,18 +101,21 @@ FliDatabase read_fli(const std::string& path) {
     std::memcpy(&stored_crc, file.data() + file.size() - 4, 4);
     if (crc != stored_crc) fail(path, "checksum mismatch: the file is corrupt");
     const char* at = file.data() + 16 + header_bytes;
-    db.means.resize(nb), db.slot.resize(nb);
-    std::memcpy(db.means.data(), at, nb * 4);
-    std::memcpy(db.slot.data(), at + nb * 4, nb * 4);
-    at += nb * 8;
+    // Each array in file order; an empty one copies nothing (memcpy may not take a null pointer,
+    // as an empty vector's data() can be, even for zero bytes: C11 7.24.1).
+    auto take = [&](auto& v, size_t count) {
+        v.resize(count);
+        if (count) std::memcpy(v.data(), at, count * sizeof(v[0]));
+        at += count * sizeof(v[0]);
+    };
+    take(db.means, nb);
+    take(db.slot, nb);
     if (!q) {
-        db.values.resize(db.stored_blocks * nd);
-        std::memcpy(db.values.data(), at, db.values.size() * 4);
+        take(db.values, db.stored_blocks * nd);
     } else {
-        db.code_lo.resize(db.stored_blocks), db.code_step.resize(db.stored_blocks), db.codes.resize(db.stored_blocks * nd * q);
-        std::memcpy(db.code_lo.data(), at, db.stored_blocks * 4);
-        std::memcpy(db.code_step.data(), at + db.stored_blocks * 4, db.stored_blocks * 4);
-        std::memcpy(db.codes.data(), at + db.stored_blocks * 8, db.codes.size());
+        take(db.code_lo, db.stored_blocks);
+        take(db.code_step, db.stored_blocks);
+        take(db.codes, db.stored_blocks * nd * q);
     }
     for (uint32_t s : db.slot)
         if (s != FliDatabase::kCompressed && s >= db.stored_blocks) fail(path, "block table points beyond the stored blocks");

@@ -19,9 +19,9 @@ std::string read_gzip_file(const std::string& path) {
     int n;
     while ((n = gzread(f, buf, sizeof buf)) > 0) out.append(buf, size_t(n));
     int err = 0;
-    const char* msg = gzerror(f, &err);
+    std::string msg = gzerror(f, &err);  // copied: gzclose frees the message
     gzclose(f);
-    if (n < 0 || (err != Z_OK && err != Z_STREAM_END)) fail(path, std::string("gzip data is corrupt (") + msg + ")");
+    if (n < 0 || (err != Z_OK && err != Z_STREAM_END)) fail(path, "gzip data is corrupt (" + msg + ")");
     return out;
 }
 
@@ -96,6 +96,7 @@ Volume load_nifti(const std::string& path) {
 
     float vox_offset = r.at<float>(108);
     if (!(vox_offset >= 348) || !std::isfinite(vox_offset)) fail(path, "vox_offset: must be at least 348");
+    if (vox_offset > double(file.size())) fail(path, "vox_offset: " + std::to_string(vox_offset) + " lies past the end of the file");
     size_t offset = size_t(vox_offset), bytes = count * voxel_type_size(type);
     if (file.size() < offset + bytes)
         fail(path, "data truncated: " + std::to_string(file.size() > offset ? file.size() - offset : 0) + " of " +

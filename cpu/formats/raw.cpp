@@ -13,12 +13,7 @@ Volume load_raw(const std::string& path) {
     if (!fs::exists(sidecar)) sidecar = fs::path(path).replace_extension(".json");
     if (!fs::exists(sidecar)) fail(path, "no JSON sidecar (" + path + ".json or " + sidecar.string() + ")");
     const std::string where = sidecar.string();
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(read_file(where, where));
-    } catch (const nlohmann::json::parse_error& e) {
-        fail(where, std::string("invalid JSON: ") + e.what());
-    }
+    nlohmann::json j = parse_json(read_file(where, where), where);
     if (!j.is_object()) fail(where, "must be a JSON object");
     static const char* known[] = {"sizes", "type", "spacing", "endian", "encoding", "byte_skip"};
     for (auto& [key, _] : j.items())

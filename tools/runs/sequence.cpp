@@ -42,7 +42,7 @@ void lower_priority() {
     pthread_setschedparam(pthread_self(), SCHED_IDLE, &none);
 }
 
-void write_manifest(const json& m, const std::string& path) { write_text_atomically(path, m.dump(1) + "\n", "manifest"); }
+void write_manifest(const json& m, const std::string& path) { write_file_atomically(path, m.dump(1) + "\n", "manifest"); }
 
 }  // namespace
 
@@ -50,8 +50,7 @@ int run_sequence(const SequenceRequest& a) {
     if (a.orbit > 0 && !a.poses.empty()) throw UserError("--orbit and --poses: give one");
     if (a.orbit_axis != "z")
         throw UserError("--orbit-axis: only z; the camera keeps +z up (docs/CONVENTIONS.md), so it cannot orbit another axis");
-    json base = json::parse(read_file(a.scene, a.scene), nullptr, false);
-    if (base.is_discarded()) load_scene(a.scene);  // reports the JSON error
+    json base = parse_json(read_file(a.scene, a.scene), a.scene);
     Scene scene = load_scene(a.scene, a.overrides);
     std::vector<Pose> poses = a.orbit > 0 ? orbit_poses(a.orbit, a.from_deg, a.to_deg) : read_poses(a.poses, base);
     // Every pose is checked with the scene's overrides before any frame is rendered.
@@ -68,9 +67,12 @@ int run_sequence(const SequenceRequest& a) {
     // A frame already in the manifest whose file holds the same pixels is kept.
     std::map<std::string, json> done;
     if (!a.dry_run && fs::exists(manifest_path)) {
-        json old = json::parse(read_file(manifest_path, manifest_path), nullptr, false);
-        if (!old.is_discarded() && old.contains("frames"))
-            for (const json& f : old["frames"]) done[f.value("name", "")] = f;
+        json old = try_parse_json(read_file(manifest_path, manifest_path));
+        // A manifest damaged by hand is read for what it still says; the rest is rendered again.
+        if (old.is_object() && old.contains("frames") && old["frames"].is_array())
+            for (const json& f : old["frames"])
+                if (f.is_object() && f.value("name", json()).is_string() && f.value("checksum", json()).is_number_unsigned())
+                    done[f["name"].get<std::string>()] = f;
     }
     auto t0 = std::chrono::steady_clock::now();
     Volume vol = load_scene_volume(scene.volume);
@@ -110,7 +112,7 @@ int run_sequence(const SequenceRequest& a) {
             const Pose& p = poses[i];
             std::string file = (fs::path(dir) / (p.name + ".exr")).string();
             auto it = done.find(p.name);
-            if (it != done.end() && fs::exists(file) && it->second.value("checksum", 0u) == pixel_checksum(read_exr(file))) {
+            if (it != done.end() && fs::exists(file) && it->second["checksum"].get<uint32_t>() == pixel_checksum(read_exr(file))) {
                 finish_write();
                 manifest["frames"].push_back(it->second);
                 ++skipped;

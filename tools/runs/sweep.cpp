@@ -84,9 +84,11 @@ std::string fli_database(const Point& p, const std::string& cache, double* build
     for (const std::string& x : p.reference_overrides) key += "\n" + x;
     std::string path = cache + "/fli-" + fnv1a(key) + ".fli", info = path + ".json";
     if (std::filesystem::exists(path) && std::filesystem::exists(info)) {
-        json j = json::parse(read_file(info, info));
-        *build_s = j.at("build_s"), *bytes = j.at("bytes");
-        return path;
+        json j = try_parse_json(read_file(info, info));
+        if (j.is_object() && j.value("build_s", json()).is_number() && j.value("bytes", json()).is_number_unsigned()) {
+            *build_s = j["build_s"], *bytes = j["bytes"];
+            return path;
+        }  // a damaged cache record: the database is built again
     }
     Volume vol = load_scene_volume(s.volume);
     check_fli_params(fp, vol.dims);
@@ -96,7 +98,7 @@ std::string fli_database(const Point& p, const std::string& cache, double* build
     *build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     *bytes = fli_bytes(db);
     write_fli(db, path);
-    write_text_atomically(info, json{{"build_s", *build_s}, {"bytes", *bytes}}.dump() + "\n", "database's cache record");
+    write_file_atomically(info, json{{"build_s", *build_s}, {"bytes", *bytes}}.dump() + "\n", "database's cache record");
     return path;
 }
 
@@ -150,12 +152,7 @@ static std::string required_string(const json& j, const char* key, const std::st
 int run_sweep(const std::string& sweep_path, const std::string& out_path, int device) {
     if (out_path.empty()) throw UserError("--sweep: -o results.json is required");
     check_writable(out_path);  // before any work
-    json sweep;
-    try {
-        sweep = json::parse(read_file(sweep_path, sweep_path));
-    } catch (const json::parse_error& e) {
-        fail(sweep_path, std::string("invalid JSON: ") + e.what());
-    }
+    json sweep = parse_json(read_file(sweep_path, sweep_path), sweep_path);
     if (!sweep.is_object() || !sweep.contains("scenes") || !sweep.contains("methods"))
         fail(sweep_path, "needs \"scenes\" and \"methods\"");
     for (auto& [k, _] : sweep.items())
@@ -244,7 +241,7 @@ int run_sweep(const std::string& sweep_path, const std::string& out_path, int de
         }
         release(list);
     }
-    write_text_atomically(out_path, results.dump(1) + "\n", "results");
+    write_file_atomically(out_path, results.dump(1) + "\n", "results");
     std::printf("%s: %zu points, %zu skipped\n", out_path.c_str(), results["points"].size(), results["skipped"].size());
     return 0;
 }

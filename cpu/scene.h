@@ -58,6 +58,8 @@ struct RenderSettings {
     bool jitter = false;
     uint32_t seed = 0;
     long long slices = 0;  // slices-oa2d-trilinear: how many; 0 (absent): one per voxel layer
+    bool skip_empty = true;  // ray casting jumps over bricks that cannot contribute (cpu/empty_space.h)
+    int skip_brick = 4;      // voxels along a brick's edge for skipping (4: fastest on the lidc2 scenes, docs/BENCHMARKS.md)
     FliSettings fli;       // method fli
 };
 

@@ -15,7 +15,8 @@ layout(binding = kBindingVolume) uniform sampler3D volume_tex;
 layout(binding = kBindingClassified) uniform sampler3D classified_tex;
 layout(binding = kBindingTransfer) uniform sampler1D transfer_tex;
 layout(std430, binding = kBindingOutput) writeonly buffer Output { vec4 pixels[]; };
-layout(std430, binding = kBindingSamples) writeonly buffer Samples { uint sample_count[]; };
+layout(std430, binding = kBindingSamples) writeonly buffer Samples { uvec2 sample_count[]; };
+layout(std430, binding = kBindingOccupancy) readonly buffer Occupancy { uint empty_distance[]; };
 
 #include "ray.glsl"
 #include "frame.glsl"
@@ -27,6 +28,25 @@ float scalar_at(vec3 tc) { return textureLod(volume_tex, tc, 0.0).r; }
 vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, tc, 0.0); }
 
 #include "shading.glsl"
+
+// Empty-space skipping (cpu/empty_space.cpp, the same rules in double): the brick holding texture
+// coordinate tc; its distance to the nearest brick that may contribute (0: this one may); and the
+// ray parameter where the ray tc_origin + t tc_dir leaves the empty cube of bricks within
+// distance - 1 of it.
+ivec3 brick_at(vec3 tc) {
+    vec3 index = tc / frame.tex_voxel - 0.5;
+    return clamp(ivec3(floor(index / float(frame.brick_size))), ivec3(0), frame.bricks - 1);
+}
+uint brick_distance(ivec3 b) { return empty_distance[(b.z * frame.bricks.y + b.y) * frame.bricks.x + b.x]; }
+float cube_exit(ivec3 b, uint distance, vec3 tc_origin, vec3 tc_dir) {
+    int reach = int(distance) - 1;
+    vec3 lo = (vec3((b - reach) * frame.brick_size) + 0.5) * frame.tex_voxel;
+    vec3 hi = (vec3((b + reach + 1) * frame.brick_size) + 0.5) * frame.tex_voxel;
+    float t = 3.0e38;
+    for (int a = 0; a < 3; ++a)
+        if (tc_dir[a] != 0.0) t = min(t, ((tc_dir[a] > 0.0 ? hi[a] : lo[a]) - tc_origin[a]) / tc_dir[a]);
+    return t;
+}
 
 void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
@@ -44,13 +64,30 @@ void main() {
     vec4 result = vec4(0.0);
     float best = -1.0 / 0.0, prev = 0.0;
     vec3 best_tc = vec3(0.0);
-    uint taken = 0u;
+    uint taken = 0u, skipped = 0u;
+    float check = first;  // skipping: the next sample whose brick is looked up
     // The ray in texture coordinates: tc(t) = tc_origin + t * tc_dir. Samples within half a voxel
     // outside the domain (rounding at the box faces) read the border voxel, as the CPU's clamp does.
     vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
     for (float k = first; k <= last; k += 1.0) {
         float t = (k + offset) * delta;
         vec3 tc = tc_origin + t * tc_dir;
+        if ((flags & kFlagSkipEmpty) != 0 && k >= check) {
+            ivec3 b = brick_at(tc);
+            uint distance = brick_distance(b);
+            // The first sample past the empty cube around b, or past b itself where it may contribute.
+            float exit_k = floor(cube_exit(b, max(distance, 1u), tc_origin, tc_dir) / delta - offset) + 1.0;
+            if (distance != 0u) {
+                // Every sample to the cube's exit adds nothing; the next keeps its position k.
+                float next = min(max(k + 1.0, exit_k), last + 1.0);
+                skipped += uint(next - k);
+                k = next - 1.0;
+                continue;
+            }
+            // The samples before exit_k lie in this brick (one rounded across its face is taken
+            // needlessly, never lost): no lookup until then.
+            check = exit_k;
+        }
         ++taken;
         if (mode == kModeComposite) {
             vec4 s = pre ? fetch_classified(tc) : classify(scalar_at(tc));
@@ -78,5 +115,5 @@ void main() {
     if (mode == kModeXray) result.y = exp(-result.x);
     if (mode == kModeMip && taken > 0u) result = pre ? fetch_classified(best_tc) : classify(best);
     pixels[index] = result;
-    sample_count[index] = taken;
+    sample_count[index] = uvec2(taken, skipped);
 }

@@ -11,6 +11,7 @@ namespace sc::shader {
 using vec3 = glm::vec3;
 using vec4 = glm::vec4;
 using ivec2 = glm::ivec2;
+using ivec3 = glm::ivec3;
 using uint = uint32_t;
 #define SC_CONST constexpr int
 #else
@@ -22,7 +23,8 @@ SC_CONST kBindingVolume = 1;      // scalar volume, sampler3D
 SC_CONST kBindingClassified = 2;  // pre-classified RGBA volume, sampler3D
 SC_CONST kBindingTransfer = 3;    // transfer-function table, sampler1D
 SC_CONST kBindingOutput = 4;      // vec4 per pixel
-SC_CONST kBindingSamples = 5;     // uint per pixel: samples taken
+SC_CONST kBindingSamples = 5;     // uvec2 per pixel: samples taken, samples skipped as empty space
+SC_CONST kBindingOccupancy = 6;   // uint per brick: its distance to the nearest brick that may contribute (cpu/empty_space.h)
 
 // Specialisation-constant ids: the mode, the flags below and (slicing) the geometry. The C++ side
 // fills its constants by these indices (renderer/pipeline.h: constant i has id i).
@@ -39,6 +41,7 @@ SC_CONST kFlagPerspective = 1;
 SC_CONST kFlagPre = 2;
 SC_CONST kFlagEarlyTermination = 4;
 SC_CONST kFlagJitter = 8;
+SC_CONST kFlagSkipEmpty = 64;  // jump over the bricks the occupancy buffer marks empty
 
 SC_CONST kWorkgroupSize = 8;
 
@@ -58,6 +61,7 @@ struct FrameParams {
     vec3 spacing;    float isovalue;                 // voxel spacing (mm)
     vec3 iso_colour; float mu_scale;                 // the table's colour at the isovalue; mu = max(0, mu_scale * value + mu_offset)
     ivec2 image;     float mu_offset;  uint seed;    // image width and height; the jitter seed
+    ivec3 bricks;    int brick_size;                 // empty-space skipping: bricks per axis, voxels along a brick's edge
 };
 
 // Texture slicing (renderer/slicing.cpp, glsl/slice.vert, glsl/slice.frag).
@@ -112,9 +116,10 @@ struct SliceBlock {
 // a scalar after it fills the fourth slot; a struct is aligned to 16.
 static_assert(offsetof(FrameParams, perspective) == 12 && offsetof(FrameParams, forward) == 16, "vec3 + scalar pairs");
 static_assert(offsetof(FrameParams, iso_colour) == 144 && offsetof(FrameParams, image) == 160, "FrameParams std140 offsets");
-static_assert(offsetof(FrameParams, seed) == 172 && sizeof(FrameParams) == 11 * 16, "FrameParams std140 size");
+static_assert(offsetof(FrameParams, seed) == 172 && offsetof(FrameParams, brick_size) == 188, "FrameParams std140 offsets");
+static_assert(sizeof(FrameParams) == 12 * 16, "FrameParams std140 size");
 static_assert(offsetof(SliceParams, normal) == 64 && offsetof(SliceParams, reach) == 112, "SliceParams std140 offsets");
-static_assert(sizeof(SliceParams) == 8 * 16 && offsetof(SliceBlock, slice) == 11 * 16, "SliceBlock std140 layout");
+static_assert(sizeof(SliceParams) == 8 * 16 && offsetof(SliceBlock, slice) == 12 * 16, "SliceBlock std140 layout");
 static_assert(sizeof(SliceVertex) == 32, "SliceVertex is two vec4 vertex attributes");
 }  // namespace sc::shader
 #endif

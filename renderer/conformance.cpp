@@ -178,7 +178,9 @@ ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, c
     Image g = render_on(ctx, gpu_scene ? *gpu_scene : c.scene, vol);
     r.validation_errors = ctx.validation_errors - errors_before;
 
-    Image ref = raycast_cpu(c.scene, vol);
+    Scene reference = c.scene;
+    reference.render.skip_empty = false;  // the reference takes every sample
+    Image ref = raycast_cpu(reference, vol);
     ConformanceBound b = conformance_bound(c.scene, vol, {int(ctx.properties.limits.subTexelPrecisionBits)});
     compare_with_bound(g, ref, b, r);
     r.passed = r.passed && r.validation_errors == 0;

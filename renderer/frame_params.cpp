@@ -1,4 +1,5 @@
 #include "renderer/frame_params.h"
+#include "cpu/empty_space.h"
 #include "cpu/field.h"
 #include "cpu/transfer.h"
 
@@ -49,7 +50,8 @@ int mode_constant(Mode m) {
 
 int flag_constants(const Scene& s) {
     return (s.camera.perspective ? shader::kFlagPerspective : 0) | (s.render.pre_classification ? shader::kFlagPre : 0) |
-           (s.render.early_termination ? shader::kFlagEarlyTermination : 0) | (s.render.jitter ? shader::kFlagJitter : 0);
+           (s.render.early_termination ? shader::kFlagEarlyTermination : 0) | (s.render.jitter ? shader::kFlagJitter : 0) |
+           (skips_empty_space(s) ? shader::kFlagSkipEmpty : 0);
 }
 
 }  // namespace sc

@@ -14,7 +14,7 @@ namespace sc {
 shader::FrameParams frame_params(const Scene& s, const Volume& vol, const CameraFrame& f);
 
 // The shaders' mode number (kMode*) and flags (kFlag*: perspective, pre-classification, early
-// termination, jitter) for a scene.
+// termination, jitter, empty-space skipping) for a scene.
 int mode_constant(Mode m);
 int flag_constants(const Scene& s);
 

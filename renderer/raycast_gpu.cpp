@@ -2,6 +2,7 @@
 #include "renderer/frame_params.h"
 #include "renderer/pipeline.h"
 #include "cpu/camera.h"
+#include "cpu/empty_space.h"
 #include "cpu/error.h"
 #include "cpu/field.h"
 #include "glsl/shared.h"
@@ -20,7 +21,8 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) 
                            {shader::kBindingClassified, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c},
                            {shader::kBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c},
                            {shader::kBindingOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
-                           {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
+                           {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
+                           {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
     std::vector<int> constants(2);
@@ -31,7 +33,7 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) 
 static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
     const VkImageLayout ro = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
     VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, ob{gpu.output.buffer, 0, VK_WHOLE_SIZE},
-        sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE};
+        sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE}, occ{gpu.occupancy.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
         ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro};
     write_descriptor_set(ctx, gpu.set,
@@ -40,11 +42,15 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
                           {shader::kBindingClassified, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ci},
                           {shader::kBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ti},
                           {shader::kBindingOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &ob},
-                          {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &sb}});
+                          {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &sb},
+                          {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &occ}});
 }
 
-static shader::FrameParams make_params(const Scene& s, const Volume& vol) {
-    return frame_params(s, vol, make_frame(s.camera, vol, s.output.width, s.output.height));
+static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, const Volume& vol) {
+    shader::FrameParams p = frame_params(s, vol, make_frame(s.camera, vol, s.output.width, s.output.height));
+    p.bricks = gpu.ranges.bricks;
+    p.brick_size = gpu.ranges.size;
+    return p;
 }
 
 void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol) {
@@ -59,17 +65,33 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     size_t pixels = size_t(gpu.width) * gpu.height;
     gpu.params = create_host_buffer(ctx, sizeof(shader::FrameParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     gpu.output = create_host_buffer(ctx, pixels * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    gpu.samples = create_host_buffer(ctx, pixels * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    gpu.samples = create_host_buffer(ctx, pixels * sizeof(glm::uvec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    // The value ranges of the bricks, once per volume; the occupancy, per frame from them.
+    if (gpu.flags & shader::kFlagSkipEmpty) gpu.ranges = brick_ranges(vol, scene.render.skip_brick);
+    gpu.occupancy = create_host_buffer(ctx, std::max<size_t>(gpu.ranges.range.size(), 1) * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     write_descriptors(ctx, gpu);
 }
 
 Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol, GpuFrameStats* stats) {
-    shader::FrameParams params = make_params(scene, vol);
+    shader::FrameParams params = make_params(gpu, scene, vol);
     if (scene.output.width != gpu.width || scene.output.height != gpu.height || mode_constant(scene.render.mode) != gpu.mode ||
         flag_constants(scene) != gpu.flags)
         throw UserError("raycast-gpu: the image size, mode or flags changed since init");
     std::memcpy(gpu.params.data, &params, sizeof params);
     auto start = std::chrono::steady_clock::now();
+    size_t empty = 0;
+    if (gpu.flags & shader::kFlagSkipEmpty) {
+        // Rebuilt from the ranges when the transfer function or the mapping changes (7 ms for the
+        // 135,168 bricks of lidc2 at 4 voxels); the step changes no brick's emptiness.
+        std::string key = occupancy_key(scene);
+        if (key != gpu.occupancy_key) {
+            Occupancy occ = occupancy(gpu.ranges, scene);
+            std::memcpy(gpu.occupancy.data, occ.distance.data(), occ.distance.size() * sizeof(uint32_t));
+            gpu.occupancy_key = key;
+            gpu.empty_bricks = occ.empty;
+        }
+        empty = gpu.empty_bricks;
+    }
     submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline);
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
@@ -86,27 +108,31 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
     bool xray = scene.render.mode == Mode::Xray;
     Image img = make_image(gpu.width, gpu.height, output_channels(xray ? Mode::Xray : Mode::Composite));
     const auto* out = static_cast<const glm::vec4*>(gpu.output.data);
-    const auto* counts = static_cast<const uint32_t*>(gpu.samples.data);
+    const auto* counts = static_cast<const glm::uvec2*>(gpu.samples.data);
     size_t pixels = size_t(gpu.width) * gpu.height, nc = img.channels.size();
-    uint64_t total = 0;
+    uint64_t total = 0, skipped = 0;
     for (size_t i = 0; i < pixels; ++i) {
         for (size_t c = 0; c < nc; ++c) img.pixels[i * nc + c] = out[i][int(c)];
-        total += counts[i];
+        total += counts[i].x;
+        skipped += counts[i].y;
     }
     if (stats) {
         stats->samples = total;
+        stats->skipped = skipped;
+        stats->empty_bricks = empty;
         stats->milliseconds = std::chrono::duration<double, std::milli>(end - start).count();
     }
     return img;
 }
 
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
-    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size;
+    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.size;
 }
 
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     vkDeviceWaitIdle(ctx.device);
     destroy_buffer(ctx, gpu.samples);
+    destroy_buffer(ctx, gpu.occupancy);
     destroy_buffer(ctx, gpu.output);
     destroy_buffer(ctx, gpu.params);
     destroy_volume_textures(ctx, gpu.tex);

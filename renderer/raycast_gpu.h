@@ -1,6 +1,7 @@
 #pragma once
 // The Vulkan compute ray caster (glsl/raycast.comp): init once per scene and volume, render
 // any number of frames, destroy.
+#include "cpu/empty_space.h"
 #include "cpu/image.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"
@@ -15,13 +16,18 @@ struct RaycastGpu {
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;
     VolumeTextures tex;
-    Buffer params, output, samples;
+    Buffer params, output, samples, occupancy;
+    BrickRanges ranges;  // empty-space skipping: the bricks' value ranges (empty when not skipping)
+    std::string occupancy_key;  // what the occupancy buffer was built from (occupancy_key)
+    size_t empty_bricks = 0;
     int width = 0, height = 0;
     int mode = 0, flags = 0;  // the pipeline's specialisation constants
 };
 
 struct GpuFrameStats {
     uint64_t samples = 0;
+    uint64_t skipped = 0;      // samples in the box left out as empty space
+    size_t empty_bricks = 0;   // of gpu.ranges, under this frame's transfer function or mapping
     double milliseconds = 0;  // submit to fence, on the host clock
 };
 

@@ -27,7 +27,7 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
     if (r.method == "raycast-gpu") {
         GpuFrameStats g;
         Image img = render_raycast_gpu(r.ctx, r.gpu, scene, vol, &g);
-        if (stats) *stats = {g.samples, g.milliseconds, raycast_gpu_memory(r.gpu), 0, 0};
+        if (stats) *stats = {g.samples, g.milliseconds, raycast_gpu_memory(r.gpu), 0, 0, g.skipped};
         return img;
     }
     if (is_slicing_method(r.method)) {
@@ -54,7 +54,7 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
     Image img = raycast_cpu(scene, vol, &rs);
     auto end = std::chrono::steady_clock::now();
     uint64_t memory = vol.data.size() * sizeof(float) * (scene.render.pre_classification ? 5 : 1);
-    if (stats) *stats = {rs.samples, std::chrono::duration<double, std::milli>(end - start).count(), memory, 0, 0};
+    if (stats) *stats = {rs.samples, std::chrono::duration<double, std::milli>(end - start).count(), memory, 0, 0, rs.skipped};
     return img;
 }
 

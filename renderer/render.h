@@ -26,6 +26,7 @@ struct FrameStats {
     uint64_t memory_bytes = 0;  // held by the method: textures and buffers, or the CPU copies
     size_t slices = 0;          // slicing methods: slices drawn
     uint64_t fragments = 0;     // slicing methods: fragment-shader invocations, where counted
+    uint64_t skipped = 0;       // ray casting: samples in the box left out as empty space
 };
 
 void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index);

@@ -1,5 +1,6 @@
 #include "cpu/reference/raycast.h"
 #include "cpu/camera.h"
+#include "cpu/empty_space.h"
 #include "cpu/field.h"
 #include "cpu/geometry.h"
 #include "cpu/parallel.h"
@@ -11,18 +12,31 @@ namespace sc {
 
 namespace {
 
-struct PixelResult { glm::dvec4 value{0}; uint64_t samples = 0; };
+struct PixelResult { glm::dvec4 value{0}; uint64_t samples = 0, skipped = 0; };
 
-PixelResult trace(const Scene& s, const Field& field, const Ray& ray, double delta, double offset, glm::dvec3 half) {
+// `occ`: the bricks that may contribute, or null where nothing is skipped.
+PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, const Ray& ray, double delta, double offset, glm::dvec3 half) {
     PixelResult out;
     SampleRange range = ray_samples(ray, half, delta, offset, s.camera.perspective);
     const Mode mode = s.render.mode;
     const bool pre = s.render.pre_classification;
     double prev = 0, best = -std::numeric_limits<double>::infinity();
     glm::dvec3 best_c{0};
+    long long check = range.first;  // skipping: the next sample whose brick is looked up
     for (long long k = range.first; k <= range.last; ++k) {
         double t = (double(k) + offset) * delta;
         glm::dvec3 c = glm::clamp(world_to_index(field.vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(field.vol.dims - 1));
+        if (occ && k >= check) {
+            long long exit_k = sample_after_cube(*occ, field.vol, ray, c, delta, offset);
+            if (occ->distance[brick_of(*occ, c)] != 0) {
+                // Every sample up to the cube's exit adds nothing; the next one keeps its position.
+                long long next = std::min(std::max(k + 1, exit_k), range.last + 1);
+                out.skipped += uint64_t(next - k);
+                k = next - 1;
+                continue;
+            }
+            check = exit_k;  // the samples before it lie in this brick, which may contribute
+        }
         ++out.samples;
         switch (mode) {
             case Mode::Composite: {
@@ -71,20 +85,25 @@ Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats) {
     Image img = make_image(W, H, output_channels(s.render.mode));
     const CameraFrame frame = make_frame(s.camera, vol, W, H);
     const glm::dvec3 half = half_extent(vol);
-    std::atomic<uint64_t> samples{0};
+    Occupancy occ;
+    if (skips_empty_space(s)) occ = occupancy(brick_ranges(vol, s.render.skip_brick), s);
+    const Occupancy* skip = occ.distance.empty() ? nullptr : &occ;
+    std::atomic<uint64_t> samples{0}, skipped{0};
     parallel_for(size_t(H), [&](size_t row) {
         const int v = int(row);
-        uint64_t local = 0;
+        uint64_t local = 0, local_skipped = 0;
         for (int u = 0; u < W; ++u) {
             uint32_t pixel = uint32_t(v) * uint32_t(W) + uint32_t(u);
             double offset = s.render.jitter ? jitter_offset(s.render.seed, pixel) : 0.0;
-            PixelResult r = trace(s, field, pixel_ray(frame, u, v), delta, offset, half);
+            PixelResult r = trace(s, field, skip, pixel_ray(frame, u, v), delta, offset, half);
             local += r.samples;
+            local_skipped += r.skipped;
             for (size_t c = 0; c < img.channels.size(); ++c) img.at(u, v, int(c)) = float(r.value[int(c)]);
         }
         samples += local;
+        skipped += local_skipped;
     });
-    if (stats) stats->samples = samples;
+    if (stats) stats->samples = samples, stats->skipped = skipped;
     return img;
 }
 

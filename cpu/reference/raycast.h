@@ -10,6 +10,7 @@ namespace sc {
 
 struct RaycastStats {
     uint64_t samples = 0;  // samples actually taken
+    uint64_t skipped = 0;  // samples in the box left out as empty space (cpu/empty_space.h)
 };
 
 Image raycast_cpu(const Scene& scene, const Volume& vol, RaycastStats* stats = nullptr);

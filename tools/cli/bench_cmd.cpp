@@ -78,16 +78,17 @@ int cmd_bench(const std::vector<std::string>& args) {
     std::printf("volume      %dx%dx%d, image %dx%d; %d frames each after 2 warm-up%s\n", variants[0]->vol.dims.x,
                 variants[0]->vol.dims.y, variants[0]->vol.dims.z, s0.output.width, s0.output.height, a.frames,
                 variants.size() > 1 ? ", interleaved" : "");
-    std::printf("%-44s %9s %9s %9s %9s %9s %10s %8s %9s %7s\n", "variant", "first ms", "median", "min", "max", "slices",
-                "M work/f", "M/s", "MiB", "ratio");
+    std::printf("%-44s %9s %9s %9s %9s %9s %10s %9s %8s %9s %7s\n", "variant", "first ms", "median", "min", "max", "slices",
+                "M work/f", "M skip/f", "M/s", "MiB", "ratio");
     double base = median_of(variants[0]->ms);
     for (auto& v : variants) {
         double med = median_of(v->ms);
         auto [lo, hi] = std::minmax_element(v->ms.begin(), v->ms.end());
-        // Work: samples actually taken (ray casting) or fragment-shader invocations (slicing).
-        std::printf("%-44s %9.1f %9.1f %9.1f %9.1f %9zu %10.2f %8.1f %9.1f %7.3f\n", v->label.c_str(), v->first_ms, med, *lo, *hi,
-                    v->stats.slices, v->stats.samples / 1e6, v->stats.samples / 1e3 / med, v->stats.memory_bytes / 1048576.0,
-                    med / base);
+        // Work: samples actually taken (ray casting) or fragment-shader invocations (slicing);
+        // skip: samples in the box that empty-space skipping left out.
+        std::printf("%-44s %9.1f %9.1f %9.1f %9.1f %9zu %10.2f %9.2f %8.1f %9.1f %7.3f\n", v->label.c_str(), v->first_ms, med, *lo, *hi,
+                    v->stats.slices, v->stats.samples / 1e6, v->stats.skipped / 1e6, v->stats.samples / 1e3 / med,
+                    v->stats.memory_bytes / 1048576.0, med / base);
     }
     for (auto& v : variants)
         if (uint64_t stacks = v->r.method.rfind("slices-oa2d", 0) == 0 ? slicing_stack_memory(v->r.slicing) : 0)

@@ -1,0 +1,135 @@
+#include "cpu/empty_space.h"
+#include "cpu/field.h"
+#include "cpu/geometry.h"
+#include "cpu/parallel.h"
+#include "cpu/transfer.h"
+#include <glm/gtx/component_wise.hpp>
+#include <algorithm>
+#include <climits>
+#include <cstdio>
+
+namespace sc {
+
+BrickRanges brick_ranges(const Volume& vol, int size) {
+    BrickRanges r;
+    r.size = size;
+    for (int a = 0; a < 3; ++a) r.bricks[a] = std::max(1, (vol.dims[a] - 1 + size - 1) / size);
+    r.range.assign(size_t(r.bricks.x) * r.bricks.y * r.bricks.z, glm::vec2(INFINITY, -INFINITY));
+    // Each voxel widens the bricks whose voxel range holds it: along an axis, voxel i lies in
+    // [b*size - 1, (b+1)*size + 1] for b from (i - 1)/size - 1 to (i + 1)/size (clamped).
+    auto span = [&](int i, int a, int& lo, int& hi) {
+        lo = std::max(0, (i - 1) / size - 1);
+        hi = std::min(r.bricks[a] - 1, (i + 1) / size);
+        while (lo <= hi && (lo + 1) * size + 1 < i) ++lo;
+        while (hi >= lo && hi * size - 1 > i) --hi;
+    };
+    // One brick layer per task: each reads the voxel layers of its range and writes only its own bricks.
+    parallel_for(size_t(r.bricks.z), [&](size_t task) {
+        const int bz = int(task);
+        for (int k = std::max(0, bz * size - 1); k <= std::min(vol.dims.z - 1, (bz + 1) * size + 1); ++k)
+            for (int j = 0; j < vol.dims.y; ++j) {
+                int y0, y1;
+                span(j, 1, y0, y1);
+                for (int i = 0; i < vol.dims.x; ++i) {
+                    int x0, x1;
+                    span(i, 0, x0, x1);
+                    float v = voxel(vol, i, j, k);
+                    for (int by = y0; by <= y1; ++by)
+                        for (int bx = x0; bx <= x1; ++bx) {
+                            glm::vec2& m = r.range[(size_t(bz) * r.bricks.y + by) * r.bricks.x + bx];
+                            m.x = std::min(m.x, v), m.y = std::max(m.y, v);
+                        }
+                }
+            }
+    });
+    return r;
+}
+
+// Opacity zero everywhere on [a, b]: alpha is linear between control points, so zero at both ends
+// and at every control point between them.
+static bool transparent_over(const TransferFunction& tf, double a, double b) {
+    if (evaluate(tf, a).a != 0 || evaluate(tf, b).a != 0) return false;
+    return std::none_of(tf.points.begin(), tf.points.end(), [&](const TfPoint& p) { return p.value > a && p.value < b && p.rgba.a != 0; });
+}
+
+static constexpr uint32_t kFar = 0xffffffffu;
+
+size_t brick_of(const Occupancy& o, glm::dvec3 c) {
+    glm::ivec3 b = glm::clamp(glm::ivec3(glm::floor(c / double(o.size))), glm::ivec3(0), o.bricks - 1);
+    return (size_t(b.z) * o.bricks.y + b.y) * o.bricks.x + b.x;
+}
+
+long long sample_after_cube(const Occupancy& o, const Volume& vol, const Ray& ray, glm::dvec3 c, double delta, double offset) {
+    glm::dvec3 b = glm::clamp(glm::floor(c / double(o.size)), glm::dvec3(0), glm::dvec3(o.bricks - 1));
+    double reach = double(std::max(o.distance[brick_of(o, c)], 1u)) - 1;  // bricks of the cube on each side of b
+    // The cube's box in world coordinates: index i lies at (i - (n - 1)/2) spacing.
+    glm::dvec3 centre = (glm::dvec3(vol.dims) - 1.0) * 0.5;
+    glm::dvec3 lo = ((b - reach) * double(o.size) - centre) * vol.spacing, hi = ((b + reach + 1.0) * double(o.size) - centre) * vol.spacing;
+    Interval iv = ray_aabb(ray, lo, hi);
+    if (iv.empty()) return LLONG_MIN;  // the sample lies on the cube by rounding only: no jump
+    return (long long)std::floor(iv.t1 / delta - offset) + 1;
+}
+
+std::string occupancy_key(const Scene& s) {
+    std::string key = std::to_string(int(s.render.mode)) + (s.render.skip_empty ? "s" : "-") + std::to_string(int(s.render.filter));
+    char buf[64];
+    for (const TfPoint& p : s.tf.points) {
+        std::snprintf(buf, sizeof buf, " %a %a", p.value, p.rgba.a);
+        key += buf;
+    }
+    std::snprintf(buf, sizeof buf, " %a %a", s.xray.mu_scale, s.xray.mu_offset);
+    return key + buf;
+}
+
+bool skips_empty_space(const Scene& s) {
+    // Catmull-Rom overshoots its footprint's range, so a brick's range does not bound a tricubic
+    // sample's value.
+    return s.render.skip_empty && s.render.filter != Filter::Tricubic && (s.render.mode == Mode::Composite || s.render.mode == Mode::Xray);
+}
+
+Occupancy occupancy(const BrickRanges& ranges, const Scene& s) {
+    Occupancy o;
+    o.bricks = ranges.bricks;
+    o.size = ranges.size;
+    o.distance.assign(ranges.range.size(), 0u);
+    if (!skips_empty_space(s)) return o;
+    double entry = 0;  // one entry of the table the GPU interpolates, in value units
+    if (s.render.mode == Mode::Composite) {
+        double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
+        entry = (hi > lo ? hi - lo : 1.0) / (kTransferTableSize - 1);
+    }
+    for (size_t b = 0; b < ranges.range.size(); ++b) {
+        double a = ranges.range[b].x, z = ranges.range[b].y;
+        bool empty = s.render.mode == Mode::Xray ? mu_of(s.xray, a) == 0 && mu_of(s.xray, z) == 0
+                                                 : transparent_over(s.tf, a - entry, z + entry);
+        o.distance[b] = empty ? kFar : 0u;
+        o.empty += empty;
+    }
+    // Multi-source breadth-first search from the occupied bricks: one king's move changes each
+    // coordinate by at most one, so the number of moves is the max-norm distance.
+    std::vector<size_t> frontier;
+    for (size_t b = 0; b < o.distance.size(); ++b)
+        if (o.distance[b] == 0) frontier.push_back(b);
+    const glm::ivec3 n = o.bricks;
+    for (uint32_t d = 1; !frontier.empty(); ++d) {
+        std::vector<size_t> next;
+        for (size_t b : frontier) {
+            glm::ivec3 p(int(b % size_t(n.x)), int(b / size_t(n.x) % size_t(n.y)), int(b / (size_t(n.x) * size_t(n.y))));
+            for (int dz = -1; dz <= 1; ++dz)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dx = -1; dx <= 1; ++dx) {
+                        glm::ivec3 q = p + glm::ivec3(dx, dy, dz);
+                        if (glm::any(glm::lessThan(q, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(q, n))) continue;
+                        size_t i = (size_t(q.z) * n.y + q.y) * n.x + q.x;
+                        if (o.distance[i] == kFar) o.distance[i] = d, next.push_back(i);
+                    }
+        }
+        frontier.swap(next);
+    }
+    // No occupied brick at all: every cube is empty; the grid's size is as far as any ray goes.
+    for (uint32_t& d : o.distance)
+        if (d == kFar) d = uint32_t(glm::compMax(n)) + 1;
+    return o;
+}
+
+}  // namespace sc

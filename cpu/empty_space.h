@@ -1,0 +1,57 @@
+#pragma once
+// Empty-space skipping (docs/CONVENTIONS.md, "Empty space"): value ranges over bricks of the
+// volume, turned into the bricks a scene's samples can take something from. The ray casters jump
+// over the others and keep every other sample where it was (t_k = (k + offset) delta).
+#include "cpu/camera.h"
+#include "cpu/scene.h"
+#include "cpu/volume.h"
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace sc {
+
+// Brick b covers the index coordinates [b*size, (b+1)*size] on each axis. Its range is over the
+// voxels [b*size - 1, (b+1)*size + 1]: the ones a nearest or trilinear sample in the brick reads,
+// and one more each side, so that a sample rounded across the brick's face (float positions on
+// the GPU) still reads only voxels of the range.
+struct BrickRanges {
+    glm::ivec3 bricks{0};
+    int size = 8;
+    std::vector<glm::vec2> range;  // (min, max) per brick, x fastest
+};
+BrickRanges brick_ranges(const Volume& vol, int size);
+
+struct Occupancy {
+    glm::ivec3 bricks{0};
+    int size = 8;
+    // Per brick, x fastest: 0 where a sample in the brick may contribute, else the distance in
+    // bricks to the nearest such brick, in the max norm: every brick of the cube of side 2d - 1
+    // around it is empty, so a ray crosses that whole cube in one jump (Chebyshev distance,
+    // by a breadth-first search over the 26 neighbours).
+    std::vector<uint32_t> distance;
+    size_t empty = 0;
+};
+
+// Composite (post or pre): a brick is empty where the transfer function's opacity is zero over
+// its range widened by one entry of the table the GPU interpolates (the GPU's value, a convex
+// combination of the range's voxels, rounds by far less). X-ray: where mu = max(0, scale v +
+// offset) is zero over the range (linear: at both ends). MIP and iso: no brick is empty (a
+// maximum or a crossing needs every sample).
+Occupancy occupancy(const BrickRanges& ranges, const Scene& scene);
+
+// The brick holding index coordinate c (clamped to the grid).
+size_t brick_of(const Occupancy& o, glm::dvec3 c);
+// The first sample index past the empty cube around the brick that holds index coordinate c
+// (distance d: the bricks within d - 1 of it), or past that brick itself where d = 0, along
+// `ray` whose samples lie at t_k = (k + offset) delta.
+long long sample_after_cube(const Occupancy& o, const Volume& vol, const Ray& ray, glm::dvec3 c, double delta, double offset);
+
+// Everything of a scene that occupancy() reads: equal keys, equal occupancy.
+std::string occupancy_key(const Scene& scene);
+
+// Whether the scene asks for skipping, its mode has empty bricks to skip and its filter stays
+// within the range of the voxels it reads (not tricubic).
+bool skips_empty_space(const Scene& scene);
+
+}  // namespace sc

@@ -1,0 +1,105 @@
+// Empty-space skipping (cpu/empty_space.h) changes no sample that contributes: with it on, both
+// ray casters' images are bit-identical to theirs with it off (a skipped sample adds exactly
+// zero: zero opacity and associated colour in composite, zero mu in X-ray), every sample is
+// either taken or skipped, and on CT cut by the box a large share is skipped.
+#include "cpu/empty_space.h"
+#include "cpu/error.h"
+#include "cpu/formats/loaders.h"
+#include "renderer/render.h"
+#include <gtest/gtest.h>
+#include <cstring>
+#include <filesystem>
+
+using namespace sc;
+
+static const std::string kData = std::string(SLICECAST_SOURCE_DIR) + "/../shared/data";
+
+namespace {
+
+struct Frame {
+    Image img;
+    FrameStats stats;
+};
+
+Frame render(const Scene& s, const Volume& vol) {
+    Renderer r;
+    init_renderer(r, s, vol, -1);
+    Frame f;
+    f.img = render_frame(r, s, vol, &f.stats);
+    destroy_renderer(r);
+    return f;
+}
+
+// Renders `j` with and without skipping on both ray casters; returns the fraction skipped by raycast-gpu.
+double check_identical(nlohmann::json j, const std::string& what) {
+    double fraction = 0;
+    for (const char* method : {"raycast-cpu", "raycast-gpu"}) {
+        j["render"]["method"] = method;
+        j["render"]["skip_empty"] = true;
+        Scene on = parse_scene(j, what);
+        j["render"]["skip_empty"] = false;
+        Scene off = parse_scene(j, what);
+        Volume vol = load_scene_volume(on.volume);
+        Frame a = render(on, vol), b = render(off, vol);
+        EXPECT_EQ(std::memcmp(a.img.pixels.data(), b.img.pixels.data(), a.img.pixels.size() * sizeof(float)), 0) << what << " " << method;
+        EXPECT_EQ(b.stats.skipped, 0u) << what << " " << method;
+        // Early termination may end a ray before samples it would otherwise skip or take, so the
+        // sum is only exact without it; every case here turns it off.
+        EXPECT_EQ(a.stats.samples + a.stats.skipped, b.stats.samples) << what << " " << method;
+        fraction = double(a.stats.skipped) / double(std::max<uint64_t>(1, b.stats.samples));
+        std::printf("%s %s: %.1f%% of %.2f M samples skipped\n", what.c_str(), method, 100 * fraction, b.stats.samples / 1e6);
+    }
+    return fraction;
+}
+
+}  // namespace
+
+TEST(EmptySpace, PhantomImagesAreBitIdentical) {
+    for (const char* mode : {"composite", "xray"})
+        for (const char* cls : {"post", "pre"})
+            for (const char* projection : {"perspective", "orthographic"}) {
+                nlohmann::json j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {48, 48, 48}}}},
+                                    {"camera", {{"projection", projection}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
+                                    {"xray", {{"mu_scale", 0.01}, {"mu_offset", 0}}},
+                                    {"render", {{"mode", mode}, {"classification", cls}, {"early_termination", false}, {"skip_brick", 4}}},
+                                    {"output", {{"width", 48}, {"height", 40}}}};
+                std::string what = std::string("shepp-logan ") + mode + "/" + cls + " " + projection;
+                EXPECT_GT(check_identical(j, what), 0.05) << what << ": the phantom's air should be skipped";
+            }
+}
+
+TEST(EmptySpace, CtImagesAreBitIdentical) {
+    std::string file = kData + "/ct-chest-lidc2/lidc2.nhdr";
+    if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " is absent (../shared/data): not tested";
+    // Bone only (opacity 0 below 150 of 255), and X-ray with mu 0 in air (lidc2's air is 0).
+    nlohmann::json j = {{"volume", {{"file", file}}},
+                        {"transfer_function", {{"points", {{0, 0, 0, 0, 0}, {150, 1, 0.95, 0.9, 0}, {200, 1, 1, 1, 0.8}, {255, 1, 1, 1, 0.9}}}}},
+                        {"xray", {{"mu_scale", 2e-4}, {"mu_offset", 0}}},
+                        {"camera", {{"projection", "orthographic"}, {"azimuth_deg", 20}, {"elevation_deg", 10}}},
+                        {"render", {{"early_termination", false}}},
+                        {"output", {{"width", 64}, {"height", 64}}}};
+    for (const char* cls : {"post", "pre"}) {
+        j["render"]["classification"] = cls;
+        j["render"]["mode"] = "composite";
+        EXPECT_GT(check_identical(j, std::string("lidc2 bone composite/") + cls), 0.5) << "most of lidc2 is not bone";
+        j["render"]["mode"] = "xray";
+        check_identical(j, std::string("lidc2 xray/") + cls);
+    }
+}
+
+// Every brick empty: an empty image at once, not an error; a one-brick volume renders.
+TEST(EmptySpace, AllEmptyAndOneBrick) {
+    nlohmann::json j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {16, 16, 16}}}},
+                        {"transfer_function", {{"points", {{0, 1, 1, 1, 0}, {1, 1, 1, 1, 0}}}}},
+                        {"render", {{"method", "raycast-gpu"}, {"early_termination", false}}},
+                        {"output", {{"width", 16}, {"height", 16}}}};
+    Scene s = parse_scene(j, "all empty");
+    Volume vol = load_scene_volume(s.volume);
+    Frame f = render(s, vol);
+    EXPECT_EQ(f.stats.samples, 0u);
+    EXPECT_GT(f.stats.skipped, 0u);
+    for (float x : f.img.pixels) ASSERT_EQ(x, 0.0f);
+    j["transfer_function"] = {{"preset", "phantom"}};
+    j["volume"]["size"] = {5, 5, 5};
+    EXPECT_EQ(check_identical(j, "5^3 phantom, one brick"), 0.0) << "the one brick holds the phantom";
+}

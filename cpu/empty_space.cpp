@@ -52,8 +52,6 @@ static bool transparent_over(const TransferFunction& tf, double a, double b) {
     return std::none_of(tf.points.begin(), tf.points.end(), [&](const TfPoint& p) { return p.value > a && p.value < b && p.rgba.a != 0; });
 }
 
-static constexpr uint32_t kFar = 0xffffffffu;
-
 size_t brick_of(const Occupancy& o, glm::dvec3 c) {
     glm::ivec3 b = glm::clamp(glm::ivec3(glm::floor(c / double(o.size))), glm::ivec3(0), o.bricks - 1);
     return (size_t(b.z) * o.bricks.y + b.y) * o.bricks.x + b.x;
@@ -61,7 +59,7 @@ size_t brick_of(const Occupancy& o, glm::dvec3 c) {
 
 long long sample_after_cube(const Occupancy& o, const Volume& vol, const Ray& ray, glm::dvec3 c, double delta, double offset) {
     glm::dvec3 b = glm::clamp(glm::floor(c / double(o.size)), glm::dvec3(0), glm::dvec3(o.bricks - 1));
-    double reach = double(std::max(o.distance[brick_of(o, c)], 1u)) - 1;  // bricks of the cube on each side of b
+    double reach = double(std::abs(o.distance[brick_of(o, c)])) - 1;  // bricks of the cube on each side of b
     // The cube's box in world coordinates: index i lies at (i - (n - 1)/2) spacing.
     glm::dvec3 centre = (glm::dvec3(vol.dims) - 1.0) * 0.5;
     glm::dvec3 lo = ((b - reach) * double(o.size) - centre) * vol.spacing, hi = ((b + reach + 1.0) * double(o.size) - centre) * vol.spacing;
@@ -87,31 +85,17 @@ bool skips_empty_space(const Scene& s) {
     return s.render.skip_empty && s.render.filter != Filter::Tricubic && (s.render.mode == Mode::Composite || s.render.mode == Mode::Xray);
 }
 
-Occupancy occupancy(const BrickRanges& ranges, const Scene& s) {
-    Occupancy o;
-    o.bricks = ranges.bricks;
-    o.size = ranges.size;
-    o.distance.assign(ranges.range.size(), 0u);
-    if (!skips_empty_space(s)) return o;
-    double entry = 0;  // one entry of the table the GPU interpolates, in value units
-    if (s.render.mode == Mode::Composite) {
-        double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
-        entry = (hi > lo ? hi - lo : 1.0) / (kTransferTableSize - 1);
-    }
-    for (size_t b = 0; b < ranges.range.size(); ++b) {
-        double a = ranges.range[b].x, z = ranges.range[b].y;
-        bool empty = s.render.mode == Mode::Xray ? mu_of(s.xray, a) == 0 && mu_of(s.xray, z) == 0
-                                                 : transparent_over(s.tf, a - entry, z + entry);
-        o.distance[b] = empty ? kFar : 0u;
-        o.empty += empty;
-    }
-    // Multi-source breadth-first search from the occupied bricks: one king's move changes each
-    // coordinate by at most one, so the number of moves is the max-norm distance.
+// Per brick, the max-norm distance in bricks to the nearest source brick (0 for a source), by a
+// multi-source breadth-first search over the 26 neighbours: one king's move changes each
+// coordinate by at most one, so the number of moves is that distance. Without sources: the
+// grid's largest side plus one, farther than any ray goes.
+static std::vector<int32_t> chebyshev_distance(glm::ivec3 n, const std::vector<uint8_t>& source) {
+    const int32_t far = glm::compMax(n) + 1;
+    std::vector<int32_t> d(source.size(), far);
     std::vector<size_t> frontier;
-    for (size_t b = 0; b < o.distance.size(); ++b)
-        if (o.distance[b] == 0) frontier.push_back(b);
-    const glm::ivec3 n = o.bricks;
-    for (uint32_t d = 1; !frontier.empty(); ++d) {
+    for (size_t b = 0; b < source.size(); ++b)
+        if (source[b]) d[b] = 0, frontier.push_back(b);
+    for (int32_t step = 1; !frontier.empty() && step < far; ++step) {
         std::vector<size_t> next;
         for (size_t b : frontier) {
             glm::ivec3 p(int(b % size_t(n.x)), int(b / size_t(n.x) % size_t(n.y)), int(b / (size_t(n.x) * size_t(n.y))));
@@ -121,14 +105,36 @@ Occupancy occupancy(const BrickRanges& ranges, const Scene& s) {
                         glm::ivec3 q = p + glm::ivec3(dx, dy, dz);
                         if (glm::any(glm::lessThan(q, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(q, n))) continue;
                         size_t i = (size_t(q.z) * n.y + q.y) * n.x + q.x;
-                        if (o.distance[i] == kFar) o.distance[i] = d, next.push_back(i);
+                        if (d[i] == far) d[i] = step, next.push_back(i);
                     }
         }
         frontier.swap(next);
     }
-    // No occupied brick at all: every cube is empty; the grid's size is as far as any ray goes.
-    for (uint32_t& d : o.distance)
-        if (d == kFar) d = uint32_t(glm::compMax(n)) + 1;
+    return d;
+}
+
+Occupancy occupancy(const BrickRanges& ranges, const Scene& s) {
+    Occupancy o;
+    o.bricks = ranges.bricks;
+    o.size = ranges.size;
+    std::vector<uint8_t> empty(ranges.range.size(), 0), occupied(ranges.range.size(), 1);
+    if (skips_empty_space(s)) {
+        double entry = 0;  // one entry of the table the GPU interpolates, in value units
+        if (s.render.mode == Mode::Composite) {
+            double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
+            entry = (hi > lo ? hi - lo : 1.0) / (kTransferTableSize - 1);
+        }
+        for (size_t b = 0; b < ranges.range.size(); ++b) {
+            double a = ranges.range[b].x, z = ranges.range[b].y;
+            empty[b] = s.render.mode == Mode::Xray ? mu_of(s.xray, a) == 0 && mu_of(s.xray, z) == 0
+                                                   : transparent_over(s.tf, a - entry, z + entry);
+            occupied[b] = !empty[b];
+            o.empty += empty[b];
+        }
+    }
+    std::vector<int32_t> to_occupied = chebyshev_distance(o.bricks, occupied), to_empty = chebyshev_distance(o.bricks, empty);
+    o.distance.resize(ranges.range.size());
+    for (size_t b = 0; b < o.distance.size(); ++b) o.distance[b] = empty[b] ? to_occupied[b] : -to_empty[b];
     return o;
 }
 

@@ -25,11 +25,12 @@ BrickRanges brick_ranges(const Volume& vol, int size);
 struct Occupancy {
     glm::ivec3 bricks{0};
     int size = 8;
-    // Per brick, x fastest: 0 where a sample in the brick may contribute, else the distance in
-    // bricks to the nearest such brick, in the max norm: every brick of the cube of side 2d - 1
-    // around it is empty, so a ray crosses that whole cube in one jump (Chebyshev distance,
-    // by a breadth-first search over the 26 neighbours).
-    std::vector<uint32_t> distance;
+    // Per brick, x fastest, in bricks and the max norm: for an empty brick (> 0) the distance to
+    // the nearest brick that may contribute, for the others (< 0) minus the distance to the
+    // nearest empty one. Either way every brick within |d| - 1 of it is like it, so a ray
+    // crosses that cube with one lookup: in one jump where it is empty, taking every sample
+    // without looking again where it is not.
+    std::vector<int32_t> distance;
     size_t empty = 0;
 };
 
@@ -42,9 +43,8 @@ Occupancy occupancy(const BrickRanges& ranges, const Scene& scene);
 
 // The brick holding index coordinate c (clamped to the grid).
 size_t brick_of(const Occupancy& o, glm::dvec3 c);
-// The first sample index past the empty cube around the brick that holds index coordinate c
-// (distance d: the bricks within d - 1 of it), or past that brick itself where d = 0, along
-// `ray` whose samples lie at t_k = (k + offset) delta.
+// The first sample index past the cube of like bricks around the brick that holds index
+// coordinate c (those within |d| - 1 of it), along `ray` whose samples lie at t_k = (k + offset) delta.
 long long sample_after_cube(const Occupancy& o, const Volume& vol, const Ray& ray, glm::dvec3 c, double delta, double offset);
 
 // Everything of a scene that occupancy() reads: equal keys, equal occupancy.

@@ -180,7 +180,7 @@ Camera parse_camera(const Section& c) {
 
 RenderSettings parse_render(const Section& r) {
     r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli", "skip_empty",
-            "skip_brick"});
+            "skip_brick", "skip_min_empty"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
                                                  "slices-oa2d", "slices-oa2d-trilinear", "fli", "analytic"});
@@ -198,6 +198,8 @@ RenderSettings parse_render(const Section& r) {
     out.slices = r.integer("slices", 0, 2, 65536);
     out.skip_empty = r.boolean("skip_empty", out.skip_empty);
     out.skip_brick = int(r.integer("skip_brick", out.skip_brick, 1, 4096));
+    out.skip_min_empty = r.number("skip_min_empty", out.skip_min_empty);
+    if (!(out.skip_min_empty >= 0 && out.skip_min_empty <= 1)) throw UserError(r.where("skip_min_empty") + ": must lie in [0, 1]");
     if (r.has("slices") && out.method != "slices-oa2d-trilinear")
         throw UserError(r.where("slices") + ": only slices-oa2d-trilinear takes a slice count (the others follow render.step)");
     if (r.has("fli") != (out.method == "fli")) throw UserError(r.where("fli") + ": belongs with render.method fli, and fli needs it");

@@ -59,6 +59,7 @@ struct RenderSettings {
     uint32_t seed = 0;
     long long slices = 0;  // slices-oa2d-trilinear: how many; 0 (absent): one per voxel layer
     bool skip_empty = true;  // ray casting jumps over bricks that cannot contribute (cpu/empty_space.h)
+    double skip_min_empty = 0.5;  // raycast-gpu: the skipping loop only where at least this share of bricks is empty
     int skip_brick = 4;      // voxels along a brick's edge for skipping (4: fastest on the lidc2 scenes, docs/BENCHMARKS.md)
     FliSettings fli;       // method fli
 };

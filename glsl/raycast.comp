@@ -16,7 +16,7 @@ layout(binding = kBindingClassified) uniform sampler3D classified_tex;
 layout(binding = kBindingTransfer) uniform sampler1D transfer_tex;
 layout(std430, binding = kBindingOutput) writeonly buffer Output { vec4 pixels[]; };
 layout(std430, binding = kBindingSamples) writeonly buffer Samples { uvec2 sample_count[]; };
-layout(std430, binding = kBindingOccupancy) readonly buffer Occupancy { uint empty_distance[]; };
+layout(std430, binding = kBindingOccupancy) readonly buffer Occupancy { int brick_distances[]; };
 
 #include "ray.glsl"
 #include "frame.glsl"
@@ -30,16 +30,16 @@ vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, tc, 0.0); }
 #include "shading.glsl"
 
 // Empty-space skipping (cpu/empty_space.cpp, the same rules in double): the brick holding texture
-// coordinate tc; its distance to the nearest brick that may contribute (0: this one may); and the
-// ray parameter where the ray tc_origin + t tc_dir leaves the empty cube of bricks within
-// distance - 1 of it.
+// coordinate tc; its signed distance (> 0 empty: to the nearest brick that may contribute; < 0:
+// minus the distance to the nearest empty one); and the ray parameter where the ray
+// tc_origin + t tc_dir leaves the cube of bricks within |distance| - 1 of it, all like b.
 ivec3 brick_at(vec3 tc) {
     vec3 index = tc / frame.tex_voxel - 0.5;
     return clamp(ivec3(floor(index / float(frame.brick_size))), ivec3(0), frame.bricks - 1);
 }
-uint brick_distance(ivec3 b) { return empty_distance[(b.z * frame.bricks.y + b.y) * frame.bricks.x + b.x]; }
-float cube_exit(ivec3 b, uint distance, vec3 tc_origin, vec3 tc_dir) {
-    int reach = int(distance) - 1;
+int brick_distance(ivec3 b) { return brick_distances[(b.z * frame.bricks.y + b.y) * frame.bricks.x + b.x]; }
+float cube_exit(ivec3 b, int distance, vec3 tc_origin, vec3 tc_dir) {
+    int reach = abs(distance) - 1;
     vec3 lo = (vec3((b - reach) * frame.brick_size) + 0.5) * frame.tex_voxel;
     vec3 hi = (vec3((b + reach + 1) * frame.brick_size) + 0.5) * frame.tex_voxel;
     float t = 3.0e38;
@@ -74,18 +74,18 @@ void main() {
         vec3 tc = tc_origin + t * tc_dir;
         if ((flags & kFlagSkipEmpty) != 0 && k >= check) {
             ivec3 b = brick_at(tc);
-            uint distance = brick_distance(b);
-            // The first sample past the empty cube around b, or past b itself where it may contribute.
-            float exit_k = floor(cube_exit(b, max(distance, 1u), tc_origin, tc_dir) / delta - offset) + 1.0;
-            if (distance != 0u) {
+            int distance = brick_distance(b);
+            // The first sample past the cube of bricks like b (all empty, or all not).
+            float exit_k = floor(cube_exit(b, distance, tc_origin, tc_dir) / delta - offset) + 1.0;
+            if (distance > 0) {
                 // Every sample to the cube's exit adds nothing; the next keeps its position k.
                 float next = min(max(k + 1.0, exit_k), last + 1.0);
                 skipped += uint(next - k);
                 k = next - 1.0;
                 continue;
             }
-            // The samples before exit_k lie in this brick (one rounded across its face is taken
-            // needlessly, never lost): no lookup until then.
+            // The samples before exit_k lie in bricks that may contribute (one rounded across the
+            // cube's face is taken needlessly, never lost): no lookup until then.
             check = exit_k;
         }
         ++taken;

@@ -24,7 +24,7 @@ SC_CONST kBindingClassified = 2;  // pre-classified RGBA volume, sampler3D
 SC_CONST kBindingTransfer = 3;    // transfer-function table, sampler1D
 SC_CONST kBindingOutput = 4;      // vec4 per pixel
 SC_CONST kBindingSamples = 5;     // uvec2 per pixel: samples taken, samples skipped as empty space
-SC_CONST kBindingOccupancy = 6;   // uint per brick: its distance to the nearest brick that may contribute (cpu/empty_space.h)
+SC_CONST kBindingOccupancy = 6;   // int per brick: its signed distance to bricks unlike it (cpu/empty_space.h, Occupancy)
 
 // Specialisation-constant ids: the mode, the flags below and (slicing) the geometry. The C++ side
 // fills its constants by these indices (renderer/pipeline.h: constant i has id i).

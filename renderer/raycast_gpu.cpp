@@ -28,6 +28,15 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) 
     std::vector<int> constants(2);
     constants[shader::kSpecMode] = mode, constants[shader::kSpecFlags] = flags;
     gpu.pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, constants);
+    if (flags & shader::kFlagSkipEmpty) {
+        // The loop without the lookups, for frames where fewer than render.skip_min_empty (default
+        // half) of the bricks are empty: on
+        // a SIMD device a lane that jumps waits for the lanes that sample, so skipping gains
+        // little at 60% empty bricks (lidc2 X-ray, 4 to 16%) and costs 33% at 0.015% (lung1's
+        // noisy air), docs/BENCHMARKS.md. The images are the same either way.
+        constants[shader::kSpecFlags] = flags & ~shader::kFlagSkipEmpty;
+        gpu.pipeline_plain = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, constants);
+    }
 }
 
 static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
@@ -86,14 +95,16 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
         std::string key = occupancy_key(scene);
         if (key != gpu.occupancy_key) {
             Occupancy occ = occupancy(gpu.ranges, scene);
-            std::memcpy(gpu.occupancy.data, occ.distance.data(), occ.distance.size() * sizeof(uint32_t));
+            std::memcpy(gpu.occupancy.data, occ.distance.data(), occ.distance.size() * sizeof(int32_t));
             gpu.occupancy_key = key;
             gpu.empty_bricks = occ.empty;
         }
         empty = gpu.empty_bricks;
     }
     submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline);
+        bool skip = (gpu.flags & shader::kFlagSkipEmpty) &&
+                    double(gpu.empty_bricks) >= scene.render.skip_min_empty * double(gpu.ranges.range.size());
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, skip || !gpu.pipeline_plain ? gpu.pipeline : gpu.pipeline_plain);
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
         uint32_t gx = (uint32_t(gpu.width) + shader::kWorkgroupSize - 1) / shader::kWorkgroupSize;
         uint32_t gy = (uint32_t(gpu.height) + shader::kWorkgroupSize - 1) / shader::kWorkgroupSize;
@@ -138,6 +149,7 @@ void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     destroy_volume_textures(ctx, gpu.tex);
     if (gpu.pool) vkDestroyDescriptorPool(ctx.device, gpu.pool, nullptr);
     if (gpu.pipeline) vkDestroyPipeline(ctx.device, gpu.pipeline, nullptr);
+    if (gpu.pipeline_plain) vkDestroyPipeline(ctx.device, gpu.pipeline_plain, nullptr);
     if (gpu.pipeline_layout) vkDestroyPipelineLayout(ctx.device, gpu.pipeline_layout, nullptr);
     if (gpu.set_layout) vkDestroyDescriptorSetLayout(ctx.device, gpu.set_layout, nullptr);
     gpu = {};

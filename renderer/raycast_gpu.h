@@ -13,6 +13,7 @@ struct RaycastGpu {
     VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
     VkPipelineLayout pipeline_layout = VK_NULL_HANDLE;
     VkPipeline pipeline = VK_NULL_HANDLE;
+    VkPipeline pipeline_plain = VK_NULL_HANDLE;  // skipping scenes: the same without it, for frames with few empty bricks
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;
     VolumeTextures tex;

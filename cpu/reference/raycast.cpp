@@ -28,14 +28,14 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
         glm::dvec3 c = glm::clamp(world_to_index(field.vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(field.vol.dims - 1));
         if (occ && k >= check) {
             long long exit_k = sample_after_cube(*occ, field.vol, ray, c, delta, offset);
-            if (occ->distance[brick_of(*occ, c)] != 0) {
+            if (occ->distance[brick_of(*occ, c)] > 0) {
                 // Every sample up to the cube's exit adds nothing; the next one keeps its position.
                 long long next = std::min(std::max(k + 1, exit_k), range.last + 1);
                 out.skipped += uint64_t(next - k);
                 k = next - 1;
                 continue;
             }
-            check = exit_k;  // the samples before it lie in this brick, which may contribute
+            check = exit_k;  // the samples before it lie in bricks that may contribute
         }
         ++out.samples;
         switch (mode) {

@@ -1,6 +1,6 @@
 // The bricks of empty-space skipping against brute force: each brick's range over exactly the
-// voxels [b*size - 1, (b+1)*size + 1], and each empty brick's distance to the nearest occupied
-// one in the max norm.
+// voxels [b*size - 1, (b+1)*size + 1], and each brick's distance to the nearest brick unlike it
+// in the max norm (positive for empty bricks, negative for the others).
 #include "cpu/empty_space.h"
 #include "cpu/scene.h"
 #include <gtest/gtest.h>
@@ -43,15 +43,15 @@ TEST(EmptySpace, RangesAndDistancesMatchBruteForce) {
             glm::ivec3 p(int(b % size_t(r.bricks.x)), int(b / size_t(r.bricks.x) % size_t(r.bricks.y)), int(b / size_t(r.bricks.x * r.bricks.y)));
             bool occupied = r.range[b].y > 50;
             empty += !occupied;
-            int nearest = INT32_MAX;
+            int nearest = INT32_MAX;  // to the nearest brick unlike this one
             for (size_t q = 0; q < o.distance.size(); ++q)
-                if (r.range[q].y > 50) {
+                if ((r.range[q].y > 50) != occupied) {
                     glm::ivec3 c(int(q % size_t(r.bricks.x)), int(q / size_t(r.bricks.x) % size_t(r.bricks.y)), int(q / size_t(r.bricks.x * r.bricks.y)));
                     glm::ivec3 d = glm::abs(c - p);
                     nearest = std::min(nearest, std::max({d.x, d.y, d.z}));
                 }
             if (nearest == INT32_MAX) nearest = std::max({r.bricks.x, r.bricks.y, r.bricks.z}) + 1;
-            ASSERT_EQ(int(o.distance[b]), occupied ? 0 : nearest) << "size " << size << " brick " << b;
+            ASSERT_EQ(o.distance[b], occupied ? -nearest : nearest) << "size " << size << " brick " << b;
         }
         EXPECT_EQ(o.empty, empty);
         EXPECT_GT(empty, 0u);

@@ -36,6 +36,7 @@ double check_identical(nlohmann::json j, const std::string& what) {
     for (const char* method : {"raycast-cpu", "raycast-gpu"}) {
         j["render"]["method"] = method;
         j["render"]["skip_empty"] = true;
+        j["render"]["skip_min_empty"] = 0;  // the skipping loop on the GPU whatever the share of empty bricks
         Scene on = parse_scene(j, what);
         j["render"]["skip_empty"] = false;
         Scene off = parse_scene(j, what);

@@ -240,7 +240,9 @@ TEST_F(Stability, AxisAlignedViewsTakeTheReferencesSamples) {
             render_raycast_gpu(ctx, gpu, s, vol, &gs);
             destroy_raycast_gpu(ctx, gpu);
             double rays = double(s.output.width) * s.output.height;
-            EXPECT_LE(std::abs(double(gs.samples) - double(cs.samples)), 2 * rays)
-                << projection << " azimuth " << az << ": GPU " << gs.samples << " samples, reference " << cs.samples;
+            // The samples in the box, taken or skipped as empty space (the two skip differently).
+            double gpu_samples = double(gs.samples + gs.skipped), cpu_samples = double(cs.samples + cs.skipped);
+            EXPECT_LE(std::abs(gpu_samples - cpu_samples), 2 * rays)
+                << projection << " azimuth " << az << ": GPU " << gpu_samples << " samples, reference " << cpu_samples;
         }
 }

@@ -6,6 +6,7 @@
 #include <glm/gtx/component_wise.hpp>
 #include <algorithm>
 #include <climits>
+#include <cstdint>
 #include <cstdio>
 
 namespace sc {
@@ -66,6 +67,20 @@ long long sample_after_cube(const Occupancy& o, const Volume& vol, const Ray& ra
     Interval iv = ray_aabb(ray, lo, hi);
     if (iv.empty()) return LLONG_MIN;  // the sample lies on the cube by rounding only: no jump
     return (long long)std::floor(iv.t1 / delta - offset) + 1;
+}
+
+Box occupied_box(const Occupancy& o, const Volume& vol) {
+    glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
+    for (size_t b = 0; b < o.distance.size(); ++b)
+        if (o.distance[b] < 0) {
+            glm::ivec3 p(int(b % size_t(o.bricks.x)), int(b / size_t(o.bricks.x) % size_t(o.bricks.y)), int(b / size_t(o.bricks.x * o.bricks.y)));
+            lo = glm::min(lo, p), hi = glm::max(hi, p);
+        }
+    if (lo.x == INT32_MAX) return {glm::dvec3(0), glm::dvec3(-1)};
+    glm::dvec3 centre = (glm::dvec3(vol.dims) - 1.0) * 0.5, top = glm::dvec3(vol.dims - 1);
+    glm::dvec3 a = (glm::clamp(glm::dvec3(lo * o.size), glm::dvec3(0), top) - centre) * vol.spacing;
+    glm::dvec3 z = (glm::clamp(glm::dvec3((hi + 1) * o.size), glm::dvec3(0), top) - centre) * vol.spacing;
+    return {(a + z) * 0.5, (z - a) * 0.5};
 }
 
 std::string occupancy_key(const Scene& s) {

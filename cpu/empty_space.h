@@ -47,6 +47,15 @@ size_t brick_of(const Occupancy& o, glm::dvec3 c);
 // coordinate c (those within |d| - 1 of it), along `ray` whose samples lie at t_k = (k + offset) delta.
 long long sample_after_cube(const Occupancy& o, const Volume& vol, const Ray& ray, glm::dvec3 c, double delta, double offset);
 
+// An axis-aligned box in world coordinates (mm).
+struct Box {
+    glm::dvec3 centre{0}, half{0};
+    bool empty() const { return half.x < 0; }
+};
+// The smallest box, within the volume's, that holds every brick that may contribute (the
+// bricks' index regions); empty (half < 0) where none may.
+Box occupied_box(const Occupancy& o, const Volume& vol);
+
 // Everything of a scene that occupancy() reads: equal keys, equal occupancy.
 std::string occupancy_key(const Scene& scene);
 

@@ -172,6 +172,8 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     create_descriptors(ctx, gpu, mip);
     write_descriptors(ctx, gpu, mip);
     create_pipelines(ctx, gpu);
+    bool clips = gpu.geometry == SliceGeometry::Va3d || object_aligned;
+    if (clips && skips_empty_space(scene)) gpu.bricks = brick_ranges(vol, scene.render.skip_brick);
 }
 
 // World to clip space for the conventions' camera: x right, image row 0 at the top (Vulkan's
@@ -272,7 +274,15 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
         throw UserError("slicing: the image size or projection changed since init");
     auto start = std::chrono::steady_clock::now();
     CameraFrame f = make_frame(scene.camera, vol, gpu.width, gpu.height);
-    SliceMesh mesh = build_slice_mesh(gpu.geometry, scene, vol, f);
+    // View- and object-aligned slices cover only the part of the box that may contribute; the
+    // samples they leave out would add exactly zero (docs/CONVENTIONS.md, "Empty space").
+    const Box* region = nullptr;
+    if (!gpu.bricks.range.empty()) {
+        std::string key = occupancy_key(scene);
+        if (key != gpu.region_key) gpu.region = occupied_box(occupancy(gpu.bricks, scene), vol), gpu.region_key = key;
+        region = &gpu.region;
+    }
+    SliceMesh mesh = build_slice_mesh(gpu.geometry, scene, vol, f, region);
     if (mesh.instances == 0) mesh.vertices.clear(), mesh.indices.clear();
     ensure_buffer(ctx, gpu.vertices, mesh.vertices.size() * sizeof(SliceVertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
     if (!mesh.vertices.empty()) std::memcpy(gpu.vertices.data, mesh.vertices.data(), mesh.vertices.size() * sizeof(SliceVertex));

@@ -3,6 +3,7 @@
 // (thesis chapter 3): slices-va3d, slices-va3d-clip, shells, slices-oa2d, slices-oa2d-trilinear.
 // init once per scene and volume; render any number of frames (the proxy geometry is rebuilt on
 // the CPU every frame); destroy.
+#include "cpu/empty_space.h"
 #include "cpu/image.h"
 #include "cpu/scene.h"
 #include "cpu/slicing/mesh.h"
@@ -30,6 +31,11 @@ struct SlicingGpu {
     VkDescriptorSet set = VK_NULL_HANDLE;
     Buffer params, vertices, indices, readback;
     VkQueryPool statistics = VK_NULL_HANDLE;  // fragment-shader invocations, where the device counts them
+    // Empty space (view- and object-aligned slices): the bricks' ranges, and the region that may
+    // contribute under the transfer function or mapping it was built for.
+    BrickRanges bricks;
+    std::string region_key;
+    Box region;
 };
 
 struct SliceFrameStats {

@@ -43,17 +43,22 @@ SliceVertex slice_vertex(glm::dvec3 p, double w, glm::dvec3 attr, double attr_w)
     return {glm::vec4(glm::vec3(p), float(w)), glm::vec4(glm::vec3(attr), float(attr_w))};
 }
 
-SliceMesh build_slice_mesh(SliceGeometry g, const Scene& s, const Volume& vol, const CameraFrame& f) {
+SliceMesh build_slice_mesh(SliceGeometry g, const Scene& s, const Volume& vol, const CameraFrame& f, const Box* region) {
     SliceMesh m;
+    const Box box = region ? *region : Box{glm::dvec3(0), half_extent(vol)};
     double delta = sample_distance(s, vol);
     m.spacing_mm = delta;
     m.reach_mm = coverage_margin(f, vol, g == SliceGeometry::Oa2d || g == SliceGeometry::Oa2dTrilinear);
     switch (g) {
-        case SliceGeometry::Va3d: build_view_aligned(m, s, vol, f, delta); break;
+        case SliceGeometry::Va3d:
+            if (!box.empty()) build_view_aligned(m, s, vol, f, delta, box);
+            break;
         case SliceGeometry::Va3dClip: build_clipped_quads(m, s, vol, f, delta); break;
         case SliceGeometry::Shells: build_shells(m, s, vol, f, delta); break;
-        case SliceGeometry::Oa2d: build_object_aligned(m, s, vol, f, false); break;
-        case SliceGeometry::Oa2dTrilinear: build_object_aligned(m, s, vol, f, true); break;
+        case SliceGeometry::Oa2d:
+        case SliceGeometry::Oa2dTrilinear:
+            if (!box.empty()) build_object_aligned(m, s, vol, f, g == SliceGeometry::Oa2dTrilinear, box);
+            break;
     }
     return m;
 }

@@ -2,6 +2,7 @@
 // The vertices each texture-slicing method draws for one frame, back to front (thesis sections
 // 3.2 and 3.3). Built on the CPU every frame; the renderer only uploads and draws them. The plane,
 // stack and shell geometry they are made of is in cpu/slicing/geometry.h.
+#include "cpu/empty_space.h"
 #include "cpu/scene.h"
 #include "cpu/slicing/geometry.h"
 #include "cpu/volume.h"
@@ -48,17 +49,19 @@ constexpr double kShellCellPixels = 16;
 double coverage_margin(const CameraFrame& f, const Volume& vol, bool object_aligned);
 
 SliceGeometry slice_geometry(const std::string& method);
-// render.slices (object-aligned trilinear) 0: one slice per voxel layer.
-SliceMesh build_slice_mesh(SliceGeometry g, const Scene& scene, const Volume& vol, const CameraFrame& f);
+// render.slices (object-aligned trilinear) 0: one slice per voxel layer. `region`, when given, is
+// the part of the box whose samples may contribute (cpu/empty_space.h, occupied_box): the
+// view-aligned and object-aligned slices cover only it, with the same sample planes and layers.
+SliceMesh build_slice_mesh(SliceGeometry g, const Scene& scene, const Volume& vol, const CameraFrame& f, const Box* region = nullptr);
 
 // Texture coordinate of a world point: (index + 0.5)/n.
 glm::dvec3 texcoord_of(const Volume& vol, glm::dvec3 p);
 
 // One entry per method, each in its own file, called by build_slice_mesh with the mesh's
 // spacing_mm (the sample distance delta) and reach_mm (the coverage margin) set.
-void build_view_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta);   // view_aligned.cpp
+void build_view_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta, const Box& region);  // view_aligned.cpp
 void build_clipped_quads(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta);  // view_aligned.cpp
-void build_object_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, bool trilinear);  // object_aligned.cpp
+void build_object_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, bool trilinear, const Box& region);  // object_aligned.cpp
 void build_shells(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta);  // shells.cpp
 
 // What the builders share: the slice-count limit (a UserError naming the scene) and one vertex.

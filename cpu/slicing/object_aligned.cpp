@@ -13,12 +13,13 @@ StackChoice choose_stack(glm::dvec3 view_dir) {
 
 // Object-aligned rectangles at the layers of the stack most parallel to the view (section 3.2.2),
 // or at `count` evenly spaced fractional layers for the two-layer interpolation (section 3.2.3).
-void build_object_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, bool trilinear) {
+// Only the layers within the region (the box, or its part that may contribute), and rectangles
+// over the region's extent in the other two axes, grown by the coverage margin.
+void build_object_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, bool trilinear, const Box& region) {
     StackChoice stack = choose_stack(f.forward);
     int a = stack.axis, b = (a + 1) % 3, c = (a + 2) % 3, layers = vol.dims[a];
     long long count = trilinear && s.render.slices > 0 ? s.render.slices : layers;
     check_slice_count(size_t(count), s);
-    glm::dvec3 half = half_extent(vol);
     m.stack_axis = a;
     m.normal = glm::dvec3(0);
     m.normal[a] = 1;
@@ -26,11 +27,13 @@ void build_object_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const
     for (long long j = 0; j < count; ++j) {
         long long i = stack.descending ? count - 1 - j : j;  // far layers first
         double layer = count > 1 ? double(i) * (layers - 1) / double(count - 1) : 0.0;
+        double at = (layer - (layers - 1) / 2.0) * vol.spacing[a];
+        if (std::abs(at - region.centre[a]) > region.half[a]) continue;
         glm::dvec3 corner[4];
         for (int q = 0; q < 4; ++q) {
-            corner[q][a] = (layer - (layers - 1) / 2.0) * vol.spacing[a];
-            corner[q][b] = (q & 1 ? 1 : -1) * (half[b] + m.reach_mm);
-            corner[q][c] = (q & 2 ? 1 : -1) * (half[c] + m.reach_mm);
+            corner[q][a] = at;
+            corner[q][b] = region.centre[b] + (q & 1 ? 1 : -1) * (region.half[b] + m.reach_mm);
+            corner[q][c] = region.centre[c] + (q & 2 ? 1 : -1) * (region.half[c] + m.reach_mm);
         }
         auto v = [&](int q) {
             glm::dvec3 tc = texcoord_of(vol, corner[q]);

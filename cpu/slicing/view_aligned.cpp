@@ -64,19 +64,24 @@ std::vector<double> slice_offsets(glm::dvec3 n, glm::dvec3 half, double delta, d
 }
 
 // View-aligned polygons, one per sample plane, as triangle fans (section 3.3.8.5).
-// Each polygon is the plane's section of the box grown by the coverage margin; the planes are
-// those that meet the box itself.
-void build_view_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta) {
-    glm::dvec3 half = half_extent(vol), grown = half + m.reach_mm;
+// Each polygon is the plane's section of the region (the box, or its part that may contribute)
+// grown by the coverage margin; the planes are those that meet the region itself, each still at
+// its offset base + k delta, so the samples are the same whatever the region.
+void build_view_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta, const Box& region) {
+    glm::dvec3 grown = region.half + m.reach_mm;
     m.normal = f.forward;
     double base = f.perspective ? glm::dot(f.forward, f.eye) : 0.0;
-    auto offsets = slice_offsets(f.forward, half, delta, base, f.perspective);
+    double shift = glm::dot(f.forward, region.centre);  // plane offsets about the region's centre
+    std::vector<double> offsets = slice_offsets(f.forward, region.half, delta, base - shift, f.perspective);
     check_slice_count(offsets.size(), s);
-    for (double d : offsets) {
-        double k = std::round((d - base) / delta);
-        auto poly = slice_polygon(f.forward, d, grown);
+    for (double local : offsets) {
+        double d = local + shift, k = std::round((d - base) / delta);
+        auto poly = slice_polygon(f.forward, local, grown);
         for (size_t i = 1; i + 1 < poly.size(); ++i)
-            for (const glm::dvec3& p : {poly[0], poly[i], poly[i + 1]}) m.vertices.push_back(slice_vertex(p, 0, texcoord_of(vol, p), k));
+            for (glm::dvec3 p : {poly[0], poly[i], poly[i + 1]}) {
+                p += region.centre;
+                m.vertices.push_back(slice_vertex(p, 0, texcoord_of(vol, p), k));
+            }
         m.slices += !poly.empty();
     }
 }

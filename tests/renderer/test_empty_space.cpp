@@ -5,6 +5,8 @@
 #include "cpu/empty_space.h"
 #include "cpu/error.h"
 #include "cpu/formats/loaders.h"
+#include "cpu/reference/raycast.h"
+#include "renderer/conformance.h"
 #include "renderer/render.h"
 #include <gtest/gtest.h>
 #include <cstring>
@@ -103,4 +105,50 @@ TEST(EmptySpace, AllEmptyAndOneBrick) {
     j["transfer_function"] = {{"preset", "phantom"}};
     j["volume"]["size"] = {5, 5, 5};
     EXPECT_EQ(check_identical(j, "5^3 phantom, one brick"), 0.0) << "the one brick holds the phantom";
+}
+
+// The view- and object-aligned slices cover only the region that may contribute, from fewer
+// fragments. The images are not bit-identical to those without: the smaller polygons interpolate
+// their texture coordinates from other vertices, and a change of an ulp can move a filter weight
+// by one of its 256 steps (max difference here 1e-4 composite, 3e-6 X-ray). Where the slices take
+// the ray caster's samples (view-aligned, orthographic) both images must lie within the
+// conformance bound of the reference; the other geometries are held by Modes/Convergence, which
+// renders with skipping on.
+TEST(EmptySpace, SlicesCoverOnlyTheOccupiedRegion) {
+    Context ctx;
+    create_context(ctx, -1, true);
+    for (const char* method : {"slices-va3d", "slices-oa2d", "slices-oa2d-trilinear"})
+        for (const char* mode : {"composite", "xray"})
+            for (const char* projection : {"perspective", "orthographic"}) {
+                // Only the skull (2.0) and the values interpolated towards it contribute.
+                nlohmann::json j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {40, 40, 40}}}},
+                                    {"transfer_function", {{"points", {{0, 0, 0, 0, 0}, {1.5, 0, 0, 0, 0}, {2, 1, 0.9, 0.8, 0.5}}}}},
+                                    {"xray", {{"mu_scale", 0.01}, {"mu_offset", -0.015}}},
+                                    {"camera", {{"projection", projection}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
+                                    {"render", {{"method", method}, {"mode", mode}, {"step", 0.4}}},
+                                    {"output", {{"width", 48}, {"height", 40}}}};
+                std::string what = std::string(method) + " " + mode + " " + projection;
+                j["render"]["skip_empty"] = true;
+                Scene on = parse_scene(j, what);
+                j["render"]["skip_empty"] = false;
+                Scene off = parse_scene(j, what);
+                Volume vol = load_scene_volume(on.volume);
+                Frame a = render(on, vol), b = render(off, vol);
+                EXPECT_LE(a.stats.slices, b.stats.slices) << what;
+                if (b.stats.fragments) {
+                    EXPECT_LT(a.stats.fragments, b.stats.fragments) << what;
+                }
+                std::printf("%s: %zu of %zu slices, %llu of %llu fragments\n", what.c_str(), a.stats.slices, b.stats.slices,
+                            (unsigned long long)a.stats.fragments, (unsigned long long)b.stats.fragments);
+                if (std::string(method) != "slices-va3d" || std::string(projection) != "orthographic") continue;
+                Image ref = raycast_cpu(off, vol);
+                ConformanceBound bound = conformance_bound(off, vol, {int(ctx.properties.limits.subTexelPrecisionBits)});
+                for (const Frame* f : {&a, &b}) {
+                    ConformanceResult r;
+                    compare_with_bound(f->img, ref, bound, r);
+                    EXPECT_TRUE(r.passed) << what << (f == &a ? " clipped" : " full") << ": " << r.failing_pixels
+                                          << " pixels beyond the bound, bias " << r.bias << " of " << r.bias_bound;
+                }
+            }
+    destroy_context(ctx);
 }

@@ -1,0 +1,209 @@
+"""VTK's volume mappers on slicecast's own scenes, interleaved with slicecast (tools/peers/vtk).
+
+For each scene: the same voxels (read from the scene's NRRD), transfer function, orthographic
+camera, image size and sample distance, set up as ../shared/docs/peers.md describes; VTK's
+FixedPoint (CPU) and GPU (OpenGL through EGL on llvmpipe) mappers and `slicecast bench` are timed
+in interleaved rounds, and every VTK image is compared with slicecast's raycast-gpu image (RMSE of
+RGB composited over black, 8-bit and float alike in [0, 1]).
+"""
+import gzip, json, math, os, re, subprocess, sys, time
+import numpy as np
+
+os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+import vtk  # noqa: E402
+from vtk.util import numpy_support  # noqa: E402
+import OpenEXR  # noqa: E402
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+SLICECAST = os.path.join(ROOT, "build", "slicecast")
+
+
+def read_nrrd(path):
+    """The NRRDs this tool is given: uint8/int16/uint16/float, raw or gzip, attached or detached."""
+    with open(path, "rb") as f:
+        data = f.read()
+    head, _, rest = data.partition(b"\n\n")
+    fields = {}
+    for line in head.decode().splitlines()[1:]:
+        if ":" in line and not line.startswith("#"):
+            k, v = line.split(":", 1)
+            fields[k.strip()] = v.strip()
+    sizes = [int(x) for x in fields["sizes"].split()]
+    if "space directions" in fields:
+        vecs = re.findall(r"\(([^)]*)\)", fields["space directions"])
+        spacing = [math.sqrt(sum(float(c) ** 2 for c in v.split(","))) for v in vecs]
+    else:
+        spacing = [float(x) for x in fields.get("spacings", "1 1 1").split()]
+    dtype = {"uint8": np.uint8, "unsigned char": np.uint8, "short": np.int16, "int16": np.int16,
+             "ushort": np.uint16, "uint16": np.uint16, "float": np.float32}[fields["type"]]
+    if "data file" in fields:
+        with open(os.path.join(os.path.dirname(path), fields["data file"]), "rb") as f:
+            rest = f.read()
+    if fields.get("encoding") in ("gzip", "gz"):
+        rest = gzip.decompress(rest)
+    vol = np.frombuffer(rest, dtype=dtype)[: sizes[0] * sizes[1] * sizes[2]]
+    return vol.reshape(sizes[2], sizes[1], sizes[0]), spacing
+
+
+def camera_frame(scene, dims, spacing):
+    """slicecast's orthographic camera (cpu/camera.cpp, make_frame)."""
+    half = [0.5 * (n - 1) * s for n, s in zip(dims, spacing)]
+    diameter = 2 * math.sqrt(sum(h * h for h in half))
+    cam = scene.get("camera", {})
+    az, el = math.radians(cam.get("azimuth_deg", 0)), math.radians(cam.get("elevation_deg", 0))
+    offset = np.array([math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)])
+    distance = cam.get("distance_mm", 2 * diameter)
+    target = np.array(cam.get("target_mm", [0, 0, 0]), dtype=float)
+    forward = -offset
+    right = np.cross(forward, [0, 0, 1]); right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    return target + distance * offset, target, up, 0.5 * cam.get("height_mm", diameter)
+
+
+class VtkRenderer:
+    def __init__(self, scene, mapper_kind, vol, spacing):
+        nz, ny, nx = vol.shape
+        img = vtk.vtkImageData()
+        img.SetDimensions(nx, ny, nz)
+        img.SetSpacing(*spacing)
+        img.SetOrigin(*[-0.5 * (n - 1) * s for n, s in zip((nx, ny, nz), spacing)])
+        arr = numpy_support.numpy_to_vtk(np.ascontiguousarray(vol).ravel(), deep=True)
+        img.GetPointData().SetScalars(arr)
+        self.image = img
+        tf = scene["transfer_function"]["points"]
+        colour, opacity = vtk.vtkColorTransferFunction(), vtk.vtkPiecewiseFunction()
+        for v, r, g, b, a in tf:
+            colour.AddRGBPoint(v, r, g, b)
+            opacity.AddPoint(v, a)
+        prop = vtk.vtkVolumeProperty()
+        prop.SetColor(colour)
+        prop.SetScalarOpacity(opacity)
+        prop.SetScalarOpacityUnitDistance(scene["transfer_function"].get("opacity_unit_mm", 1.0))
+        prop.SetInterpolationTypeToLinear()
+        prop.ShadeOff()
+        step = scene["render"].get("step", 0.5) * min(spacing)
+        if mapper_kind == "fixedpoint":
+            m = vtk.vtkFixedPointVolumeRayCastMapper()
+            m.SetNumberOfThreads(2)
+        else:
+            m = vtk.vtkOpenGLGPUVolumeRayCastMapper()
+            m.SetUseJittering(0)
+            m.LockSampleDistanceToInputSpacingOff()
+        m.SetInputData(img)
+        m.SetSampleDistance(step)
+        m.AutoAdjustSampleDistancesOff()
+        if hasattr(m, "SetImageSampleDistance"):
+            m.SetImageSampleDistance(1.0)
+            m.SetMinimumImageSampleDistance(1.0)
+            m.SetMaximumImageSampleDistance(1.0)
+        volume = vtk.vtkVolume()
+        volume.SetMapper(m)
+        volume.SetProperty(prop)
+        self.ren = vtk.vtkRenderer()
+        self.ren.AddVolume(volume)
+        self.ren.SetBackground(0, 0, 0)
+        w, h = scene["output"]["width"], scene["output"]["height"]
+        self.win = vtk.vtkRenderWindow()
+        self.win.SetOffScreenRendering(1)
+        self.win.SetSize(w, h)
+        self.win.AddRenderer(self.ren)
+        eye, target, up, half_height = camera_frame(scene, (nx, ny, nz), spacing)
+        c = self.ren.GetActiveCamera()
+        c.ParallelProjectionOn()
+        c.SetPosition(*eye)
+        c.SetFocalPoint(*target)
+        c.SetViewUp(*up)
+        c.SetParallelScale(half_height)
+        self.ren.ResetCameraClippingRange()
+        self.flip = 1
+
+    def frame(self):
+        """One re-rendered frame: the camera turned by +-0.05 degrees so that nothing is cached."""
+        c = self.ren.GetActiveCamera()
+        c.Azimuth(0.05 * self.flip)
+        self.flip = -self.flip
+        t0 = time.perf_counter()
+        self.win.Render()
+        self.win.WaitForCompletion()
+        return (time.perf_counter() - t0) * 1e3
+
+    def rgb(self):
+        grab = vtk.vtkWindowToImageFilter()
+        grab.SetInput(self.win)
+        grab.SetInputBufferTypeToRGB()
+        grab.ReadFrontBufferOff()
+        grab.Update()
+        out = grab.GetOutput()
+        w, h, _ = out.GetDimensions()
+        a = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, 3)
+        return a[::-1].astype(np.float64) / 255.0  # VTK's rows start at the bottom
+
+
+def exr_rgb(path):
+    f = OpenEXR.File(path)
+    ch = f.channels()
+    if "RGBA" in ch:
+        px = ch["RGBA"].pixels
+        return px[..., :3].astype(np.float64)
+    return np.stack([ch[c].pixels for c in "RGB"], axis=-1).astype(np.float64)
+
+
+def slicecast_bench(scene_path, method, frames):
+    out = subprocess.run([SLICECAST, "bench", scene_path, "--frames", str(frames), "--set", "render.method=" + method],
+                         capture_output=True, text=True, check=True).stdout
+    for line in out.splitlines():
+        if line.startswith(method) or line.startswith("raycast") or line.startswith("slices"):
+            cols = line.split()
+            return float(cols[2])
+    raise RuntimeError("no bench line in:\n" + out)
+
+
+def median(v):
+    v = sorted(v)
+    return v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
+
+
+def main():
+    args = sys.argv[1:]
+    rounds, frames = 3, 5
+    if "--rounds" in args:
+        i = args.index("--rounds"); rounds = int(args[i + 1]); del args[i:i + 2]
+    scenes = args or [os.path.join(ROOT, "scenes", s) for s in ("lidc2-dvr.json", "lidc2-bone.json")]
+    methods = ["raycast-gpu", "raycast-cpu"]
+    print(f"VTK {vtk.vtkVersion.GetVTKVersion()}, {rounds} interleaved rounds of {frames} frames; medians of the rounds' medians")
+    for scene_path in scenes:
+        with open(scene_path) as f:
+            scene = json.load(f)
+        vol_path = os.path.normpath(os.path.join(os.path.dirname(scene_path), scene["volume"]["file"]))
+        if not os.path.exists(vol_path):
+            print(f"{scene_path}: skipped, {vol_path} is absent")
+            continue
+        vol, spacing = read_nrrd(vol_path)
+        peers = {k: VtkRenderer(scene, k, vol, spacing) for k in ("fixedpoint", "gpu")}
+        for p in peers.values():
+            p.frame(), p.frame()  # first frames: set-up and shader compilation
+        times = {k: [] for k in list(peers) + methods}
+        for _ in range(rounds):
+            for k, p in peers.items():
+                times[k].append(median([p.frame() for _ in range(frames)]))
+            for m in methods:
+                times[m].append(slicecast_bench(scene_path, m, frames))
+        ref_exr = os.path.join(ROOT, "out", "peers", os.path.basename(scene_path).replace(".json", ".exr"))
+        subprocess.run([SLICECAST, "render", scene_path, "-o", ref_exr, "--no-preview"], check=True, capture_output=True)
+        ref = exr_rgb(ref_exr)
+        base = median(times["raycast-gpu"])
+        print(f"\n{os.path.basename(scene_path)} ({vol.shape[2]}x{vol.shape[1]}x{vol.shape[0]} {vol.dtype}, "
+              f"{scene['output']['width']}x{scene['output']['height']}, step {scene['render'].get('step', 0.5)})")
+        print(f"{'renderer':28s} {'median ms':>10s} {'rounds':>24s} {'x raycast-gpu':>14s} {'RMSE vs raycast-gpu':>20s}")
+        for k in list(peers) + methods:
+            label = {"fixedpoint": "VTK FixedPoint (CPU, 2 thr)", "gpu": "VTK GPU mapper (llvmpipe)"}.get(k, "slicecast " + k)
+            rmse = ""
+            if k in peers:
+                img = peers[k].rgb()
+                rmse = f"{math.sqrt(np.mean((img - np.clip(ref, 0, 1)) ** 2)):.4f}"
+            rs = "/".join(f"{t:.0f}" for t in times[k])
+            print(f"{label:28s} {median(times[k]):10.1f} {rs:>24s} {median(times[k]) / base:14.2f} {rmse:>20s}")
+
+
+if __name__ == "__main__":
+    main()

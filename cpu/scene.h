@@ -58,6 +58,10 @@ struct RenderSettings {
     bool jitter = false;
     uint32_t seed = 0;
     long long slices = 0;  // slices-oa2d-trilinear: how many; 0 (absent): one per voxel layer
+    // raycast-gpu only: "fetch-only" takes the same samples and only fetches the volume at each
+    // (the image is the sum of the values, not a rendering): the device's sampling limit, the
+    // roofline of docs/BENCHMARKS.md.
+    bool fetch_only = false;
     bool skip_empty = true;  // ray casting jumps over bricks that cannot contribute (cpu/empty_space.h)
     double skip_min_empty = 0.5;  // raycast-gpu: the skipping loop only where at least this share of bricks is empty
     int skip_brick = 4;      // voxels along a brick's edge for skipping (4: fastest on the lidc2 scenes, docs/BENCHMARKS.md)

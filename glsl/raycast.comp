@@ -89,6 +89,10 @@ void main() {
             check = exit_k;
         }
         ++taken;
+        if ((flags & kFlagFetchOnly) != 0) {
+            result.x += scalar_at(tc);  // the roofline: the fetch alone, kept live by the sum
+            continue;
+        }
         if (mode == kModeComposite) {
             vec4 s = pre ? fetch_classified(tc) : classify(scalar_at(tc));
             result += (1.0 - result.a) * s;  // front-to-back "over", associated colours
@@ -113,7 +117,7 @@ void main() {
         }
     }
     if (mode == kModeXray) result.y = exp(-result.x);
-    if (mode == kModeMip && taken > 0u) result = pre ? fetch_classified(best_tc) : classify(best);
+    if (mode == kModeMip && taken > 0u && (flags & kFlagFetchOnly) == 0) result = pre ? fetch_classified(best_tc) : classify(best);
     pixels[index] = result;
     sample_count[index] = uvec2(taken, skipped);
 }

@@ -42,6 +42,7 @@ SC_CONST kFlagPre = 2;
 SC_CONST kFlagEarlyTermination = 4;
 SC_CONST kFlagJitter = 8;
 SC_CONST kFlagSkipEmpty = 64;  // jump over the bricks the occupancy buffer marks empty
+SC_CONST kFlagFetchOnly = 128;  // render.diagnostic fetch-only: fetch the volume at every sample, nothing else
 
 SC_CONST kWorkgroupSize = 8;
 

@@ -11,6 +11,12 @@
 
 namespace sc {
 
+// A brick's grid coordinates from its index (x fastest) in a grid of n bricks, and back.
+static glm::ivec3 brick_coord(glm::ivec3 n, size_t b) {
+    return {int(b % size_t(n.x)), int(b / size_t(n.x) % size_t(n.y)), int(b / (size_t(n.x) * size_t(n.y)))};
+}
+static size_t brick_index(glm::ivec3 n, glm::ivec3 p) { return (size_t(p.z) * n.y + p.y) * n.x + p.x; }
+
 BrickRanges brick_ranges(const Volume& vol, int size) {
     BrickRanges r;
     r.size = size;
@@ -37,7 +43,7 @@ BrickRanges brick_ranges(const Volume& vol, int size) {
                     float v = voxel(vol, i, j, k);
                     for (int by = y0; by <= y1; ++by)
                         for (int bx = x0; bx <= x1; ++bx) {
-                            glm::vec2& m = r.range[(size_t(bz) * r.bricks.y + by) * r.bricks.x + bx];
+                            glm::vec2& m = r.range[brick_index(r.bricks, {bx, by, bz})];
                             m.x = std::min(m.x, v), m.y = std::max(m.y, v);
                         }
                 }
@@ -54,8 +60,7 @@ static bool transparent_over(const TransferFunction& tf, double a, double b) {
 }
 
 size_t brick_of(const Occupancy& o, glm::dvec3 c) {
-    glm::ivec3 b = glm::clamp(glm::ivec3(glm::floor(c / double(o.size))), glm::ivec3(0), o.bricks - 1);
-    return (size_t(b.z) * o.bricks.y + b.y) * o.bricks.x + b.x;
+    return brick_index(o.bricks, glm::clamp(glm::ivec3(glm::floor(c / double(o.size))), glm::ivec3(0), o.bricks - 1));
 }
 
 long long sample_after_cube(const Occupancy& o, const Volume& vol, const Ray& ray, glm::dvec3 c, double delta, double offset) {
@@ -73,7 +78,7 @@ Box occupied_box(const Occupancy& o, const Volume& vol) {
     glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
     for (size_t b = 0; b < o.distance.size(); ++b)
         if (o.distance[b] < 0) {
-            glm::ivec3 p(int(b % size_t(o.bricks.x)), int(b / size_t(o.bricks.x) % size_t(o.bricks.y)), int(b / size_t(o.bricks.x * o.bricks.y)));
+            glm::ivec3 p = brick_coord(o.bricks, b);
             lo = glm::min(lo, p), hi = glm::max(hi, p);
         }
     if (lo.x == INT32_MAX) return {glm::dvec3(0), glm::dvec3(-1)};
@@ -113,13 +118,13 @@ static std::vector<int32_t> chebyshev_distance(glm::ivec3 n, const std::vector<u
     for (int32_t step = 1; !frontier.empty() && step < far; ++step) {
         std::vector<size_t> next;
         for (size_t b : frontier) {
-            glm::ivec3 p(int(b % size_t(n.x)), int(b / size_t(n.x) % size_t(n.y)), int(b / (size_t(n.x) * size_t(n.y))));
+            glm::ivec3 p = brick_coord(n, b);
             for (int dz = -1; dz <= 1; ++dz)
                 for (int dy = -1; dy <= 1; ++dy)
                     for (int dx = -1; dx <= 1; ++dx) {
                         glm::ivec3 q = p + glm::ivec3(dx, dy, dz);
                         if (glm::any(glm::lessThan(q, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(q, n))) continue;
-                        size_t i = (size_t(q.z) * n.y + q.y) * n.x + q.x;
+                        size_t i = brick_index(n, q);
                         if (d[i] == far) d[i] = step, next.push_back(i);
                     }
         }

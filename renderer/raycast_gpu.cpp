@@ -30,10 +30,9 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) 
     gpu.pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, constants);
     if (flags & shader::kFlagSkipEmpty) {
         // The loop without the lookups, for frames where fewer than render.skip_min_empty (default
-        // half) of the bricks are empty: on
-        // a SIMD device a lane that jumps waits for the lanes that sample, so skipping gains
-        // little at 60% empty bricks (lidc2 X-ray, 4 to 16%) and costs 33% at 0.015% (lung1's
-        // noisy air), docs/BENCHMARKS.md. The images are the same either way.
+        // half) of the bricks are empty: on a SIMD device a lane that jumps waits for the lanes
+        // that sample, so skipping gains little at 60% empty bricks (lidc2 X-ray, 12%) and cost
+        // 30% at 0.015% (lung1's noisy air), docs/BENCHMARKS.md. The images are the same either way.
         constants[shader::kSpecFlags] = flags & ~shader::kFlagSkipEmpty;
         gpu.pipeline_plain = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, constants);
     }
@@ -77,7 +76,7 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     gpu.samples = create_host_buffer(ctx, pixels * sizeof(glm::uvec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     // The value ranges of the bricks, once per volume; the occupancy, per frame from them.
     if (gpu.flags & shader::kFlagSkipEmpty) gpu.ranges = brick_ranges(vol, scene.render.skip_brick);
-    gpu.occupancy = create_host_buffer(ctx, std::max<size_t>(gpu.ranges.range.size(), 1) * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    gpu.occupancy = create_host_buffer(ctx, std::max<size_t>(gpu.ranges.range.size(), 1) * sizeof(int32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     write_descriptors(ctx, gpu);
 }
 

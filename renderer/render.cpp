@@ -11,7 +11,12 @@ bool is_slicing_method(const std::string& m) { return m.rfind("slices-", 0) == 0
 
 void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index) {
     r.method = scene.render.method;
-    if (r.method == "raycast-cpu" || r.method == "analytic") return;
+    if (r.method == "raycast-cpu") {
+        // The bricks' ranges once per volume, as raycast-gpu keeps them, not once per frame.
+        if (skips_empty_space(scene)) r.cpu_bricks = brick_ranges(vol, scene.render.skip_brick);
+        return;
+    }
+    if (r.method == "analytic") return;
     if (r.method == "fli") {
         r.fli = read_fli(scene.render.fli.database);
         check_fli_matches(r.fli, vol, scene.xray, scene.render.fli.database);
@@ -51,7 +56,7 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
         return img;
     }
     RaycastStats rs;
-    Image img = raycast_cpu(scene, vol, &rs);
+    Image img = raycast_cpu(scene, vol, &rs, r.cpu_bricks.range.empty() ? nullptr : &r.cpu_bricks);
     auto end = std::chrono::steady_clock::now();
     uint64_t memory = vol.data.size() * sizeof(float) * (scene.render.pre_classification ? 5 : 1);
     if (stats) *stats = {rs.samples, std::chrono::duration<double, std::milli>(end - start).count(), memory, 0, 0, rs.skipped};

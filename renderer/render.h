@@ -1,5 +1,6 @@
 #pragma once
 // Renders a scene with the method it names. The Vulkan context is created only for GPU methods.
+#include "cpu/empty_space.h"
 #include "cpu/fli/fli.h"
 #include "cpu/image.h"
 #include "cpu/scene.h"
@@ -18,6 +19,7 @@ struct Renderer {
     RaycastGpu gpu;
     SlicingGpu slicing;
     FliDatabase fli;  // method fli: read once at init
+    BrickRanges cpu_bricks;  // raycast-cpu with empty-space skipping: the bricks' ranges, once per volume
 };
 
 struct FrameStats {

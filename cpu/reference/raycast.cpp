@@ -78,7 +78,7 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
 
 }  // namespace
 
-Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats) {
+Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats, const BrickRanges* bricks) {
     const int W = s.output.width, H = s.output.height;
     const double delta = sample_distance(s, vol);
     const Field field = make_field(s, vol, delta);
@@ -86,7 +86,7 @@ Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats) {
     const CameraFrame frame = make_frame(s.camera, vol, W, H);
     const glm::dvec3 half = half_extent(vol);
     Occupancy occ;
-    if (skips_empty_space(s)) occ = occupancy(brick_ranges(vol, s.render.skip_brick), s);
+    if (skips_empty_space(s)) occ = occupancy(bricks && bricks->size == s.render.skip_brick ? *bricks : brick_ranges(vol, s.render.skip_brick), s);
     const Occupancy* skip = occ.distance.empty() ? nullptr : &occ;
     std::atomic<uint64_t> samples{0}, skipped{0};
     parallel_for(size_t(H), [&](size_t row) {

@@ -1,6 +1,7 @@
 #pragma once
 // The CPU reference ray caster: double-precision accumulation, every mode, filter and
 // classification, samples exactly where docs/CONVENTIONS.md puts them. Simple before fast.
+#include "cpu/empty_space.h"
 #include "cpu/image.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"
@@ -13,6 +14,8 @@ struct RaycastStats {
     uint64_t skipped = 0;  // samples in the box left out as empty space (cpu/empty_space.h)
 };
 
-Image raycast_cpu(const Scene& scene, const Volume& vol, RaycastStats* stats = nullptr);
+// `bricks`: the volume's brick ranges for empty-space skipping (cpu/empty_space.h), kept by a
+// caller that renders many frames; without them, and where the scene skips, they are built here.
+Image raycast_cpu(const Scene& scene, const Volume& vol, RaycastStats* stats = nullptr, const BrickRanges* bricks = nullptr);
 
 }  // namespace sc

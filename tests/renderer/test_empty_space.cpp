@@ -138,8 +138,10 @@ TEST(EmptySpace, SlicesCoverOnlyTheOccupiedRegion) {
                 if (b.stats.fragments) {
                     EXPECT_LT(a.stats.fragments, b.stats.fragments) << what;
                 }
-                std::printf("%s: %zu of %zu slices, %llu of %llu fragments\n", what.c_str(), a.stats.slices, b.stats.slices,
-                            (unsigned long long)a.stats.fragments, (unsigned long long)b.stats.fragments);
+                double differs = 0;
+                for (size_t i = 0; i < a.img.pixels.size(); ++i) differs = std::max(differs, double(std::abs(a.img.pixels[i] - b.img.pixels[i])));
+                std::printf("%s: %zu of %zu slices, %llu of %llu fragments, max difference %.3g\n", what.c_str(), a.stats.slices,
+                            b.stats.slices, (unsigned long long)a.stats.fragments, (unsigned long long)b.stats.fragments, differs);
                 if (std::string(method) != "slices-va3d" || std::string(projection) != "orthographic") continue;
                 Image ref = raycast_cpu(off, vol);
                 ConformanceBound bound = conformance_bound(off, vol, {int(ctx.properties.limits.subTexelPrecisionBits)});

@@ -10,13 +10,22 @@
 
 namespace sc {
 
-// What a pixel's ray sees: the volume, its classified copy for pre-classification, the filter.
+// What a pixel's ray sees: the volume, its classified form for pre-classification, the filter.
+// Classification depends on a voxel's value alone, so for an integer volume it is kept per stored
+// value (256 or 65536 entries, indexed by stored - value_base) instead of per voxel: the same
+// numbers at a fraction of the memory. Float volumes keep one entry per voxel.
 struct Field {
     const Volume& vol;
-    std::vector<glm::vec4> classified;  // pre-classification: classify() per voxel
-    std::vector<float> mu;              // xray pre-classification: mu per voxel
+    std::vector<glm::vec4> classified;  // pre-classification: classify() per voxel or per stored value
+    std::vector<float> mu;              // xray pre-classification: mu per voxel or per stored value
     Filter filter;
     Classified kind = Classified::Composite;
+    bool by_value = false;              // the tables above are indexed by stored value
+    int value_base = 0;                 // the stored value of entry 0
+
+    size_t entry(size_t n) const { return by_value ? size_t(stored_integer(vol, n) - value_base) : n; }
+    glm::vec4 classified_at(size_t n) const { return classified[entry(n)]; }
+    float mu_at(size_t n) const { return mu[entry(n)]; }
 
     template <class T, class F>
     T sample(const F& fetch, glm::dvec3 c) const {
@@ -28,13 +37,13 @@ struct Field {
         return T(0);
     }
     double scalar(glm::dvec3 c) const {
-        return sample<double>([&](int i, int j, int k) { return double(voxel(vol, i, j, k)); }, c);
+        return sample<double>([&](int i, int j, int k) { return voxel(vol, i, j, k); }, c);
     }
     glm::dvec4 rgba(glm::dvec3 c) const {
-        return sample<glm::dvec4>([&](int i, int j, int k) { return glm::dvec4(classified[voxel_index(vol, i, j, k)]); }, c);
+        return sample<glm::dvec4>([&](int i, int j, int k) { return glm::dvec4(classified_at(voxel_index(vol, i, j, k))); }, c);
     }
     double mu_pre(glm::dvec3 c) const {
-        return sample<double>([&](int i, int j, int k) { return double(mu[voxel_index(vol, i, j, k)]); }, c);
+        return sample<double>([&](int i, int j, int k) { return double(mu_at(voxel_index(vol, i, j, k))); }, c);
     }
     // World-space gradient by central differences one voxel apart on each axis.
     glm::dvec3 gradient(glm::dvec3 c) const {
@@ -68,7 +77,10 @@ Classified classified_kind(Mode m);
 // The jitter offset in [0, 1) of a pixel, the same integer hash the shader uses.
 double jitter_offset(uint32_t seed, uint32_t pixel);
 
-// Builds the per-voxel copies that pre-classification samples.
+// Entries of a pre-classified table: one per stored value an integer type can hold, one per
+// voxel of a float volume.
+size_t classified_entries(const Volume& vol);
+// Builds the classified tables that pre-classification samples.
 Field make_field(const Scene& s, const Volume& vol, double delta);
 
 }  // namespace sc

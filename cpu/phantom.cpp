@@ -59,17 +59,15 @@ Volume make_phantom(const std::string& name, glm::ivec3 dims, double extent_mm) 
         if (dims[a] < 2) fail("volume.size", "each phantom dimension must be at least 2");
     if (!(extent_mm > 0) || !std::isfinite(extent_mm)) fail("volume.extent_mm", "must be a positive number");
 
-    Volume v;
-    v.dims = dims;
-    v.data.resize(checked_voxel_count(dims, "volume.size"));
-    v.spacing = glm::dvec3(extent_mm) / glm::dvec3(dims - 1);
-    v.voxel_type = "float32";
+    checked_voxel_count(dims, "volume.size");
+    Volume v = float_volume(dims, glm::dvec3(extent_mm) / glm::dvec3(dims - 1));
+    std::vector<float>& data = float_voxels(v);
     v.source = name + " phantom";
     for (int k = 0; k < dims.z; ++k)
         for (int j = 0; j < dims.y; ++j)
             for (int i = 0; i < dims.x; ++i) {
                 glm::dvec3 q = glm::dvec3(2 * i, 2 * j, 2 * k) / glm::dvec3(dims - 1) - 1.0;
-                v.data[voxel_index(v, i, j, k)] = float(density(q));
+                data[voxel_index(v, i, j, k)] = float(density(q));
             }
     return v;
 }

@@ -6,10 +6,29 @@
 
 namespace sc {
 
+Volume float_volume(glm::ivec3 dims, glm::dvec3 spacing) {
+    Volume v;
+    v.dims = dims;
+    v.spacing = spacing;
+    v.voxels = std::vector<float>(checked_voxel_count(dims, "volume"), 0.0f);
+    return v;
+}
+
+std::vector<float>& float_voxels(Volume& v) {
+    auto* f = std::get_if<std::vector<float>>(&v.voxels);
+    if (!f) throw std::logic_error("float_voxels: the volume is not float32");
+    return *f;
+}
+
 ValueRange value_range(const Volume& v) {
-    if (v.data.empty()) return {};
-    auto [lo, hi] = std::minmax_element(v.data.begin(), v.data.end());
-    return {*lo, *hi};
+    return std::visit(
+        [&](const auto& d) -> ValueRange {
+            if (d.empty()) return {};
+            auto [lo, hi] = std::minmax_element(d.begin(), d.end());
+            double a = double(*lo) * v.scale + v.offset, b = double(*hi) * v.scale + v.offset;
+            return {std::min(a, b), std::max(a, b)};
+        },
+        v.voxels);
 }
 
 size_t memory_budget_bytes() {
@@ -17,16 +36,16 @@ size_t memory_budget_bytes() {
     return size_t(8) << 30;  // 8 GiB: a third of a development machine's memory
 }
 
-size_t checked_voxel_count(glm::ivec3 dims, const std::string& where) {
+size_t checked_voxel_count(glm::ivec3 dims, const std::string& where, size_t voxel_bytes) {
     size_t count = 1;
     for (int a = 0; a < 3; ++a) {
         if (dims[a] <= 0) fail(where, "sizes: every dimension must be positive, got " + std::to_string(dims[a]));
         if (count > std::numeric_limits<size_t>::max() / size_t(dims[a])) fail(where, "sizes: the voxel count overflows");
         count *= size_t(dims[a]);
     }
-    if (count > memory_budget_bytes() / sizeof(float))
+    if (count > memory_budget_bytes() / voxel_bytes)
         fail(where, "sizes: " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" + std::to_string(dims.z) +
-                        " needs " + std::to_string(count * sizeof(float) >> 20) + " MiB, over the memory budget of " +
+                        " needs " + std::to_string(count * voxel_bytes >> 20) + " MiB, over the memory budget of " +
                         std::to_string(memory_budget_bytes() >> 20) + " MiB (SLICECAST_MEMORY_BUDGET_MB)");
     return count;
 }

@@ -1,26 +1,74 @@
 #pragma once
 // A scalar volume on a regular grid, axis-aligned and centred on the world origin
-// (docs/CONVENTIONS.md, "Space and voxels"). Values are kept as read, as float.
+// (docs/CONVENTIONS.md, "Space and voxels"). Voxels are kept in the type they were stored in
+// (docs/FORMATS.md, "Voxel types"): a value is stored * scale + offset.
 #include <glm/glm.hpp>
 #include <cstdint>
 #include <string>
+#include <variant>
 #include <vector>
 
 namespace sc {
 
+// The types kept as stored; the alternatives' order is VoxelType's.
+using VoxelData = std::variant<std::vector<uint8_t>, std::vector<int8_t>, std::vector<uint16_t>, std::vector<int16_t>,
+                               std::vector<float>>;
+enum class VoxelType { Uint8, Int8, Uint16, Int16, Float32 };
+
 struct Volume {
     glm::ivec3 dims{0};              // voxels per axis, x fastest in memory
     glm::dvec3 spacing{1.0};         // mm between voxel centres
-    std::vector<float> data;         // dims.x * dims.y * dims.z values
+    VoxelData voxels;                // dims.x * dims.y * dims.z stored values
+    double scale = 1, offset = 0;    // value = stored * scale + offset (NIfTI scl_slope, scl_inter)
     std::string voxel_type = "float32";  // the type in the file, for `info`
     std::string source;              // file name or phantom description
     std::vector<std::string> warnings;
 };
 
+inline VoxelType voxel_type(const Volume& v) { return VoxelType(v.voxels.index()); }
+inline const char* kept_type_name(VoxelType t) {
+    static const char* names[] = {"uint8", "int8", "uint16", "int16", "float32"};
+    return names[int(t)];
+}
+inline size_t voxel_count(const Volume& v) {
+    return std::visit([](const auto& d) { return d.size(); }, v.voxels);
+}
+inline size_t stored_bytes(const Volume& v) {
+    return std::visit([](const auto& d) { return d.size() * sizeof(d[0]); }, v.voxels);
+}
+
 inline size_t voxel_index(const Volume& v, int i, int j, int k) {
     return (size_t(k) * size_t(v.dims.y) + size_t(j)) * size_t(v.dims.x) + size_t(i);
 }
-inline float voxel(const Volume& v, int i, int j, int k) { return v.data[voxel_index(v, i, j, k)]; }
+// The value of voxel n. A switch rather than std::visit: it is the reference's inner loop, and the
+// type does not change under it, so the branch predicts.
+inline double voxel_value(const Volume& v, size_t n) {
+    double s = 0;
+    switch (v.voxels.index()) {
+        case 0: s = (*std::get_if<0>(&v.voxels))[n]; break;
+        case 1: s = (*std::get_if<1>(&v.voxels))[n]; break;
+        case 2: s = (*std::get_if<2>(&v.voxels))[n]; break;
+        case 3: s = (*std::get_if<3>(&v.voxels))[n]; break;
+        case 4: s = (*std::get_if<4>(&v.voxels))[n]; break;
+    }
+    return s * v.scale + v.offset;
+}
+// The stored integer of voxel n of an integer volume (0 for float).
+inline int stored_integer(const Volume& v, size_t n) {
+    switch (v.voxels.index()) {
+        case 0: return (*std::get_if<0>(&v.voxels))[n];
+        case 1: return (*std::get_if<1>(&v.voxels))[n];
+        case 2: return (*std::get_if<2>(&v.voxels))[n];
+        case 3: return (*std::get_if<3>(&v.voxels))[n];
+    }
+    return 0;
+}
+inline double voxel(const Volume& v, int i, int j, int k) { return voxel_value(v, voxel_index(v, i, j, k)); }
+
+// A float volume of `dims` (every voxel 0): phantoms and tests.
+Volume float_volume(glm::ivec3 dims, glm::dvec3 spacing = glm::dvec3(1.0));
+// Its voxels, to write; the volume must be Float32.
+std::vector<float>& float_voxels(Volume& v);
 
 // Half the size of the reconstruction domain: the box between the outermost voxel centres.
 inline glm::dvec3 half_extent(const Volume& v) { return glm::dvec3(v.dims - 1) * 0.5 * v.spacing; }
@@ -30,14 +78,14 @@ inline glm::dvec3 world_to_index(const Volume& v, glm::dvec3 p) {
     return p / v.spacing + glm::dvec3(v.dims - 1) * 0.5;
 }
 
-struct ValueRange { float min = 0, max = 0; };
+struct ValueRange { double min = 0, max = 0; };
 ValueRange value_range(const Volume& v);
 
-// Rejects dimensions that are not positive, whose product overflows, or whose float copy would
-// exceed `budget_bytes`. Names `where` in the error.
-size_t checked_voxel_count(glm::ivec3 dims, const std::string& where);
+// Rejects dimensions that are not positive, whose product overflows, or whose voxels of
+// `voxel_bytes` each would exceed the memory budget. Names `where` in the error.
+size_t checked_voxel_count(glm::ivec3 dims, const std::string& where, size_t voxel_bytes = sizeof(float));
 
-// The largest volume slicecast loads, in bytes of float voxels. SLICECAST_MEMORY_BUDGET_MB overrides.
+// The largest volume slicecast loads, in bytes of stored voxels. SLICECAST_MEMORY_BUDGET_MB overrides.
 size_t memory_budget_bytes();
 
 }  // namespace sc

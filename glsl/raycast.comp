@@ -24,7 +24,8 @@ layout(std430, binding = kBindingOccupancy) readonly buffer Occupancy { int bric
 
 // Explicit level 0: compute shaders have no derivatives, and lavapipe would otherwise
 // work out a level of detail per fetch.
-float scalar_at(vec3 tc) { return textureLod(volume_tex, tc, 0.0).r; }
+// The value: the texel mapped back from its storage type (renderer/volume_textures.h, ScalarFormat).
+float scalar_at(vec3 tc) { return textureLod(volume_tex, tc, 0.0).r * frame.value_scale + frame.value_offset; }
 vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, tc, 0.0); }
 
 #include "shading.glsl"

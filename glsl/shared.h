@@ -63,6 +63,8 @@ struct FrameParams {
     vec3 iso_colour; float mu_scale;                 // the table's colour at the isovalue; mu = max(0, mu_scale * value + mu_offset)
     ivec2 image;     float mu_offset;  uint seed;    // image width and height; the jitter seed
     ivec3 bricks;    int brick_size;                 // empty-space skipping: bricks per axis, voxels along a brick's edge
+    float value_scale; float value_offset;           // value = texel * value_scale + value_offset (renderer/volume_textures.h)
+    int unused0;     int unused1;
 };
 
 // Texture slicing (renderer/slicing.cpp, glsl/slice.vert, glsl/slice.frag).
@@ -118,9 +120,10 @@ struct SliceBlock {
 static_assert(offsetof(FrameParams, perspective) == 12 && offsetof(FrameParams, forward) == 16, "vec3 + scalar pairs");
 static_assert(offsetof(FrameParams, iso_colour) == 144 && offsetof(FrameParams, image) == 160, "FrameParams std140 offsets");
 static_assert(offsetof(FrameParams, seed) == 172 && offsetof(FrameParams, brick_size) == 188, "FrameParams std140 offsets");
-static_assert(sizeof(FrameParams) == 12 * 16, "FrameParams std140 size");
+static_assert(offsetof(FrameParams, value_scale) == 192, "FrameParams std140 offsets");
+static_assert(sizeof(FrameParams) == 13 * 16, "FrameParams std140 size");
 static_assert(offsetof(SliceParams, normal) == 64 && offsetof(SliceParams, reach) == 112, "SliceParams std140 offsets");
-static_assert(sizeof(SliceParams) == 8 * 16 && offsetof(SliceBlock, slice) == 12 * 16, "SliceBlock std140 layout");
+static_assert(sizeof(SliceParams) == 8 * 16 && offsetof(SliceBlock, slice) == 13 * 16, "SliceBlock std140 layout");
 static_assert(sizeof(SliceVertex) == 32, "SliceVertex is two vec4 vertex attributes");
 }  // namespace sc::shader
 #endif

@@ -48,7 +48,8 @@ vec4 field_at(vec3 tc, bool classified) {
     }
     return classified ? textureLod(classified_tex, tc, 0.0) : textureLod(volume_tex, tc, 0.0);
 }
-float scalar_at(vec3 tc) { return field_at(tc, false).r; }
+// The value: the texel mapped back from its storage type (renderer/volume_textures.h, ScalarFormat).
+float scalar_at(vec3 tc) { return field_at(tc, false).r * frame.value_scale + frame.value_offset; }
 
 // This fragment's sample: its world position and texture coordinate.
 void fragment_sample(out vec3 world, out vec3 tc) {

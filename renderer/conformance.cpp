@@ -181,7 +181,7 @@ ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, c
     Scene reference = c.scene;
     reference.render.skip_empty = false;  // the reference takes every sample
     Image ref = raycast_cpu(reference, vol);
-    ConformanceBound b = conformance_bound(c.scene, vol, {int(ctx.properties.limits.subTexelPrecisionBits)});
+    ConformanceBound b = conformance_bound(c.scene, vol, device_precision(ctx, c.scene, vol));
     compare_with_bound(g, ref, b, r);
     r.passed = r.passed && r.validation_errors == 0;
     if (!r.passed && !failure_dir.empty()) {

@@ -5,7 +5,7 @@
 
 namespace sc {
 
-shader::FrameParams frame_params(const Scene& s, const Volume& vol, const CameraFrame& f) {
+shader::FrameParams frame_params(const Scene& s, const Volume& vol, const CameraFrame& f, const ScalarFormat& stored) {
     shader::FrameParams p{};
     double delta = sample_distance(s, vol);
     p.eye = glm::vec3(f.eye);
@@ -35,6 +35,8 @@ shader::FrameParams frame_params(const Scene& s, const Volume& vol, const Camera
     p.mu_offset = float(s.xray.mu_offset);
     p.image = glm::ivec2(s.output.width, s.output.height);
     p.seed = s.render.seed;
+    p.value_scale = float(stored.scale);
+    p.value_offset = float(stored.offset);
     return p;
 }
 

@@ -6,12 +6,13 @@
 #include "cpu/scene.h"
 #include "cpu/volume.h"
 #include "glsl/shared.h"
+#include "renderer/volume_textures.h"
 
 namespace sc {
 
 // The camera, box, texture map, transfer table (corrected for the sample distance), X-ray
-// mapping and image of one frame.
-shader::FrameParams frame_params(const Scene& s, const Volume& vol, const CameraFrame& f);
+// mapping, image, and the map from the scalar texture's texels to values, of one frame.
+shader::FrameParams frame_params(const Scene& s, const Volume& vol, const CameraFrame& f, const ScalarFormat& stored);
 
 // The shaders' mode number (kMode*) and flags (kFlag*: perspective, pre-classification, early
 // termination, jitter, empty-space skipping) for a scene.

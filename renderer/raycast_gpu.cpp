@@ -55,7 +55,7 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
 }
 
 static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, const Volume& vol) {
-    shader::FrameParams p = frame_params(s, vol, make_frame(s.camera, vol, s.output.width, s.output.height));
+    shader::FrameParams p = frame_params(s, vol, make_frame(s.camera, vol, s.output.width, s.output.height), gpu.tex.scalar);
     p.bricks = gpu.ranges.bricks;
     p.brick_size = gpu.ranges.size;
     return p;

@@ -1,4 +1,5 @@
 #include "renderer/render.h"
+#include "cpu/field.h"
 #include "cpu/fli/file.h"
 #include "cpu/fli/render.h"
 #include "cpu/reference/analytic.h"
@@ -58,7 +59,9 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
     RaycastStats rs;
     Image img = raycast_cpu(scene, vol, &rs, r.cpu_bricks.range.empty() ? nullptr : &r.cpu_bricks);
     auto end = std::chrono::steady_clock::now();
-    uint64_t memory = vol.data.size() * sizeof(float) * (scene.render.pre_classification ? 5 : 1);
+    // The stored voxels and, pre-classified, the classified table (cpu/field.h).
+    const bool xray = scene.render.mode == Mode::Xray;
+    uint64_t memory = stored_bytes(vol) + (scene.render.pre_classification ? classified_entries(vol) * (xray ? 4 : 16) : 0);
     if (stats) *stats = {rs.samples, std::chrono::duration<double, std::milli>(end - start).count(), memory, 0, 0, rs.skipped};
     return img;
 }

@@ -1,5 +1,6 @@
 #include "renderer/resources.h"
 #include "cpu/error.h"
+#include <algorithm>
 #include <cstring>
 
 namespace sc {
@@ -59,8 +60,17 @@ bool supports_linear_filter(Context& ctx, VkFormat format) {
 
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
                        size_t texel_bytes, uint32_t layers, bool array) {
+    auto copy = [&](void* dst, size_t first, size_t count) {
+        std::memcpy(dst, static_cast<const char*>(texels) + first * texel_bytes, count * texel_bytes);
+    };
+    return create_texture(ctx, type, format, extent, texel_bytes, copy, layers, array);
+}
+
+Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, size_t texel_bytes,
+                       const TexelFill& fill, uint32_t layers, bool array) {
     Texture t;
     t.format = format;
+    t.texel_bytes = texel_bytes;
     t.extent = extent;
     t.bytes = VkDeviceSize(extent.width) * extent.height * extent.depth * layers * texel_bytes;
     const VkPhysicalDeviceLimits& lim = ctx.properties.limits;
@@ -98,37 +108,59 @@ Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent
     VK_CHECK(vkCreateImageView(ctx.device, &vi, nullptr, &t.view));
 
     t.layers = layers;
-    upload_texture(ctx, t, texels);
+    upload_texture(ctx, t, texel_bytes, fill);
     return t;
 }
 
 void upload_texture(Context& ctx, const Texture& t, const void* texels) {
-    Buffer staging = create_host_buffer(ctx, t.bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
-    std::memcpy(staging.data, texels, t.bytes);
-    submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
-        // Whatever the image held is replaced: from UNDEFINED, through TRANSFER_DST, to SHADER_READ_ONLY.
-        VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
-        b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        b.image = t.image;
-        b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, t.layers};
-        b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-        b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-        b.srcAccessMask = VK_ACCESS_SHADER_READ_BIT;
-        b.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
-                             VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1, &b);
-        VkBufferImageCopy copy{};
-        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, t.layers};
-        copy.imageExtent = t.extent;
-        vkCmdCopyBufferToImage(cmd, staging.buffer, t.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
-        b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-        b.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
-        b.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-        b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                             VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, 0, 0, nullptr, 0,
-                             nullptr, 1, &b);
+    upload_texture(ctx, t, t.texel_bytes, [&](void* dst, size_t first, size_t count) {
+        std::memcpy(dst, static_cast<const char*>(texels) + first * t.texel_bytes, count * t.texel_bytes);
     });
+}
+
+void upload_texture(Context& ctx, const Texture& t, size_t texel_bytes, const TexelFill& fill) {
+    // Slices are the extent's depth (3D) or its layers (arrays): copied a few at a time.
+    const bool by_depth = t.extent.depth > 1;
+    const uint32_t slices = by_depth ? t.extent.depth : t.layers;
+    const size_t slice_texels = size_t(t.extent.width) * t.extent.height, slice_bytes = slice_texels * texel_bytes;
+    constexpr size_t kStagingBytes = size_t(4) << 20;
+    const uint32_t per_chunk = uint32_t(std::clamp<size_t>(kStagingBytes / slice_bytes, 1, slices));
+    Buffer staging = create_host_buffer(ctx, per_chunk * slice_bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+    for (uint32_t s0 = 0; s0 < slices; s0 += per_chunk) {
+        const uint32_t n = std::min(per_chunk, slices - s0);
+        fill(staging.data, size_t(s0) * slice_texels, size_t(n) * slice_texels);
+        const bool first = s0 == 0, last = s0 + n == slices;
+        submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
+            VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+            b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+            b.image = t.image;
+            b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, t.layers};
+            // The first chunk replaces whatever the image held (from UNDEFINED); the chunks after it
+            // keep what the earlier ones wrote (TRANSFER_DST stays); the last makes it SHADER_READ_ONLY.
+            if (first) {
+                b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+                b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+                b.srcAccessMask = VK_ACCESS_SHADER_READ_BIT;
+                b.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+                vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
+                                     VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 1, &b);
+            }
+            VkBufferImageCopy copy{};
+            copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, by_depth ? 0 : s0, by_depth ? t.layers : n};
+            copy.imageOffset = {0, 0, by_depth ? int32_t(s0) : 0};
+            copy.imageExtent = {t.extent.width, t.extent.height, by_depth ? n : t.extent.depth};
+            vkCmdCopyBufferToImage(cmd, staging.buffer, t.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
+            if (last) {
+                b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+                b.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+                b.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+                b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+                vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                                     VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, 0, 0, nullptr, 0,
+                                     nullptr, 1, &b);
+            }
+        });
+    }
     destroy_buffer(ctx, staging);
 }
 

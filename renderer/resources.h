@@ -1,6 +1,7 @@
 #pragma once
 // Buffers and sampled images: plain structs with create/destroy functions.
 #include "renderer/context.h"
+#include <functional>
 
 namespace sc {
 
@@ -26,15 +27,26 @@ struct Texture {
     VkExtent3D extent{};
     uint32_t layers = 1;
     VkDeviceSize bytes = 0;
+    size_t texel_bytes = 0;
 };
 
+// Writes texels [first, first + count) of an image, in its linear order (x fastest, then y, then
+// z or layer), to `dst`, `texel_bytes` each: how the texels are made (converted, reordered,
+// classified) while they are uploaded, so that no full-size copy exists beside the texture.
+using TexelFill = std::function<void(void* dst, size_t first, size_t count)>;
+
 // A 1D, 3D or (layers > 1 or array) 2D-array sampled image in device-local memory, filled
-// from `texels` (layer after layer) through a staging buffer and left in
-// SHADER_READ_ONLY_OPTIMAL. `texel_bytes` is the size of one texel.
+// through a staging buffer and left in SHADER_READ_ONLY_OPTIMAL. `texel_bytes` is the size of
+// one texel.
+Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, size_t texel_bytes,
+                       const TexelFill& fill, uint32_t layers = 1, bool array = false);
+// The same from texels already in memory (layer after layer).
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
                        size_t texel_bytes, uint32_t layers = 1, bool array = false);
 
-// Replaces all texels of a sampled texture (same size), waiting for the queue.
+// Replaces all texels of a sampled texture (same size), waiting for the queue. The staging
+// buffer holds a few MiB of whole slices (or layers) at a time.
+void upload_texture(Context& ctx, const Texture& t, size_t texel_bytes, const TexelFill& fill);
 void upload_texture(Context& ctx, const Texture& t, const void* texels);
 
 // A colour attachment that can also be copied from (and read as an input attachment).

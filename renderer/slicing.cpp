@@ -14,43 +14,53 @@
 #include <cfloat>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 namespace sc {
 
 
 // Object-aligned stacks (thesis section 3.2.1): for axis a, n_a layers of n_b x n_c texels,
-// b and c the next two axes. Three copies of the volume, the method's memory price.
-static void create_stacks(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volume& vol) {
-    std::vector<glm::vec4> classified;
-    if (scene.render.pre_classification) classified = classified_voxels(scene, vol);
-    for (int a = 0; a < 3; ++a) {
-        int b = (a + 1) % 3, c = (a + 2) % 3;
-        glm::ivec3 n = vol.dims;
-        std::vector<float> scalars(vol.data.size());
-        std::vector<glm::vec4> rgba(classified.empty() ? 1 : classified.size());
-        size_t o = 0;
-        for (int i = 0; i < n[a]; ++i)
-            for (int jc = 0; jc < n[c]; ++jc)
-                for (int jb = 0; jb < n[b]; ++jb, ++o) {
-                    glm::ivec3 idx;
-                    idx[a] = i, idx[b] = jb, idx[c] = jc;
-                    size_t from = voxel_index(vol, idx.x, idx.y, idx.z);
-                    scalars[o] = vol.data[from];
-                    if (!classified.empty()) rgba[o] = classified[from];
-                }
-        VkExtent3D e{uint32_t(n[b]), uint32_t(n[c]), 1};
-        gpu.stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32_SFLOAT, e, scalars.data(), sizeof(float), uint32_t(n[a]), true);
-        VkExtent3D ce = classified.empty() ? VkExtent3D{1, 1, 1} : e;
-        gpu.classified_stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, ce, rgba.data(),
-                                                  sizeof(glm::vec4), classified.empty() ? 1 : uint32_t(n[a]), true);
+// b and c the next two axes, in the volume's device formats. A copy of the volume per axis, the
+// method's memory price, paid for an axis only when a view first needs it (ensure_stack).
+static void build_stack(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volume& vol, int a) {
+    const ScalarFormat& sf = gpu.tex.scalar;
+    const ClassifiedFormat& cf = gpu.tex.classified_as;
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const glm::ivec3 n = vol.dims;
+    // Texel o of the stack: layer o / (n_b n_c), then c, then b fastest.
+    auto voxel_of = [&](size_t first) {
+        return [&, first](size_t i) {
+            size_t o = first + i, layer_texels = size_t(n[b]) * size_t(n[c]);
+            glm::ivec3 idx;
+            idx[a] = int(o / layer_texels), idx[c] = int(o % layer_texels / size_t(n[b])), idx[b] = int(o % size_t(n[b]));
+            return voxel_index(vol, idx.x, idx.y, idx.z);
+        };
+    };
+    const VkExtent3D e{uint32_t(n[b]), uint32_t(n[c]), 1};
+    if (samples_scalar(scene)) {
+        destroy_texture(ctx, gpu.stacks[a]);
+        gpu.stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, sf.format, e, sf.texel_bytes, [&](void* dst, size_t first, size_t count) {
+            scalar_texels(vol, sf, dst, count, voxel_of(first));
+        }, uint32_t(n[a]), true);
     }
+    if (scene.render.pre_classification) {
+        const Field field = make_field(scene, vol, sample_distance(scene, vol));
+        destroy_texture(ctx, gpu.classified_stacks[a]);
+        gpu.classified_stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, cf.format, e, cf.texel_bytes, [&](void* dst, size_t first, size_t count) {
+            classified_texels(field, cf, dst, count, voxel_of(first));
+        }, uint32_t(n[a]), true);
+    }
+    gpu.stack_built[a] = true;
 }
 
+// 1x1 stand-ins until a stack is built (and for the view-aligned paths, which never build one).
 static void create_dummy_stacks(Context& ctx, SlicingGpu& gpu) {
     const float zero[4] = {0, 0, 0, 0};
     for (int a = 0; a < 3; ++a) {
-        gpu.stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32_SFLOAT, {1, 1, 1}, zero, sizeof(float), 1, true);
-        gpu.classified_stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {1, 1, 1}, zero, sizeof(zero), 1, true);
+        gpu.stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, gpu.tex.scalar.format, {1, 1, 1}, zero, gpu.tex.scalar.texel_bytes, 1, true);
+        gpu.classified_stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, gpu.tex.classified_as.format, {1, 1, 1}, zero,
+                                                  gpu.tex.classified_as.texel_bytes, 1, true);
+        gpu.stack_built[a] = false;
     }
 }
 
@@ -157,8 +167,7 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     bool object_aligned = gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear;
     create_volume_textures(ctx, gpu.tex, scene, vol, !object_aligned);
     gpu.table_delta = sample_distance(scene, vol);
-    if (object_aligned) create_stacks(ctx, gpu, scene, vol);
-    else create_dummy_stacks(ctx, gpu);
+    create_dummy_stacks(ctx, gpu);
     bool mip = gpu.mode == shader::kModeMip;
     gpu.colour = create_attachment(ctx, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(gpu.width), uint32_t(gpu.height), VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
     if (mip) gpu.max_value = create_attachment(ctx, VK_FORMAT_R32_SFLOAT, uint32_t(gpu.width), uint32_t(gpu.height), VK_IMAGE_USAGE_INPUT_ATTACHMENT_BIT);
@@ -201,7 +210,7 @@ static glm::mat4 view_projection(const CameraFrame& f) {
 static shader::SliceBlock make_params(const SlicingGpu& gpu, const Scene& s, const Volume& vol, const CameraFrame& f,
                                       const SliceMesh& mesh) {
     shader::SliceBlock b{};
-    b.frame = frame_params(s, vol, f);
+    b.frame = frame_params(s, vol, f, gpu.tex.scalar);
     b.frame.table_length = float(gpu.table_delta);
     shader::SliceParams& p = b.slice;
     glm::mat4 m = view_projection(f);
@@ -231,6 +240,15 @@ static void retune_table(Context& ctx, SlicingGpu& gpu, const Scene& s, const Ca
     TfTable table = resample(s.tf, kTransferTableSize, Classified::Composite, length);
     upload_texture(ctx, gpu.tex.transfer, table.entries.data());
     gpu.table_delta = length;
+}
+
+// The stack a frame draws, built if this is the first frame that needs it; the descriptor set is
+// rewritten between frames (each frame records its command buffer afresh).
+static void ensure_stack(Context& ctx, SlicingGpu& gpu, const Scene& s, const Volume& vol, int axis) {
+    bool object_aligned = gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear;
+    if (!object_aligned || axis < 0 || gpu.stack_built[axis]) return;
+    build_stack(ctx, gpu, s, vol, axis);
+    write_descriptors(ctx, gpu, gpu.mode == shader::kModeMip);
 }
 
 // Grows a host buffer to hold `bytes`.
@@ -291,6 +309,7 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
         std::memcpy(gpu.indices.data, mesh.indices.data(), mesh.indices.size() * sizeof(uint32_t));
     }
     retune_table(ctx, gpu, scene, f, mesh);
+    ensure_stack(ctx, gpu, scene, vol, mesh.stack_axis);
     shader::SliceBlock params = make_params(gpu, scene, vol, f, mesh);
     std::memcpy(gpu.params.data, &params, sizeof params);
     bool mip = gpu.mode == shader::kModeMip;
@@ -360,7 +379,8 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
 
 uint64_t slicing_stack_memory(const SlicingGpu& gpu) {
     uint64_t total = 0;
-    for (int a = 0; a < 3; ++a) total += gpu.stacks[a].bytes + gpu.classified_stacks[a].bytes;
+    for (int a = 0; a < 3; ++a)
+        if (gpu.stack_built[a]) total += gpu.stacks[a].bytes + gpu.classified_stacks[a].bytes;
     return gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear ? total : 0;
 }
 

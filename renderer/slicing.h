@@ -18,7 +18,8 @@ struct SlicingGpu {
     int width = 0, height = 0;
     double table_delta = 0;  // the length of ray the transfer table's opacities are corrected for
     VolumeTextures tex;
-    Texture stacks[3], classified_stacks[3];  // object-aligned: one copy of the volume per axis
+    Texture stacks[3], classified_stacks[3];  // object-aligned: one copy of the volume per axis, built on first use
+    bool stack_built[3] = {false, false, false};
     Texture colour, max_value;                // attachments; max_value for MIP only
     VkRenderPass render_pass = VK_NULL_HANDLE;
     VkFramebuffer framebuffer = VK_NULL_HANDLE;
@@ -48,7 +49,7 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
 Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volume& vol, SliceFrameStats* stats = nullptr);
 void destroy_slicing(Context& ctx, SlicingGpu& gpu);
 uint64_t slicing_memory(const SlicingGpu& gpu);
-// Bytes of the three object-aligned stacks (zero for the other methods).
+// Bytes of the object-aligned stacks built so far (zero for the other methods).
 uint64_t slicing_stack_memory(const SlicingGpu& gpu);
 
 }  // namespace sc

@@ -1,6 +1,6 @@
 #include "renderer/volume_textures.h"
 #include "cpu/error.h"
-#include "cpu/field.h"
+#include <cstring>
 
 namespace sc {
 
@@ -15,12 +15,44 @@ VkSampler make_sampler(Context& ctx, VkFilter filter) {
     return s;
 }
 
-std::vector<glm::vec4> classified_voxels(const Scene& scene, const Volume& vol) {
-    Field field = make_field(scene, vol, sample_distance(scene, vol));
-    if (scene.render.mode != Mode::Xray) return std::move(field.classified);
-    std::vector<glm::vec4> out(field.mu.size());
-    for (size_t i = 0; i < field.mu.size(); ++i) out[i] = glm::vec4(field.mu[i], 0, 0, 0);
-    return out;
+ScalarFormat scalar_format(Context& ctx, const Volume& vol) {
+    ScalarFormat f{VK_FORMAT_R32_SFLOAT, 4, vol.scale, vol.offset, 0};
+    const VoxelType t = voxel_type(vol);
+    if (t == VoxelType::Float32) return f;
+    const bool wide = t == VoxelType::Uint16 || t == VoxelType::Int16;
+    const bool is_signed = t == VoxelType::Int8 || t == VoxelType::Int16;
+    // 8-bit types too go up as 16-bit texels: lavapipe filters R8_UNORM to 8 bits, which cost
+    // lidc2 40 times the error of a float texture (docs/FORMATS.md, "On the device").
+    const VkFormat unorm = VK_FORMAT_R16_UNORM;
+    // Without a linear filter for the type, the texels go up as floats: stored, unscaled.
+    if (!supports_linear_filter(ctx, unorm)) return f;
+    const double full = wide ? 65535.0 : 255.0;  // t = stored' / full either way
+    f.format = unorm;
+    f.texel_bytes = 2;
+    f.multiplier = wide ? 1 : 257;
+    f.bias = is_signed ? (wide ? 32768 : 128) : 0;
+    // value = (t * full - bias) * scale + offset
+    f.scale = full * vol.scale;
+    f.offset = vol.offset - f.bias * vol.scale;
+    return f;
+}
+
+ClassifiedFormat classified_format(Context& ctx, Mode mode) {
+    const bool xray = mode == Mode::Xray;
+    const VkFormat half = xray ? VK_FORMAT_R16_SFLOAT : VK_FORMAT_R16G16B16A16_SFLOAT;
+    if (supports_linear_filter(ctx, half)) return {half, xray ? 2u : 8u, xray ? 1 : 4, true};
+    return {xray ? VK_FORMAT_R32_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT, xray ? 4u : 16u, xray ? 1 : 4, false};
+}
+
+bool samples_scalar(const Scene& s) {
+    const Mode m = s.render.mode;
+    return !s.render.pre_classification || m == Mode::Mip || m == Mode::Iso || s.render.fetch_only;
+}
+
+DevicePrecision device_precision(Context& ctx, const Scene& scene, const Volume& vol) {
+    const ScalarFormat f = scalar_format(ctx, vol);
+    return {int(ctx.properties.limits.subTexelPrecisionBits), f.format == VK_FORMAT_R32_SFLOAT ? 0.0 : std::abs(f.scale),
+            classified_format(ctx, scene.render.mode).half};
 }
 
 void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol, bool with_volume) {
@@ -28,16 +60,28 @@ void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene,
         throw UserError(std::string("vulkan: ") + ctx.properties.deviceName + " cannot filter 32-bit float textures linearly");
     t.volume_sampler = make_sampler(ctx, scene.render.filter == Filter::Nearest ? VK_FILTER_NEAREST : VK_FILTER_LINEAR);
     t.table_sampler = make_sampler(ctx, VK_FILTER_LINEAR);
+    t.scalar = scalar_format(ctx, vol);
+    t.classified_as = classified_format(ctx, scene.render.mode);
     VkExtent3D extent{uint32_t(vol.dims.x), uint32_t(vol.dims.y), uint32_t(vol.dims.z)}, one{1, 1, 1};
-    const float zero[4] = {0, 0, 0, 0};
-    if (with_volume) t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SFLOAT, extent, vol.data.data(), sizeof(float));
-    else t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SFLOAT, one, zero, sizeof(float));
-    // The classified copy is recomputed whenever the transfer function, mapping or step changes: init again.
-    if (with_volume && scene.render.pre_classification) {
-        std::vector<glm::vec4> classified = classified_voxels(scene, vol);
-        t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, extent, classified.data(), sizeof(glm::vec4));
+    // The 1x1x1 stand-ins hold one zero texel.
+    auto zero = [](size_t texel_bytes) { return [texel_bytes](void* dst, size_t, size_t count) { std::memset(dst, 0, count * texel_bytes); }; };
+    if (with_volume && samples_scalar(scene)) {
+        const ScalarFormat& f = t.scalar;
+        t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, f.format, extent, f.texel_bytes, [&](void* dst, size_t first, size_t count) {
+            scalar_texels(vol, f, dst, count, [first](size_t i) { return first + i; });
+        });
     } else {
-        t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32G32B32A32_SFLOAT, one, zero, sizeof(glm::vec4));
+        t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, t.scalar.format, one, t.scalar.texel_bytes, zero(t.scalar.texel_bytes));
+    }
+    // The classified copy is recomputed whenever the transfer function, mapping or step changes: init again.
+    const ClassifiedFormat& cf = t.classified_as;
+    if (with_volume && scene.render.pre_classification) {
+        const Field field = make_field(scene, vol, sample_distance(scene, vol));
+        t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, cf.format, extent, cf.texel_bytes, [&](void* dst, size_t first, size_t count) {
+            classified_texels(field, cf, dst, count, [first](size_t i) { return first + i; });
+        });
+    } else {
+        t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, cf.format, one, cf.texel_bytes, zero(cf.texel_bytes));
     }
     TfTable table = resample(scene.tf, kTransferTableSize, classified_kind(scene.render.mode), sample_distance(scene, vol));
     t.transfer = create_texture(ctx, VK_IMAGE_TYPE_1D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(kTransferTableSize), 1, 1},

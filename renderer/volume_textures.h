@@ -1,25 +1,93 @@
 #pragma once
-// The textures every GPU path samples: the scalar volume (R32F, 3D), its pre-classified copy
-// (RGBA32F, 3D; 1x1x1 when unused), and the transfer-function table (RGBA32F, 1D), with their
-// samplers. Rebuilt (destroy, create) when the scene's volume, transfer function or step changes.
+// The textures every GPU path samples: the scalar volume (3D, in its own type: docs/FORMATS.md
+// "On the device"), its pre-classified copy (3D, half floats; 1x1x1 when unused), and the
+// transfer-function table (RGBA32F, 1D), with their samplers. Rebuilt (destroy, create) when the
+// scene's volume, transfer function or step changes.
+#include "cpu/field.h"
+#include "cpu/reference/bounds.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"
 #include "renderer/resources.h"
+#include <glm/gtc/packing.hpp>
 
 namespace sc {
+
+// How a volume's voxels are held on the device: the format, and the map from a filtered texel
+// t (UNORM: stored / (2^b - 1), after a bias that makes signed types unsigned) to the value,
+// value = t * scale + offset, applied by the shaders.
+struct ScalarFormat {
+    VkFormat format = VK_FORMAT_R32_SFLOAT;
+    size_t texel_bytes = 4;
+    double scale = 1, offset = 0;
+    int bias = 0;        // added to a stored integer before it is normalised
+    int multiplier = 1;  // then multiplied: 257 puts an 8-bit value in a 16-bit texel, t unchanged
+};
+// The stored type's UNORM format where the device filters it linearly; otherwise R32 float.
+ScalarFormat scalar_format(Context& ctx, const Volume& vol);
+
+// The pre-classified copy: RGBA (or, for X-ray, R: mu) half floats where the device filters them
+// linearly, 32-bit floats otherwise. Half floats round to nearest: 2^-11 of a value, 2^-25 below
+// 2^-14 (docs/CONFORMANCE.md carries it into the bound).
+struct ClassifiedFormat {
+    VkFormat format = VK_FORMAT_R32G32B32A32_SFLOAT;
+    size_t texel_bytes = 16;
+    int channels = 4;
+    bool half = false;
+};
+ClassifiedFormat classified_format(Context& ctx, Mode mode);
+
+// Whether the scene's shaders read the scalar volume: not pre-classified composite and X-ray,
+// which sample only the classified copy (the scalar texture is then a 1x1x1 stand-in).
+bool samples_scalar(const Scene& scene);
+
+// What the conformance bound needs to know of these formats on this device (cpu/reference/bounds.h).
+DevicePrecision device_precision(Context& ctx, const Scene& scene, const Volume& vol);
 
 struct VolumeTextures {
     VkSampler volume_sampler = VK_NULL_HANDLE, table_sampler = VK_NULL_HANDLE;
     Texture volume, classified, transfer;
+    ScalarFormat scalar;
+    ClassifiedFormat classified_as;
 };
 
 // `with_volume` false: 1x1x1 stand-ins for the 3D textures (the object-aligned paths sample stacks).
 void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol, bool with_volume = true);
 void destroy_volume_textures(Context& ctx, VolumeTextures& t);
 uint64_t volume_textures_memory(const VolumeTextures& t);
-// What pre-classification samples, per voxel: classify() for the scene's mode, or (mu, 0, 0, 0) for X-ray.
-std::vector<glm::vec4> classified_voxels(const Scene& scene, const Volume& vol);
 // Clamp-to-edge, no mipmaps.
 VkSampler make_sampler(Context& ctx, VkFilter filter);
+
+// Writes the device texels of voxels index(0), ..., index(count - 1) to `dst`: the volume's
+// texels (scalar_texels) or its classified ones (classified_texels). `index` maps a texel of the
+// chunk to a voxel (the identity plus `first` for the 3D texture, a transpose for the stacks).
+template <class Index>
+void scalar_texels(const Volume& vol, const ScalarFormat& f, void* dst, size_t count, Index index) {
+    std::visit(
+        [&](const auto& data) {
+            if (f.format == VK_FORMAT_R32_SFLOAT) {
+                float* out = static_cast<float*>(dst);
+                for (size_t i = 0; i < count; ++i) out[i] = float(data[index(i)]);
+            } else if (f.texel_bytes == 1) {
+                uint8_t* out = static_cast<uint8_t*>(dst);
+                for (size_t i = 0; i < count; ++i) out[i] = uint8_t(int(data[index(i)]) + f.bias);
+            } else {
+                uint16_t* out = static_cast<uint16_t*>(dst);
+                for (size_t i = 0; i < count; ++i) out[i] = uint16_t((int(data[index(i)]) + f.bias) * f.multiplier);
+            }
+        },
+        vol.voxels);
+}
+template <class Index>
+void classified_texels(const Field& field, const ClassifiedFormat& f, void* dst, size_t count, Index index) {
+    const bool xray = !field.mu.empty();
+    for (size_t i = 0; i < count; ++i) {
+        size_t n = index(i);
+        glm::vec4 c = xray ? glm::vec4(field.mu_at(n), 0, 0, 0) : field.classified_at(n);
+        if (f.half && f.channels == 1) static_cast<uint16_t*>(dst)[i] = glm::packHalf1x16(c.x);
+        else if (f.half) static_cast<glm::uint64*>(dst)[i] = glm::packHalf4x16(c);
+        else if (f.channels == 1) static_cast<float*>(dst)[i] = c.x;
+        else static_cast<glm::vec4*>(dst)[i] = c;
+    }
+}
 
 }  // namespace sc

@@ -74,7 +74,15 @@ FliEstimate fli_estimate(const FliParams& p, glm::ivec3 dims, double sample_spac
 uint32_t volume_checksum(const Volume& vol) {
     uint32_t crc = crc32_of(&vol.dims, sizeof vol.dims);
     crc = crc32_of(&vol.spacing, sizeof vol.spacing, crc);
-    return crc32_of(vol.data.data(), vol.data.size() * sizeof(float), crc);
+    // Over the values as float, whatever the stored type: the checksum databases have always had.
+    std::vector<float> chunk;
+    const size_t n = voxel_count(vol), per = size_t(1) << 16;
+    for (size_t first = 0; first < n; first += per) {
+        chunk.resize(std::min(per, n - first));
+        for (size_t i = 0; i < chunk.size(); ++i) chunk[i] = float(voxel_value(vol, first + i));
+        crc = crc32_of(chunk.data(), chunk.size() * sizeof(float), crc);
+    }
+    return crc;
 }
 
 uint64_t fli_bytes(const FliDatabase& db) {

@@ -70,23 +70,25 @@ size_t voxel_type_size(const std::string& t) {
 }
 
 
-template <class T>
-static void decode_as(const char* bytes, size_t count, bool swap, float* out) {
-    for (size_t i = 0; i < count; ++i) out[i] = float(load_value<T>(bytes + i * sizeof(T), swap));
+template <class T, class To = T>
+static std::vector<To> decode_as(const char* bytes, size_t count, bool swap) {
+    std::vector<To> out(count);
+    for (size_t i = 0; i < count; ++i) out[i] = To(load_value<T>(bytes + i * sizeof(T), swap));
+    return out;
 }
 
-std::vector<float> decode_samples(const char* bytes, size_t count, const std::string& type, bool big_endian,
-                                  const std::string& where) {
-    std::vector<float> out(count);
+VoxelData decode_samples(const char* bytes, size_t count, const std::string& type, bool big_endian, const std::string& where) {
     bool swap = big_endian != (std::endian::native == std::endian::big);
-    if (type == "uint8") decode_as<uint8_t>(bytes, count, swap, out.data());
-    else if (type == "int8") decode_as<int8_t>(bytes, count, swap, out.data());
-    else if (type == "uint16") decode_as<uint16_t>(bytes, count, swap, out.data());
-    else if (type == "int16") decode_as<int16_t>(bytes, count, swap, out.data());
-    else if (type == "uint32") decode_as<uint32_t>(bytes, count, swap, out.data());
-    else if (type == "int32") decode_as<int32_t>(bytes, count, swap, out.data());
-    else if (type == "float32") decode_as<float>(bytes, count, swap, out.data());
-    else if (type == "float64") decode_as<double>(bytes, count, swap, out.data());
+    if (type == "uint8") return decode_as<uint8_t>(bytes, count, swap);
+    if (type == "int8") return decode_as<int8_t>(bytes, count, swap);
+    if (type == "uint16") return decode_as<uint16_t>(bytes, count, swap);
+    if (type == "int16") return decode_as<int16_t>(bytes, count, swap);
+    std::vector<float> out;
+    // The rest become float (docs/FORMATS.md, "Voxel types"): 32-bit integers beyond 2^24 round.
+    if (type == "uint32") out = decode_as<uint32_t, float>(bytes, count, swap);
+    else if (type == "int32") out = decode_as<int32_t, float>(bytes, count, swap);
+    else if (type == "float32") out = decode_as<float>(bytes, count, swap);
+    else if (type == "float64") out = decode_as<double, float>(bytes, count, swap);
     else fail(where, "type: unsupported voxel type '" + type + "'");
     for (size_t i = 0; i < count; ++i)
         if (!std::isfinite(out[i])) fail(where, "data: voxel " + std::to_string(i) + " is NaN or Inf (or beyond float range)");

@@ -35,8 +35,8 @@ T load_value(const char* p, bool swap) {
     std::memcpy(&v, b, sizeof(T));
     return v;
 }
-// Converts `count` samples of `type` at `bytes` to float, rejecting NaN and Inf.
-std::vector<float> decode_samples(const char* bytes, size_t count, const std::string& type, bool big_endian,
-                                  const std::string& where);
+// Decodes `count` samples of `type` at `bytes`: 8- and 16-bit integers and float32 as they are,
+// 32-bit integers and float64 to float; rejects NaN and Inf.
+VoxelData decode_samples(const char* bytes, size_t count, const std::string& type, bool big_endian, const std::string& where);
 
 }  // namespace sc

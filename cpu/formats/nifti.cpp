@@ -67,11 +67,10 @@ Volume load_nifti(const std::string& path) {
     for (int a = 0; a < std::min(ndim, 3); ++a) dims[a] = r.at<int16_t>(42 + 2 * a);
     for (int a = 3; a < ndim; ++a)
         if (r.at<int16_t>(42 + 2 * a) > 1) fail(path, "dim: volumes with more than 3 dimensions are not supported");
-    size_t count = checked_voxel_count(dims, path + ": dim");
-
     int datatype = r.at<int16_t>(70);
     const char* type = datatype_name(datatype);
     if (!type) fail(path, "datatype: unsupported NIfTI datatype " + std::to_string(datatype));
+    size_t count = checked_voxel_count(dims, path + ": dim", voxel_type_size(type));
 
     Volume v;
     v.dims = dims;
@@ -102,12 +101,15 @@ Volume load_nifti(const std::string& path) {
         fail(path, "data truncated: " + std::to_string(file.size() > offset ? file.size() - offset : 0) + " of " +
                        std::to_string(bytes) + " bytes");
     bool big_endian = swap != (std::endian::native == std::endian::big);
-    v.data = decode_samples(file.data() + offset, count, type, big_endian, path);
+    v.voxels = decode_samples(file.data() + offset, count, type, big_endian, path);
 
-    // scl_slope = 0 means "no scaling" (nifti1.h).
+    // scl_slope = 0 means "no scaling" (nifti1.h). Kept beside the stored voxels, applied where
+    // a value is read (cpu/volume.h).
     float slope = r.at<float>(112), inter = r.at<float>(116);
-    if (std::isfinite(slope) && slope != 0 && std::isfinite(inter) && (slope != 1 || inter != 0))
-        for (float& x : v.data) x = x * slope + inter;
+    if (std::isfinite(slope) && slope != 0 && std::isfinite(inter) && (slope != 1 || inter != 0)) {
+        v.scale = slope;
+        v.offset = inter;
+    }
     return v;
 }
 

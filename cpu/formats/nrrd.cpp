@@ -196,12 +196,13 @@ Volume load_nrrd(const std::string& path) {
     v.dims = glm::ivec3{int(sizes[0]), int(sizes[1]), int(sizes[2])};
     v.voxel_type = type;
     v.source = path;
-    size_t count = checked_voxel_count(v.dims, path);
+    size_t count = checked_voxel_count(v.dims, path, voxel_type_size(type));
     read_spacing(h, v);
     bool big = h.has("endian") && h.field("endian") == "big";
     std::string data_where;
     std::string payload = read_payload(h, file, count * voxel_type_size(type), data_where);
-    v.data = decode_samples(payload.data(), count, type, big, data_where);
+    std::string().swap(file);  // the header and any attached data are in `payload` now: free before decoding
+    v.voxels = decode_samples(payload.data(), count, type, big, data_where);
     return v;
 }
 

@@ -39,10 +39,10 @@ Volume load_raw(const std::string& path) {
         if (!(spacing[a] > 0)) fail(where, "spacing: each must be positive");
     }
     glm::ivec3 dims(sizes);
-    size_t count = checked_voxel_count(dims, where);
     std::string type = str("type", "");
     if (type.empty()) fail(where, "type: missing");
     if (!voxel_type_size(type)) fail(where, "type: unsupported voxel type '" + type + "'");
+    size_t count = checked_voxel_count(dims, where, voxel_type_size(type));
     std::string endian = str("endian", "little"), encoding = str("encoding", "raw");
     if (endian != "little" && endian != "big") fail(where, "endian: must be 'little' or 'big'");
     if (encoding != "raw" && encoding != "gzip") fail(where, "encoding: must be 'raw' or 'gzip'");
@@ -62,7 +62,7 @@ Volume load_raw(const std::string& path) {
     v.spacing = spacing;
     v.voxel_type = type;
     v.source = path;
-    v.data = decode_samples(payload.data() + skip, count, type, endian == "big", path);
+    v.voxels = decode_samples(payload.data() + skip, count, type, endian == "big", path);
     return v;
 }
 

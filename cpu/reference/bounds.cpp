@@ -6,6 +6,11 @@
 // cell bounds each partial derivative), 2^-b the weight quantisation of a sampler with b
 // subtexel bits (Vulkan spec, "Texel Filtering": weights have b fractional bits), e_pos the
 // float error of the sample position in voxels, and the last term float rounding of the result.
+// A UNORM texture (renderer/volume_textures.h) adds 8 * 2^-24 * F, F the value span of its
+// texel t in [0, 1]: t's conversion, the filter's float arithmetic on t (a few roundings of
+// numbers up to 1) and the shader's t * F + offset each round at 2^-24 of F. A half-float
+// pre-classified copy adds 2^-11 of the largest corner it filters, and 2^-25 below 2^-14, where
+// half floats are subnormal (IEEE 754 binary16, round to nearest).
 // Those errors then travel through classification and compositing to first order, with every
 // factor bounded from the values the reference actually saw along the ray.
 #include "cpu/reference/bounds.h"
@@ -25,6 +30,8 @@ struct BoundContext {
     const Scene& s;
     const Field& field;
     double delta, w_quant;
+    double texel_error;   // 8 * 2^-24 * F of a UNORM scalar texture, 0 for float
+    bool classified_half;
     TfTable table;
     std::vector<double> table_step;  // per table cell: max over channels of |entry_{i+1} - entry_i|
 };
@@ -34,24 +41,26 @@ double cell_range(const Volume& v, glm::dvec3 c) {
     glm::ivec3 i0(glm::floor(c));
     double lo = INFINITY, hi = -INFINITY;
     for (int d = 0; d < 8; ++d) {
-        float x = voxel(v, clamp_index(i0.x + (d & 1), v.dims.x), clamp_index(i0.y + (d >> 1 & 1), v.dims.y),
+        double x = voxel(v, clamp_index(i0.x + (d & 1), v.dims.x), clamp_index(i0.y + (d >> 1 & 1), v.dims.y),
                         clamp_index(i0.z + (d >> 2), v.dims.z));
         lo = std::min(lo, double(x)), hi = std::max(hi, double(x));
     }
     return hi - lo;
 }
 
-// The same for the pre-classified copy, the largest range over the four channels.
-double cell_range_rgba(const Field& f, glm::dvec3 c) {
+// The same for the pre-classified copy, the largest range over the four channels; `largest`
+// gets the largest magnitude of a corner.
+double cell_range_rgba(const Field& f, glm::dvec3 c, double* largest = nullptr) {
     glm::ivec3 i0(glm::floor(c));
     glm::dvec4 lo(INFINITY), hi(-INFINITY);
     for (int d = 0; d < 8; ++d) {
         size_t i = voxel_index(f.vol, clamp_index(i0.x + (d & 1), f.vol.dims.x), clamp_index(i0.y + (d >> 1 & 1), f.vol.dims.y),
                                clamp_index(i0.z + (d >> 2), f.vol.dims.z));
-        glm::dvec4 x = f.mu.empty() ? glm::dvec4(f.classified[i]) : glm::dvec4(f.mu[i], 0, 0, 0);
+        glm::dvec4 x = f.mu.empty() ? glm::dvec4(f.classified_at(i)) : glm::dvec4(f.mu_at(i), 0, 0, 0);
         lo = glm::min(lo, x), hi = glm::max(hi, x);
     }
-    glm::dvec4 r = hi - lo;
+    glm::dvec4 r = hi - lo, m = glm::max(glm::abs(lo), glm::abs(hi));
+    if (largest) *largest = std::max(std::max(m.x, m.y), std::max(m.z, m.w));
     return std::max(std::max(r.x, r.y), std::max(r.z, r.w));
 }
 
@@ -112,10 +121,14 @@ struct Walk {
         double e_pos = 8 * kUlp * (origin_len + std::abs(s.t)) / smin;
         s.factor = interp_factor(k, s.c, e_pos);
         s.v = k.field.scalar(s.c);
-        s.eps_v = cell_range(k.field.vol, s.c) * s.factor + 4 * kUlp * std::abs(s.v);
+        s.eps_v = cell_range(k.field.vol, s.c) * s.factor + 4 * kUlp * std::abs(s.v) + k.texel_error;
         return s;
     }
-    double rgba_error(const Sample& s) const { return cell_range_rgba(k.field, s.c) * s.factor + 2 * kUlp; }
+    double rgba_error(const Sample& s) const {
+        double largest = 0, range = cell_range_rgba(k.field, s.c, &largest);
+        double stored = k.classified_half ? std::ldexp(largest, -11) + std::ldexp(1.0, -25) : 0;
+        return range * s.factor + 2 * kUlp + stored;
+    }
 };
 
 // Front-to-back over to first order: A' = A + (1-A) a, C' = C + (1-A) c, each sample's
@@ -203,7 +216,8 @@ PixelBound bound_iso_hit(const Walk& w, double ts, double dt, double tap_eps) {
     double dg = std::sqrt(3.0) * tap_eps / (2 * w.smin), len = glm::length(g);
     out.flagged = len < 4 * dg;  // the normal is not determined
     double shading = len > 0 ? 7.1 * 2 * dg / len : 0;
-    double colour = pre ? cell_range_rgba(k.field, hc) * 3 * k.w_quant : 0;
+    double largest = 0, colour = pre ? cell_range_rgba(k.field, hc, &largest) * 3 * k.w_quant : 0;
+    if (pre && k.classified_half) colour += std::ldexp(largest, -11) + std::ldexp(1.0, -25);
     out.bound = glm::dvec4(glm::dvec3(spread + shading + colour + 1e-5), 0);
     return out;
 }
@@ -277,7 +291,8 @@ PixelBound bound_pixel(const BoundContext& k, const Ray& ray, double offset) {
 ConformanceBound conformance_bound(const Scene& s, const Volume& vol, DevicePrecision precision) {
     const double delta = sample_distance(s, vol);
     const Field field = make_field(s, vol, delta);
-    BoundContext k{s, field, delta, std::ldexp(1.0, -precision.subtexel_bits), {}, {}};
+    BoundContext k{s, field, delta, std::ldexp(1.0, -precision.subtexel_bits), 8 * std::ldexp(precision.texel_full_scale, -24),
+                   precision.classified_half && s.render.pre_classification, {}, {}};
     k.table = resample(s.tf, kTransferTableSize, field.kind, delta);
     for (size_t i = 0; i + 1 < k.table.entries.size(); ++i) {
         glm::dvec4 d = glm::abs(glm::dvec4(k.table.entries[i + 1]) - glm::dvec4(k.table.entries[i]));

@@ -8,7 +8,9 @@
 namespace sc {
 
 struct DevicePrecision {
-    int subtexel_bits = 8;  // VkPhysicalDeviceLimits::subTexelPrecisionBits
+    int subtexel_bits = 8;         // VkPhysicalDeviceLimits::subTexelPrecisionBits
+    double texel_full_scale = 0;   // a UNORM scalar texture: the value span of t in [0, 1]; 0 for float texels
+    bool classified_half = false;  // the pre-classified copy is in half floats
 };
 
 struct ConformanceBound {

@@ -9,16 +9,14 @@
 using namespace sc;
 
 TEST(EmptySpace, RangesAndDistancesMatchBruteForce) {
-    Volume vol;
-    vol.dims = {23, 9, 14};
-    vol.spacing = {1, 1, 1};
-    vol.data.resize(size_t(23) * 9 * 14);
+    Volume vol = float_volume({23, 9, 14});
+    std::vector<float>& data = float_voxels(vol);
     std::mt19937 rng(5);
     // Scattered values in the low-x third, zeros elsewhere: occupied and empty bricks at every size.
     for (int k = 0; k < 14; ++k)
         for (int j = 0; j < 9; ++j)
             for (int i = 0; i < 7; ++i)
-                if (rng() % 9 == 0) vol.data[voxel_index(vol, i, j, k)] = float(rng() % 100);
+                if (rng() % 9 == 0) data[voxel_index(vol, i, j, k)] = float(rng() % 100);
     for (int size : {1, 2, 4, 5}) {
         BrickRanges r = brick_ranges(vol, size);
         for (int a = 0; a < 3; ++a) EXPECT_EQ(r.bricks[a], std::max(1, (vol.dims[a] - 1 + size - 1) / size));
@@ -26,7 +24,7 @@ TEST(EmptySpace, RangesAndDistancesMatchBruteForce) {
             for (int by = 0; by < r.bricks.y; ++by)
                 for (int bx = 0; bx < r.bricks.x; ++bx) {
                     glm::ivec3 b(bx, by, bz), lo = glm::max(b * size - 1, glm::ivec3(0)), hi = glm::min((b + 1) * size + 1, vol.dims - 1);
-                    float mn = INFINITY, mx = -INFINITY;
+                    double mn = INFINITY, mx = -INFINITY;
                     for (int k = lo.z; k <= hi.z; ++k)
                         for (int j = lo.y; j <= hi.y; ++j)
                             for (int i = lo.x; i <= hi.x; ++i) mn = std::min(mn, voxel(vol, i, j, k)), mx = std::max(mx, voxel(vol, i, j, k));

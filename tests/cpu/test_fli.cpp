@@ -17,10 +17,8 @@ using namespace sc;
 namespace fs = std::filesystem;
 
 static Volume constant_volume(glm::ivec3 n, glm::dvec3 spacing, float value) {
-    Volume v;
-    v.dims = n;
-    v.spacing = spacing;
-    v.data.assign(size_t(n.x) * n.y * n.z, value);
+    Volume v = float_volume(n, spacing);
+    float_voxels(v).assign(voxel_count(v), value);
     return v;
 }
 
@@ -139,7 +137,7 @@ TEST(Fli, BadDatabasesAreRefused) {
     }
     FliDatabase db = read_fli(path.string());
     Volume other = vol;
-    other.data[100] += 1;
+    float_voxels(other)[100] += 1;
     EXPECT_THROW(check_fli_matches(db, other, xray, "db"), UserError);
     EXPECT_THROW(check_fli_matches(db, vol, {0.02, 0.0}, "db"), UserError);
     fs::remove(path);

@@ -42,7 +42,7 @@ static std::string ramp_int16() {
 
 static void expect_ramp(const Volume& v, glm::dvec3 spacing) {
     ASSERT_EQ(v.dims, glm::ivec3(3, 2, 2));
-    for (int i = 0; i < 12; ++i) EXPECT_EQ(v.data[size_t(i)], float(i - 5));
+    for (int i = 0; i < 12; ++i) EXPECT_EQ(voxel_value(v, size_t(i)), double(i - 5));
     EXPECT_NEAR(v.spacing.x, spacing.x, 1e-12);
     EXPECT_NEAR(v.spacing.y, spacing.y, 1e-12);
     EXPECT_NEAR(v.spacing.z, spacing.z, 1e-12);
@@ -79,11 +79,13 @@ TEST(Loaders, NiftiWithScaling) {
     write(d / "v.nii", hdr + ramp_int16());
     Volume v = load_volume((d / "v.nii").string());
     ASSERT_EQ(v.dims, glm::ivec3(3, 2, 2));
-    EXPECT_EQ(v.data[0], 2.0f * -5 + 1);
-    EXPECT_EQ(v.data[11], 2.0f * 6 + 1);
+    // Kept as int16 with the slope and intercept beside it.
+    EXPECT_EQ(voxel_type(v), VoxelType::Int16);
+    EXPECT_EQ(voxel_value(v, 0), 2.0 * -5 + 1);
+    EXPECT_EQ(voxel_value(v, 11), 2.0 * 6 + 1);
     EXPECT_DOUBLE_EQ(v.spacing.z, 2.0);
     write(d / "v.nii.gz", gzip(hdr + ramp_int16()));
-    EXPECT_EQ(load_volume((d / "v.nii.gz").string()).data[11], 13.0f);
+    EXPECT_EQ(voxel_value(load_volume((d / "v.nii.gz").string()), 11), 13.0);
 }
 
 TEST(Loaders, RawWithSidecar) {
@@ -130,10 +132,11 @@ TEST(Loaders, EveryVoxelTypeAndEndianness) {
     fs::path d = temp_dir();
     std::vector<double> values = {0, 1, 2, 3, 4, 5, 6, 100};
     std::vector<double> signed_values = {-128, -1, 0, 1, 2, 3, 4, 127};
-    struct Case { const char* nrrd_type; std::string (*enc)(const std::vector<double>&, bool); bool is_signed; };
-    const Case cases[] = {{"uint8", encode<uint8_t>, false},   {"int8", encode<int8_t>, true},
-                          {"uint16", encode<uint16_t>, false}, {"int16", encode<int16_t>, true},
-                          {"int32", encode<int32_t>, true},    {"float", encode<float>, true}};
+    struct Case { const char* nrrd_type; std::string (*enc)(const std::vector<double>&, bool); bool is_signed; VoxelType kept; };
+    // 8- and 16-bit integers and float stay as they are; 32-bit integers become float.
+    const Case cases[] = {{"uint8", encode<uint8_t>, false, VoxelType::Uint8},    {"int8", encode<int8_t>, true, VoxelType::Int8},
+                          {"uint16", encode<uint16_t>, false, VoxelType::Uint16}, {"int16", encode<int16_t>, true, VoxelType::Int16},
+                          {"int32", encode<int32_t>, true, VoxelType::Float32},   {"float", encode<float>, true, VoxelType::Float32}};
     for (const Case& c : cases)
         for (bool big : {false, true}) {
             const auto& vals = c.is_signed ? signed_values : values;
@@ -142,7 +145,8 @@ TEST(Loaders, EveryVoxelTypeAndEndianness) {
             fs::path p = d / (std::string(c.nrrd_type) + (big ? "-be" : "-le") + ".nrrd");
             write(p, h + c.enc(vals, big));
             Volume v = load_volume(p.string());
-            for (size_t i = 0; i < 8; ++i) EXPECT_EQ(v.data[i], float(vals[i])) << p << " voxel " << i;
+            EXPECT_EQ(voxel_type(v), c.kept) << p;
+            for (size_t i = 0; i < 8; ++i) EXPECT_EQ(voxel_value(v, i), vals[i]) << p << " voxel " << i;
         }
 }
 

@@ -12,10 +12,8 @@ using namespace sc;
 static Scene scene_from(nlohmann::json j) { return parse_scene(j, "test"); }
 
 static Volume constant_volume(glm::ivec3 n, double spacing, float value) {
-    Volume v;
-    v.dims = n;
-    v.spacing = glm::dvec3(spacing);
-    v.data.assign(size_t(n.x) * n.y * n.z, value);
+    Volume v = float_volume(n, glm::dvec3(spacing));
+    float_voxels(v).assign(voxel_count(v), value);
     return v;
 }
 

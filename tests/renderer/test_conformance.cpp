@@ -66,7 +66,7 @@ TEST_F(Conformance, ABiasWithinThePixelBoundsFails) {
         if (!c.data_file.empty() || c.scene.render.method != "raycast-gpu") continue;
         Volume vol = load_scene_volume(c.scene.volume);
         Image g = render_on(ctx, c.scene, vol), ref = raycast_cpu(c.scene, vol);
-        ConformanceBound b = conformance_bound(c.scene, vol, {int(ctx.properties.limits.subTexelPrecisionBits)});
+        ConformanceBound b = conformance_bound(c.scene, vol, device_precision(ctx, c.scene, vol));
         ConformanceResult honest;
         compare_with_bound(g, ref, b, honest);
         ASSERT_TRUE(honest.passed) << c.name;

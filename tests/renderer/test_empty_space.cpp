@@ -144,7 +144,7 @@ TEST(EmptySpace, SlicesCoverOnlyTheOccupiedRegion) {
                             b.stats.slices, (unsigned long long)a.stats.fragments, (unsigned long long)b.stats.fragments, differs);
                 if (std::string(method) != "slices-va3d" || std::string(projection) != "orthographic") continue;
                 Image ref = raycast_cpu(off, vol);
-                ConformanceBound bound = conformance_bound(off, vol, {int(ctx.properties.limits.subTexelPrecisionBits)});
+                ConformanceBound bound = conformance_bound(off, vol, device_precision(ctx, off, vol));
                 for (const Frame* f : {&a, &b}) {
                     ConformanceResult r;
                     compare_with_bound(f->img, ref, bound, r);

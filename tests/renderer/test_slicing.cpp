@@ -133,10 +133,8 @@ TEST_F(SlicingPaths, StackSwitchShowsAsAJump) {
 // Asserted: the rounded counts are equal everywhere. (Before the fragments decided with the ray
 // caster's arithmetic, the rasteriser's edge rule decided and pixels along the box edges differed.)
 TEST_F(SlicingPaths, TakeTheRayCastersSamplesAtTheBoxFaces) {
-    Volume vol;
-    vol.dims = {37, 29, 23};
-    vol.spacing = {1.1, 0.9, 1.7};
-    vol.data.assign(size_t(37) * 29 * 23, 1.0f);
+    Volume vol = float_volume({37, 29, 23}, {1.1, 0.9, 1.7});
+    float_voxels(vol).assign(voxel_count(vol), 1.0f);
     // The last view is far away through a narrow field: there a near plane at a fraction of delta
     // let the far-plane clip test cut patches out of the shells (depth and w differed by less
     // than their rounding at 2000 mm).

@@ -176,11 +176,9 @@ TEST_F(Stability, MarschnerLobbFilters) {
 // every GPU path without error or NaN; a very anisotropic one (spacing 1 x 1 x 10 mm) stays within
 // the conformance bound of the reference.
 TEST_F(Stability, ThinAndAnisotropicVolumes) {
-    Volume thin;
-    thin.dims = {32, 32, 1};
-    thin.spacing = {2, 2, 2};
-    thin.data.resize(32 * 32);
-    for (size_t i = 0; i < thin.data.size(); ++i) thin.data[i] = float((i % 7) * 0.1);
+    Volume thin = float_volume({32, 32, 1}, {2, 2, 2});
+    std::vector<float>& data = float_voxels(thin);
+    for (size_t i = 0; i < data.size(); ++i) data[i] = float((i % 7) * 0.1);
     // A volume one voxel thick is a plane: a ray meets it at one point, so no method may add more
     // than one sample to L, mu_max times the longest length of ray a sample stands for (delta,
     // or an object-aligned layer spacing seen at an angle: at most sqrt(3) times the spacing).
@@ -201,7 +199,7 @@ TEST_F(Stability, ThinAndAnisotropicVolumes) {
     Scene g = s;
     g.render.method = "raycast-gpu";
     Image cpu_thin = cpu(s, thin), gpu_thin = render_on(ctx, g, thin);
-    ConformanceBound tb = conformance_bound(s, thin, {int(ctx.properties.limits.subTexelPrecisionBits)});
+    ConformanceBound tb = conformance_bound(s, thin, device_precision(ctx, s, thin));
     int thin_beyond = 0;
     for (size_t i = 0; i < gpu_thin.pixels.size(); ++i)
         thin_beyond += !tb.flags[i / 2] && std::abs(gpu_thin.pixels[i] - cpu_thin.pixels[i]) > tb.bound.pixels[i];
@@ -212,7 +210,7 @@ TEST_F(Stability, ThinAndAnisotropicVolumes) {
         Scene m = scene({{"render", {{"method", method}}}});
         // The scene names a phantom, not this volume: compare with the conformance bound directly.
         Image gpu = render_on(ctx, m, aniso), ref = cpu(m, aniso);
-        ConformanceBound b = conformance_bound(m, aniso, {int(ctx.properties.limits.subTexelPrecisionBits)});
+        ConformanceBound b = conformance_bound(m, aniso, device_precision(ctx, m, aniso));
         int beyond = 0;
         for (size_t i = 0; i < gpu.pixels.size(); ++i)
             beyond += !b.flags[i / 4] && std::abs(gpu.pixels[i] - ref.pixels[i]) > b.bound.pixels[i];

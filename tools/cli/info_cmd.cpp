@@ -15,7 +15,7 @@ int cmd_info(const std::vector<std::string>& args) {
     if (args.size() != 1) throw UserError("usage: slicecast info FILE");
     Volume v = load_volume(args[0]);
     ValueRange r = value_range(v);
-    size_t n = v.data.size();
+    size_t n = voxel_count(v);
     std::printf("file        %s\n", args[0].c_str());
     std::printf("dimensions  %d x %d x %d (%zu voxels)\n", v.dims.x, v.dims.y, v.dims.z, n);
     std::printf("spacing     %g x %g x %g mm\n", v.spacing.x, v.spacing.y, v.spacing.z);
@@ -23,8 +23,9 @@ int cmd_info(const std::vector<std::string>& args) {
     std::printf("extent      %g x %g x %g mm (between outermost voxel centres)\n", e.x, e.y, e.z);
     std::printf("voxel type  %s\n", v.voxel_type.c_str());
     std::printf("value range %g .. %g\n", r.min, r.max);
-    std::printf("memory      %.1f MiB in the file's type, %.1f MiB as float\n", n * voxel_type_size(v.voxel_type) / 1048576.0,
-                n * sizeof(float) / 1048576.0);
+    std::printf("memory      %.1f MiB in the file's type, %.1f MiB as kept (%s)\n", n * voxel_type_size(v.voxel_type) / 1048576.0,
+                stored_bytes(v) / 1048576.0, kept_type_name(voxel_type(v)));
+    if (v.scale != 1 || v.offset != 0) std::printf("scaling     value = stored * %g + %g\n", v.scale, v.offset);
     for (auto& w : v.warnings) std::printf("warning     %s\n", w.c_str());
     return 0;
 }

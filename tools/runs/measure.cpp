@@ -15,7 +15,7 @@ double median_of(std::vector<double> v) {
 MeasureResult measure(std::vector<Variant*>& variants, int frames, int device) {
     // First frame: volume upload, pipeline creation, lazy shader compilation, and the frame itself.
     for (Variant* v : variants) {
-        if (v->vol.data.empty()) v->vol = load_scene_volume(v->scene.volume);
+        if (voxel_count(v->vol) == 0) v->vol = load_scene_volume(v->scene.volume);
         auto t0 = std::chrono::steady_clock::now();
         init_renderer(v->r, v->scene, v->vol, device);
         render_frame(v->r, v->scene, v->vol, &v->stats);

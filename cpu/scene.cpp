@@ -180,7 +180,7 @@ Camera parse_camera(const Section& c) {
 
 RenderSettings parse_render(const Section& r) {
     r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli", "skip_empty",
-            "skip_brick", "skip_min_empty", "diagnostic"});
+            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
                                                  "slices-oa2d", "slices-oa2d-trilinear", "fli", "analytic"});
@@ -199,6 +199,8 @@ RenderSettings parse_render(const Section& r) {
     out.skip_empty = r.boolean("skip_empty", out.skip_empty);
     out.fetch_only = r.choice("diagnostic", "none", {"none", "fetch-only"}) == "fetch-only";
     if (out.fetch_only && out.method != "raycast-gpu") throw UserError(r.where("diagnostic") + ": fetch-only is a raycast-gpu diagnostic");
+    out.table_buffer = r.choice("table_lookup", "sampler", {"sampler", "buffer"}) == "buffer";
+    if (out.table_buffer && out.method != "raycast-gpu") throw UserError(r.where("table_lookup") + ": buffer is a raycast-gpu variant");
     out.skip_brick = int(r.integer("skip_brick", out.skip_brick, 1, 4096));
     out.skip_min_empty = r.number("skip_min_empty", out.skip_min_empty);
     if (!(out.skip_min_empty >= 0 && out.skip_min_empty <= 1)) throw UserError(r.where("skip_min_empty") + ": must lie in [0, 1]");

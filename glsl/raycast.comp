@@ -17,6 +17,8 @@ layout(binding = kBindingTransfer) uniform sampler1D transfer_tex;
 layout(std430, binding = kBindingOutput) writeonly buffer Output { vec4 pixels[]; };
 layout(std430, binding = kBindingSamples) writeonly buffer Samples { uvec2 sample_count[]; };
 layout(std430, binding = kBindingOccupancy) readonly buffer Occupancy { int brick_distances[]; };
+layout(std430, binding = kBindingTable) readonly buffer Table { vec4 table[]; };
+#define SC_TABLE_BUFFER 1
 
 #include "ray.glsl"
 #include "frame.glsl"

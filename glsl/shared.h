@@ -25,6 +25,7 @@ SC_CONST kBindingTransfer = 3;    // transfer-function table, sampler1D
 SC_CONST kBindingOutput = 4;      // vec4 per pixel
 SC_CONST kBindingSamples = 5;     // uvec2 per pixel: samples taken, samples skipped as empty space
 SC_CONST kBindingOccupancy = 6;   // int per brick: its signed distance to bricks unlike it (cpu/empty_space.h, Occupancy)
+SC_CONST kBindingTable = 7;       // vec4 per entry: the transfer table as a buffer (render.table_lookup "buffer")
 
 // Specialisation-constant ids: the mode, the flags below and (slicing) the geometry. The C++ side
 // fills its constants by these indices (renderer/pipeline.h: constant i has id i).
@@ -43,6 +44,7 @@ SC_CONST kFlagEarlyTermination = 4;
 SC_CONST kFlagJitter = 8;
 SC_CONST kFlagSkipEmpty = 64;  // jump over the bricks the occupancy buffer marks empty
 SC_CONST kFlagFetchOnly = 128;  // render.diagnostic fetch-only: fetch the volume at every sample, nothing else
+SC_CONST kFlagTableBuffer = 256;  // classify() reads the table from a buffer (raycast-gpu)
 
 SC_CONST kWorkgroupSize = 8;
 

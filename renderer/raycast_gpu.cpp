@@ -22,7 +22,8 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) 
                            {shader::kBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c},
                            {shader::kBindingOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
-                           {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
+                           {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
+                           {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
     std::vector<int> constants(2);
@@ -41,7 +42,7 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) 
 static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
     const VkImageLayout ro = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
     VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, ob{gpu.output.buffer, 0, VK_WHOLE_SIZE},
-        sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE}, occ{gpu.occupancy.buffer, 0, VK_WHOLE_SIZE};
+        sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE}, occ{gpu.occupancy.buffer, 0, VK_WHOLE_SIZE}, tb{gpu.table.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
         ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro};
     write_descriptor_set(ctx, gpu.set,
@@ -51,7 +52,8 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
                           {shader::kBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ti},
                           {shader::kBindingOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &ob},
                           {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &sb},
-                          {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &occ}});
+                          {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &occ},
+                          {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &tb}});
 }
 
 static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, const Volume& vol) {
@@ -77,6 +79,10 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     // The value ranges of the bricks, once per volume; the occupancy, per frame from them.
     if (gpu.flags & shader::kFlagSkipEmpty) gpu.ranges = brick_ranges(vol, scene.render.skip_brick);
     gpu.occupancy = create_host_buffer(ctx, std::max<size_t>(gpu.ranges.range.size(), 1) * sizeof(int32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    // The table the sampler reads, as a buffer too (render.table_lookup "buffer").
+    TfTable table = resample(scene.tf, kTransferTableSize, classified_kind(scene.render.mode), sample_distance(scene, vol));
+    gpu.table = create_host_buffer(ctx, table.entries.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    std::memcpy(gpu.table.data, table.entries.data(), table.entries.size() * sizeof(glm::vec4));
     write_descriptors(ctx, gpu);
 }
 
@@ -136,13 +142,14 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
 }
 
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
-    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.size;
+    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.size + gpu.table.size;
 }
 
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     vkDeviceWaitIdle(ctx.device);
     destroy_buffer(ctx, gpu.samples);
     destroy_buffer(ctx, gpu.occupancy);
+    destroy_buffer(ctx, gpu.table);
     destroy_buffer(ctx, gpu.output);
     destroy_buffer(ctx, gpu.params);
     destroy_volume_textures(ctx, gpu.tex);

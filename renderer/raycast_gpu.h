@@ -17,7 +17,7 @@ struct RaycastGpu {
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;
     VolumeTextures tex;
-    Buffer params, output, samples, occupancy;
+    Buffer params, output, samples, occupancy, table;
     BrickRanges ranges;  // empty-space skipping: the bricks' value ranges (empty when not skipping)
     std::string occupancy_key;  // what the occupancy buffer was built from (occupancy_key)
     size_t empty_bricks = 0;

@@ -3,8 +3,10 @@
 For each scene: the same voxels (read from the scene's NRRD), transfer function, orthographic
 camera, image size and sample distance, set up as ../shared/docs/peers.md describes; VTK's
 FixedPoint (CPU) and GPU (OpenGL through EGL on llvmpipe) mappers and `slicecast bench` are timed
-in interleaved rounds, and every VTK image is compared with slicecast's raycast-gpu image (RMSE of
-RGB composited over black, 8-bit and float alike in [0, 1]).
+in interleaved rounds, and every image is compared with slicecast's raycast-gpu image and with a
+converged render (raycast-cpu at a sixteenth of the step): RMSE of RGB composited over black,
+8-bit and float alike in [0, 1]. `--synthetic` adds the synthetic case of issue 12: a 256^3
+uint16 volume of blobs in a shell, written as NRRD with its scene under out/peers/.
 """
 import gzip, json, math, os, re, subprocess, sys, time
 import numpy as np
@@ -43,6 +45,42 @@ def read_nrrd(path):
         rest = gzip.decompress(rest)
     vol = np.frombuffer(rest, dtype=dtype)[: sizes[0] * sizes[1] * sizes[2]]
     return vol.reshape(sizes[2], sizes[1], sizes[0]), spacing
+
+
+def write_synthetic(folder):
+    """A 256^3 uint16 volume, 1 mm voxels: a spherical shell (radius 100 to 108 mm, value 1200)
+    round eight Gaussian blobs (peaks 1500 to 3000), over a background of 100 with noise of +-40;
+    the transfer function is transparent below 500, so that most 4^3 bricks are empty. Seeded: the
+    same file every time. Returns the scene's path."""
+    n = 256
+    rng = np.random.default_rng(12)
+    c = (np.arange(n) - (n - 1) / 2).astype(np.float32)
+    z, y, x = np.meshgrid(c, c, c, indexing="ij")
+    r = np.sqrt(x * x + y * y + z * z)
+    vol = 100 + rng.uniform(-40, 40, size=(n, n, n)).astype(np.float32)
+    vol[(r >= 100) & (r <= 108)] = 1200
+    for _ in range(8):
+        centre = rng.uniform(-60, 60, size=3)
+        sigma, peak = rng.uniform(6, 14), rng.uniform(1500, 3000)
+        d2 = (x - centre[0]) ** 2 + (y - centre[1]) ** 2 + (z - centre[2]) ** 2
+        vol = np.maximum(vol, peak * np.exp(-d2 / (2 * sigma * sigma)))
+    vol = np.clip(np.rint(vol), 0, 65535).astype("<u2")
+    os.makedirs(folder, exist_ok=True)
+    nrrd = os.path.join(folder, "synthetic-256.nrrd")
+    with open(nrrd, "wb") as f:
+        f.write(b"NRRD0004\ntype: uint16\ndimension: 3\nsizes: 256 256 256\nspacings: 1 1 1\n"
+                b"encoding: raw\nendian: little\n\n")
+        f.write(vol.tobytes())
+    scene = {"volume": {"file": "synthetic-256.nrrd"},
+             "transfer_function": {"points": [[0, 0, 0, 0, 0], [500, 0, 0, 0, 0], [1200, 0.9, 0.6, 0.4, 0.02],
+                                              [2000, 1, 0.9, 0.7, 0.5], [3000, 1, 1, 1, 0.9]]},
+             "camera": {"projection": "orthographic", "azimuth_deg": 30, "elevation_deg": 20},
+             "render": {"method": "raycast-gpu", "mode": "composite", "step": 0.5, "early_termination": True},
+             "output": {"width": 512, "height": 512}}
+    path = os.path.join(folder, "synthetic-256.json")
+    with open(path, "w") as f:
+        json.dump(scene, f, indent=1)
+    return path
 
 
 def camera_frame(scene, dims, spacing):
@@ -168,7 +206,12 @@ def main():
     rounds, frames = 3, 5
     if "--rounds" in args:
         i = args.index("--rounds"); rounds = int(args[i + 1]); del args[i:i + 2]
+    synthetic = "--synthetic" in args
+    if synthetic:
+        args.remove("--synthetic")
     scenes = args or [os.path.join(ROOT, "scenes", s) for s in ("lidc2-dvr.json", "lidc2-bone.json")]
+    if synthetic:
+        scenes.append(write_synthetic(os.path.join(ROOT, "out", "peers")))
     methods = ["raycast-gpu", "raycast-cpu"]
     print(f"VTK {vtk.vtkVersion.GetVTKVersion()}, {rounds} interleaved rounds of {frames} frames; medians of the rounds' medians")
     for scene_path in scenes:
@@ -188,21 +231,32 @@ def main():
                 times[k].append(median([p.frame() for _ in range(frames)]))
             for m in methods:
                 times[m].append(slicecast_bench(scene_path, m, frames))
-        ref_exr = os.path.join(ROOT, "out", "peers", os.path.basename(scene_path).replace(".json", ".exr"))
-        subprocess.run([SLICECAST, "render", scene_path, "-o", ref_exr, "--no-preview"], check=True, capture_output=True)
-        ref = exr_rgb(ref_exr)
+        stem = os.path.join(ROOT, "out", "peers", os.path.basename(scene_path).replace(".json", ""))
+        images = {}
+        for m in methods:
+            subprocess.run([SLICECAST, "render", scene_path, "-o", f"{stem}.{m}.exr", "--no-preview", "--set", "render.method=" + m],
+                           check=True, capture_output=True)
+            images[m] = np.clip(exr_rgb(f"{stem}.{m}.exr"), 0, 1)
+        # The converged render: the CPU reference at a sixteenth of the step, every sample taken.
+        fine = scene["render"].get("step", 0.5) / 16
+        subprocess.run([SLICECAST, "render", scene_path, "-o", f"{stem}.converged.exr", "--no-preview", "--set",
+                        "render.method=raycast-cpu", "--set", f"render.step={fine}", "--set", "render.skip_empty=false"],
+                       check=True, capture_output=True)
+        converged = np.clip(exr_rgb(f"{stem}.converged.exr"), 0, 1)
+        ref = images["raycast-gpu"]
         base = median(times["raycast-gpu"])
         print(f"\n{os.path.basename(scene_path)} ({vol.shape[2]}x{vol.shape[1]}x{vol.shape[0]} {vol.dtype}, "
               f"{scene['output']['width']}x{scene['output']['height']}, step {scene['render'].get('step', 0.5)})")
-        print(f"{'renderer':28s} {'median ms':>10s} {'rounds':>24s} {'x raycast-gpu':>14s} {'RMSE vs raycast-gpu':>20s}")
+        print(f"{'renderer':28s} {'median ms':>10s} {'rounds':>24s} {'x raycast-gpu':>14s} {'RMSE vs raycast-gpu':>20s}"
+              f" {'RMSE vs converged':>18s}")
+        rmse = lambda a, b: math.sqrt(np.mean((a - b) ** 2))
         for k in list(peers) + methods:
             label = {"fixedpoint": "VTK FixedPoint (CPU, 2 thr)", "gpu": "VTK GPU mapper (llvmpipe)"}.get(k, "slicecast " + k)
-            rmse = ""
-            if k in peers:
-                img = peers[k].rgb()
-                rmse = f"{math.sqrt(np.mean((img - np.clip(ref, 0, 1)) ** 2)):.4f}"
+            img = peers[k].rgb() if k in peers else images[k]
+            vs_gpu = "" if k == "raycast-gpu" else f"{rmse(img, ref):.4f}"
             rs = "/".join(f"{t:.0f}" for t in times[k])
-            print(f"{label:28s} {median(times[k]):10.1f} {rs:>24s} {median(times[k]) / base:14.2f} {rmse:>20s}")
+            print(f"{label:28s} {median(times[k]):10.1f} {rs:>24s} {median(times[k]) / base:14.2f} {vs_gpu:>20s}"
+                  f" {rmse(img, converged):18.4f}")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
 #include "cpu/scene.h"
+#include <cstdio>
 #include "cpu/error.h"
 #include "cpu/formats/loaders.h"
 #include "cpu/io.h"
@@ -180,7 +181,7 @@ Camera parse_camera(const Section& c) {
 
 RenderSettings parse_render(const Section& r) {
     r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli", "skip_empty",
-            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup"});
+            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "workgroup"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
                                                  "slices-oa2d", "slices-oa2d-trilinear", "fli", "analytic"});
@@ -201,6 +202,14 @@ RenderSettings parse_render(const Section& r) {
     if (out.fetch_only && out.method != "raycast-gpu") throw UserError(r.where("diagnostic") + ": fetch-only is a raycast-gpu diagnostic");
     out.table_buffer = r.choice("table_lookup", "sampler", {"sampler", "buffer"}) == "buffer";
     if (out.table_buffer && out.method != "raycast-gpu") throw UserError(r.where("table_lookup") + ": buffer is a raycast-gpu variant");
+    if (r.has("workgroup")) {
+        const std::string w = r.j["workgroup"].is_string() ? r.j["workgroup"].get<std::string>() : "";
+        int x = 0, y = 0;
+        char tail = 0;
+        if (std::sscanf(w.c_str(), "%dx%d%c", &x, &y, &tail) != 2 || x < 1 || y < 1 || x * y > 1024)
+            throw UserError(r.where("workgroup") + ": must be \"WxH\", W * H at most 1024 (e.g. \"8x8\")");
+        out.workgroup = {x, y};
+    }
     out.skip_brick = int(r.integer("skip_brick", out.skip_brick, 1, 4096));
     out.skip_min_empty = r.number("skip_min_empty", out.skip_min_empty);
     if (!(out.skip_min_empty >= 0 && out.skip_min_empty <= 1)) throw UserError(r.where("skip_min_empty") + ": must lie in [0, 1]");

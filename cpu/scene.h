@@ -65,6 +65,7 @@ struct RenderSettings {
     // raycast-gpu: post-classification reads the transfer table through a 1D sampler ("sampler")
     // or from a storage buffer, interpolated in the shader ("buffer"); docs/BENCHMARKS.md, "Roofline".
     bool table_buffer = false;
+    glm::ivec2 workgroup{8, 8};  // raycast-gpu: invocations per workgroup along x and y (render.workgroup "WxH")
     bool skip_empty = true;  // ray casting jumps over bricks that cannot contribute (cpu/empty_space.h)
     double skip_min_empty = 0.5;  // raycast-gpu: the skipping loop only where at least this share of bricks is empty
     int skip_brick = 4;      // voxels along a brick's edge for skipping (4: fastest on the lidc2 scenes, docs/BENCHMARKS.md)

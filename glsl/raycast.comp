@@ -5,7 +5,8 @@
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
-layout(local_size_x = kWorkgroupSize, local_size_y = kWorkgroupSize) in;
+// The workgroup's shape is a specialisation constant (render.workgroup, default 8 x 8).
+layout(local_size_x_id = kSpecWorkgroupX, local_size_y_id = kSpecWorkgroupY) in;
 // Specialisation constants, so each pipeline holds only the branch of its mode and flags.
 layout(constant_id = kSpecMode) const int kMode = 0;
 layout(constant_id = kSpecFlags) const int kFlags = 0;

@@ -32,6 +32,8 @@ SC_CONST kBindingTable = 7;       // vec4 per entry: the transfer table as a buf
 SC_CONST kSpecMode = 0;
 SC_CONST kSpecFlags = 1;
 SC_CONST kSpecGeometry = 2;
+SC_CONST kSpecWorkgroupX = 3;  // raycast.comp: the workgroup's shape (render.workgroup)
+SC_CONST kSpecWorkgroupY = 4;
 
 SC_CONST kModeComposite = 0;
 SC_CONST kModeXray = 1;

@@ -13,7 +13,7 @@
 namespace sc {
 
 // The bindings of glsl/raycast.comp, named by glsl/shared.h.
-static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) {
+static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags, glm::ivec2 workgroup) {
     const VkShaderStageFlags c = VK_SHADER_STAGE_COMPUTE_BIT;
     create_descriptor_set(ctx,
                           {{shader::kBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, c},
@@ -26,8 +26,9 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags) 
                            {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
-    std::vector<int> constants(2);
+    std::vector<int> constants(5);  // id 2 (the slicing geometry) unused here
     constants[shader::kSpecMode] = mode, constants[shader::kSpecFlags] = flags;
+    constants[shader::kSpecWorkgroupX] = workgroup.x, constants[shader::kSpecWorkgroupY] = workgroup.y;
     gpu.pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, constants);
     if (flags & shader::kFlagSkipEmpty) {
         // The loop without the lookups, for frames where fewer than render.skip_min_empty (default
@@ -70,7 +71,14 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     gpu.height = scene.output.height;
     gpu.mode = mode_constant(scene.render.mode);
     gpu.flags = flag_constants(scene);
-    create_pipeline(ctx, gpu, gpu.mode, gpu.flags);
+    gpu.workgroup = scene.render.workgroup;
+    const VkPhysicalDeviceLimits& lim = ctx.properties.limits;
+    if (uint32_t(gpu.workgroup.x) > lim.maxComputeWorkGroupSize[0] || uint32_t(gpu.workgroup.y) > lim.maxComputeWorkGroupSize[1] ||
+        uint32_t(gpu.workgroup.x * gpu.workgroup.y) > lim.maxComputeWorkGroupInvocations)
+        throw UserError(scene.path + ": render.workgroup: " + std::to_string(gpu.workgroup.x) + "x" + std::to_string(gpu.workgroup.y) +
+                        " exceeds the device's compute workgroup limits (" + std::to_string(lim.maxComputeWorkGroupInvocations) +
+                        " invocations)");
+    create_pipeline(ctx, gpu, gpu.mode, gpu.flags, gpu.workgroup);
     create_volume_textures(ctx, gpu.tex, scene, vol);
     size_t pixels = size_t(gpu.width) * gpu.height;
     gpu.params = create_host_buffer(ctx, sizeof(shader::FrameParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
@@ -111,8 +119,8 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
                     double(gpu.empty_bricks) >= scene.render.skip_min_empty * double(gpu.ranges.range.size());
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, skip || !gpu.pipeline_plain ? gpu.pipeline : gpu.pipeline_plain);
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
-        uint32_t gx = (uint32_t(gpu.width) + shader::kWorkgroupSize - 1) / shader::kWorkgroupSize;
-        uint32_t gy = (uint32_t(gpu.height) + shader::kWorkgroupSize - 1) / shader::kWorkgroupSize;
+        uint32_t gx = (uint32_t(gpu.width) + uint32_t(gpu.workgroup.x) - 1) / uint32_t(gpu.workgroup.x);
+        uint32_t gy = (uint32_t(gpu.height) + uint32_t(gpu.workgroup.y) - 1) / uint32_t(gpu.workgroup.y);
         vkCmdDispatch(cmd, gx, gy, 1);
         VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;

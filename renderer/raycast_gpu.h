@@ -23,6 +23,7 @@ struct RaycastGpu {
     size_t empty_bricks = 0;
     int width = 0, height = 0;
     int mode = 0, flags = 0;  // the pipeline's specialisation constants
+    glm::ivec2 workgroup{8, 8};
 };
 
 struct GpuFrameStats {

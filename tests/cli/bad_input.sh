@@ -30,6 +30,9 @@ expect_error "zero width" "output.width" "$bin" render good.json -o out.exr --se
 expect_error "absurd size" "output.width" "$bin" render good.json -o out.exr --set output.width=100000
 expect_error "elevation 90" "camera.elevation_deg" "$bin" render good.json -o out.exr --set camera.elevation_deg=90
 expect_error "unknown mode" "render.mode" "$bin" render good.json -o out.exr --set render.mode=foo
+expect_error "workgroup not WxH" "render.workgroup" "$bin" render good.json -o out.exr --set render.workgroup=8
+expect_error "workgroup too large" "render.workgroup" "$bin" render good.json -o out.exr --set render.workgroup=64x64
+expect_error "table lookup off raycast-gpu" "render.table_lookup" "$bin" render good.json -o out.exr --set render.method=raycast-cpu --set render.table_lookup=buffer
 expect_error "missing volume file" "missing.nrrd" "$bin" render good.json -o out.exr --set 'volume={"file":"missing.nrrd"}' --set 'transfer_function={"preset":"ct-bone"}'
 expect_error "file volume without a transfer function" "transfer_function: required" "$bin" render good.json -o out.exr --set 'volume={"file":"v.nrrd"}'
 mkdir -p ro && chmod 555 ro

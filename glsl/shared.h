@@ -103,6 +103,8 @@ struct SliceParams {
     float spacing;                      // distance between neighbouring slices along their normal (mm)
     int layers;                         // layers in the stack (object-aligned)
     int unused;
+    vec3 clip_centre; int unused2;      // va3d-clip: the box its quads are clipped to, centre
+    vec3 clip_half;   int unused3;      // and half extent (mm): the volume's, or its occupied part
 };
 
 // One vertex of the proxy geometry: position.xyz world (mm); attr by geometry: texture
@@ -127,7 +129,8 @@ static_assert(offsetof(FrameParams, seed) == 172 && offsetof(FrameParams, brick_
 static_assert(offsetof(FrameParams, value_scale) == 192, "FrameParams std140 offsets");
 static_assert(sizeof(FrameParams) == 13 * 16, "FrameParams std140 size");
 static_assert(offsetof(SliceParams, normal) == 64 && offsetof(SliceParams, reach) == 112, "SliceParams std140 offsets");
-static_assert(sizeof(SliceParams) == 8 * 16 && offsetof(SliceBlock, slice) == 13 * 16, "SliceBlock std140 layout");
+static_assert(offsetof(SliceParams, clip_centre) == 128 && offsetof(SliceParams, clip_half) == 144, "SliceParams std140 offsets");
+static_assert(sizeof(SliceParams) == 10 * 16 && offsetof(SliceBlock, slice) == 13 * 16, "SliceBlock std140 layout");
 static_assert(sizeof(SliceVertex) == 32, "SliceVertex is two vec4 vertex attributes");
 }  // namespace sc::shader
 #endif

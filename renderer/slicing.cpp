@@ -181,7 +181,7 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     create_descriptors(ctx, gpu, mip);
     write_descriptors(ctx, gpu, mip);
     create_pipelines(ctx, gpu);
-    bool clips = gpu.geometry == SliceGeometry::Va3d || object_aligned;
+    bool clips = gpu.geometry == SliceGeometry::Va3d || gpu.geometry == SliceGeometry::Va3dClip || object_aligned;  // not shells (yet)
     if (clips && skips_empty_space(scene)) gpu.bricks = brick_ranges(vol, scene.render.skip_brick);
 }
 
@@ -226,6 +226,8 @@ static shader::SliceBlock make_params(const SlicingGpu& gpu, const Scene& s, con
     p.reach = float(mesh.reach_mm);
     p.spacing = float(mesh.spacing_mm);
     p.layers = mesh.stack_axis >= 0 ? vol.dims[mesh.stack_axis] : 0;
+    p.clip_centre = glm::vec3(mesh.region.centre);
+    p.clip_half = glm::vec3(mesh.region.half);
     return b;
 }
 

@@ -53,7 +53,10 @@ SliceMesh build_slice_mesh(SliceGeometry g, const Scene& s, const Volume& vol, c
         case SliceGeometry::Va3d:
             if (!box.empty()) build_view_aligned(m, s, vol, f, delta, box);
             break;
-        case SliceGeometry::Va3dClip: build_clipped_quads(m, s, vol, f, delta); break;
+        case SliceGeometry::Va3dClip:
+            if (!box.empty()) build_clipped_quads(m, s, vol, f, delta, box);
+            else m.instances = 0;
+            break;
         case SliceGeometry::Shells: build_shells(m, s, vol, f, delta); break;
         case SliceGeometry::Oa2d:
         case SliceGeometry::Oa2dTrilinear:

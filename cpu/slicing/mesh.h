@@ -31,6 +31,7 @@ struct SliceMesh {
     int stack_axis = -1;                // object-aligned: the stack drawn
     double first_offset = 0;            // va3d-clip: offset of instance 0; shells: radius of instance 0
     double reach_mm = 0;                // how far the geometry reaches past the box (coverage_margin)
+    Box region;                         // va3d-clip: the box its quads are clipped to (the volume's, or its occupied part)
 };
 
 // The most slices (or shells) one frame draws: beyond it the vertex data and the blending of a
@@ -60,7 +61,7 @@ glm::dvec3 texcoord_of(const Volume& vol, glm::dvec3 p);
 // One entry per method, each in its own file, called by build_slice_mesh with the mesh's
 // spacing_mm (the sample distance delta) and reach_mm (the coverage margin) set.
 void build_view_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta, const Box& region);  // view_aligned.cpp
-void build_clipped_quads(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta);  // view_aligned.cpp
+void build_clipped_quads(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta, const Box& region);  // view_aligned.cpp
 void build_object_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, bool trilinear, const Box& region);  // object_aligned.cpp
 void build_shells(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta);  // shells.cpp
 

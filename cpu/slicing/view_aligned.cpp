@@ -87,19 +87,23 @@ void build_view_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const C
 }
 
 // Full-size quads, one instance per sample plane; the vertex shader places them and clips
-// them to the box with gl_ClipDistance (section 3.3.8.4).
-void build_clipped_quads(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta) {
-    glm::dvec3 half = half_extent(vol);
-    auto offsets = f.perspective ? slice_offsets(f.forward, half, delta, glm::dot(f.forward, f.eye), true)
-                                 : slice_offsets(f.forward, half, delta);
+// them to the region (the box, or its part that may contribute) with gl_ClipDistance (section
+// 3.3.8.4). As for the polygons, the planes are those that meet the region, each at its offset
+// base + k delta.
+void build_clipped_quads(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta, const Box& region) {
+    (void)vol;
+    double base = f.perspective ? glm::dot(f.forward, f.eye) : 0.0;
+    double shift = glm::dot(f.forward, region.centre);
+    auto offsets = slice_offsets(f.forward, region.half, delta, base - shift, f.perspective);
     check_slice_count(offsets.size(), s);
-    double r = glm::length(half + m.reach_mm);  // a square of half-side r covers any cross-section of the grown box
+    double r = glm::length(region.half + m.reach_mm);  // a square of half-side r covers any cross-section of the grown region
     for (int q : {0, 1, 3, 0, 3, 2})
         m.vertices.push_back(slice_vertex({(q & 1 ? 1 : -1) * r, (q & 2 ? 1 : -1) * r, 0}, 0, glm::dvec3(0)));
     m.normal = f.forward;
+    m.region = region;
     m.instances = uint32_t(offsets.size());
     m.slices = offsets.size();
-    m.first_offset = offsets.empty() ? 0 : offsets.front();
+    m.first_offset = offsets.empty() ? 0 : offsets.front() + shift;
 }
 
 }  // namespace sc

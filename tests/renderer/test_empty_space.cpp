@@ -107,7 +107,8 @@ TEST(EmptySpace, AllEmptyAndOneBrick) {
     EXPECT_EQ(check_identical(j, "5^3 phantom, one brick"), 0.0) << "the one brick holds the phantom";
 }
 
-// The view- and object-aligned slices cover only the region that may contribute, from fewer
+// The view-aligned (polygons and clipped quads) and object-aligned slices cover only the region
+// that may contribute, from fewer
 // fragments. The images are not bit-identical to those without: the smaller polygons interpolate
 // their texture coordinates from other vertices, and a change of an ulp can move a filter weight
 // by one of its 256 steps (max difference here 1e-4 composite, 3e-6 X-ray). Where the slices take
@@ -117,7 +118,7 @@ TEST(EmptySpace, AllEmptyAndOneBrick) {
 TEST(EmptySpace, SlicesCoverOnlyTheOccupiedRegion) {
     Context ctx;
     create_context(ctx, -1, true);
-    for (const char* method : {"slices-va3d", "slices-oa2d", "slices-oa2d-trilinear"})
+    for (const char* method : {"slices-va3d", "slices-va3d-clip", "slices-oa2d", "slices-oa2d-trilinear"})
         for (const char* mode : {"composite", "xray"})
             for (const char* projection : {"perspective", "orthographic"}) {
                 // Only the skull (2.0) and the values interpolated towards it contribute.
@@ -142,7 +143,8 @@ TEST(EmptySpace, SlicesCoverOnlyTheOccupiedRegion) {
                 for (size_t i = 0; i < a.img.pixels.size(); ++i) differs = std::max(differs, double(std::abs(a.img.pixels[i] - b.img.pixels[i])));
                 std::printf("%s: %zu of %zu slices, %llu of %llu fragments, max difference %.3g\n", what.c_str(), a.stats.slices,
                             b.stats.slices, (unsigned long long)a.stats.fragments, (unsigned long long)b.stats.fragments, differs);
-                if (std::string(method) != "slices-va3d" || std::string(projection) != "orthographic") continue;
+                bool view_aligned = std::string(method) == "slices-va3d" || std::string(method) == "slices-va3d-clip";
+                if (!view_aligned || std::string(projection) != "orthographic") continue;
                 Image ref = raycast_cpu(off, vol);
                 ConformanceBound bound = conformance_bound(off, vol, device_precision(ctx, off, vol));
                 for (const Frame* f : {&a, &b}) {

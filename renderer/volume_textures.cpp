@@ -22,7 +22,7 @@ ScalarFormat scalar_format(Context& ctx, const Volume& vol) {
     const bool wide = t == VoxelType::Uint16 || t == VoxelType::Int16;
     const bool is_signed = t == VoxelType::Int8 || t == VoxelType::Int16;
     // 8-bit types too go up as 16-bit texels: lavapipe filters R8_UNORM to 8 bits, which cost
-    // lidc2 40 times the error of a float texture (docs/FORMATS.md, "On the device").
+    // lidc2 46 times the error of a float texture (docs/FORMATS.md, "On the device").
     const VkFormat unorm = VK_FORMAT_R16_UNORM;
     // Without a linear filter for the type, the texels go up as floats: stored, unscaled.
     if (!supports_linear_filter(ctx, unorm)) return f;

@@ -21,6 +21,7 @@ struct ScalarFormat {
     double scale = 1, offset = 0;
     int bias = 0;        // added to a stored integer before it is normalised
     int multiplier = 1;  // then multiplied: 257 puts an 8-bit value in a 16-bit texel, t unchanged
+    // (texels are R32_SFLOAT or R16_UNORM: 8-bit volumes take 16-bit texels, scalar_format)
 };
 // The stored type's UNORM format where the device filters it linearly; otherwise R32 float.
 ScalarFormat scalar_format(Context& ctx, const Volume& vol);
@@ -67,9 +68,6 @@ void scalar_texels(const Volume& vol, const ScalarFormat& f, void* dst, size_t c
             if (f.format == VK_FORMAT_R32_SFLOAT) {
                 float* out = static_cast<float*>(dst);
                 for (size_t i = 0; i < count; ++i) out[i] = float(data[index(i)]);
-            } else if (f.texel_bytes == 1) {
-                uint8_t* out = static_cast<uint8_t*>(dst);
-                for (size_t i = 0; i < count; ++i) out[i] = uint8_t(int(data[index(i)]) + f.bias);
             } else {
                 uint16_t* out = static_cast<uint16_t*>(dst);
                 for (size_t i = 0; i < count; ++i) out[i] = uint16_t((int(data[index(i)]) + f.bias) * f.multiplier);

@@ -181,7 +181,7 @@ Camera parse_camera(const Section& c) {
 
 RenderSettings parse_render(const Section& r) {
     r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli", "skip_empty",
-            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "workgroup"});
+            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "volume_fetch", "workgroup"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
                                                  "slices-oa2d", "slices-oa2d-trilinear", "fli", "analytic"});
@@ -202,6 +202,8 @@ RenderSettings parse_render(const Section& r) {
     if (out.fetch_only && out.method != "raycast-gpu") throw UserError(r.where("diagnostic") + ": fetch-only is a raycast-gpu diagnostic");
     out.table_buffer = r.choice("table_lookup", "sampler", {"sampler", "buffer"}) == "buffer";
     if (out.table_buffer && out.method != "raycast-gpu") throw UserError(r.where("table_lookup") + ": buffer is a raycast-gpu variant");
+    out.volume_buffer = r.choice("volume_fetch", "sampler", {"sampler", "buffer"}) == "buffer";
+    if (out.volume_buffer && out.method != "raycast-gpu") throw UserError(r.where("volume_fetch") + ": buffer is a raycast-gpu variant");
     if (r.has("workgroup")) {
         const std::string w = r.j["workgroup"].is_string() ? r.j["workgroup"].get<std::string>() : "";
         int x = 0, y = 0;

@@ -65,6 +65,9 @@ struct RenderSettings {
     // raycast-gpu: post-classification reads the transfer table through a 1D sampler ("sampler")
     // or from a storage buffer, interpolated in the shader ("buffer"); docs/BENCHMARKS.md, "Roofline".
     bool table_buffer = false;
+    // raycast-gpu: the scalar volume is read through a 3D sampler ("sampler") or from a storage
+    // buffer and interpolated in the shader ("buffer", glsl/volume_buffer.glsl); the same roofline.
+    bool volume_buffer = false;
     glm::ivec2 workgroup{8, 8};  // raycast-gpu: invocations per workgroup along x and y (render.workgroup "WxH")
     bool skip_empty = true;  // ray casting jumps over bricks that cannot contribute (cpu/empty_space.h)
     double skip_min_empty = 0.5;  // raycast-gpu: the skipping loop only where at least this share of bricks is empty

@@ -19,6 +19,7 @@ layout(std430, binding = kBindingOutput) writeonly buffer Output { vec4 pixels[]
 layout(std430, binding = kBindingSamples) writeonly buffer Samples { uvec2 sample_count[]; };
 layout(std430, binding = kBindingOccupancy) readonly buffer Occupancy { int brick_distances[]; };
 layout(std430, binding = kBindingTable) readonly buffer Table { vec4 table[]; };
+layout(std430, binding = kBindingVolumeBuffer) readonly buffer VolumeWords { uint volume_words[]; };
 #define SC_TABLE_BUFFER 1
 
 #include "ray.glsl"
@@ -28,7 +29,9 @@ layout(std430, binding = kBindingTable) readonly buffer Table { vec4 table[]; };
 // Explicit level 0: compute shaders have no derivatives, and lavapipe would otherwise
 // work out a level of detail per fetch.
 // The value: the texel mapped back from its storage type (renderer/volume_textures.h, ScalarFormat).
-float scalar_at(vec3 tc) { return textureLod(volume_tex, tc, 0.0).r * frame.value_scale + frame.value_offset; }
+float sampled_at(vec3 tc) { return textureLod(volume_tex, tc, 0.0).r * frame.value_scale + frame.value_offset; }
+#include "volume_buffer.glsl"
+float scalar_at(vec3 tc) { return (kFlags & kFlagVolumeBuffer) != 0 ? buffer_texel_at(tc) * frame.value_scale + frame.value_offset : sampled_at(tc); }
 vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, tc, 0.0); }
 
 #include "shading.glsl"

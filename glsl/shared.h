@@ -26,6 +26,7 @@ SC_CONST kBindingOutput = 4;      // vec4 per pixel
 SC_CONST kBindingSamples = 5;     // uvec2 per pixel: samples taken, samples skipped as empty space
 SC_CONST kBindingOccupancy = 6;   // int per brick: its signed distance to bricks unlike it (cpu/empty_space.h, Occupancy)
 SC_CONST kBindingTable = 7;       // vec4 per entry: the transfer table as a buffer (render.table_lookup "buffer")
+SC_CONST kBindingVolumeBuffer = 8;  // uint words: the scalar texels as a buffer (render.volume_fetch "buffer")
 
 // Specialisation-constant ids: the mode, the flags below and (slicing) the geometry. The C++ side
 // fills its constants by these indices (renderer/pipeline.h: constant i has id i).
@@ -47,6 +48,9 @@ SC_CONST kFlagJitter = 8;
 SC_CONST kFlagSkipEmpty = 64;  // jump over the bricks the occupancy buffer marks empty
 SC_CONST kFlagFetchOnly = 128;  // render.diagnostic fetch-only: fetch the volume at every sample, nothing else
 SC_CONST kFlagTableBuffer = 256;  // classify() reads the table from a buffer (raycast-gpu)
+SC_CONST kFlagVolumeBuffer = 512;  // scalar_at() interpolates the texels of a buffer itself (raycast-gpu)
+SC_CONST kFlagVolumeWords16 = 1024;  // with it: the texels are 16-bit UNORM, two to a word (else 32-bit floats)
+SC_CONST kFlagNearest = 2048;  // with it: nearest instead of trilinear (the sampler's filter otherwise)
 
 SC_CONST kWorkgroupSize = 8;
 

@@ -23,7 +23,8 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags, 
                            {shader::kBindingOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
-                           {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
+                           {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
+                           {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
     std::vector<int> constants(5);  // id 2 (the slicing geometry) unused here
@@ -43,7 +44,8 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags, 
 static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
     const VkImageLayout ro = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
     VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, ob{gpu.output.buffer, 0, VK_WHOLE_SIZE},
-        sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE}, occ{gpu.occupancy.buffer, 0, VK_WHOLE_SIZE}, tb{gpu.table.buffer, 0, VK_WHOLE_SIZE};
+        sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE}, occ{gpu.occupancy.buffer, 0, VK_WHOLE_SIZE}, tb{gpu.table.buffer, 0, VK_WHOLE_SIZE},
+        vb{gpu.volume_buffer.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
         ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro};
     write_descriptor_set(ctx, gpu.set,
@@ -54,7 +56,8 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
                           {shader::kBindingOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &ob},
                           {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &sb},
                           {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &occ},
-                          {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &tb}});
+                          {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &tb},
+                          {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &vb}});
 }
 
 static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, const Volume& vol) {
@@ -78,8 +81,19 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
         throw UserError(scene.path + ": render.workgroup: " + std::to_string(gpu.workgroup.x) + "x" + std::to_string(gpu.workgroup.y) +
                         " exceeds the device's compute workgroup limits (" + std::to_string(lim.maxComputeWorkGroupInvocations) +
                         " invocations)");
-    create_pipeline(ctx, gpu, gpu.mode, gpu.flags, gpu.workgroup);
     create_volume_textures(ctx, gpu.tex, scene, vol);
+    // render.volume_fetch "buffer": the texture's texels in a storage buffer instead (a one-word
+    // stand-in where the shaders read no scalar volume), in the same format (glsl/volume_buffer.glsl).
+    const bool words16 = gpu.tex.scalar.texel_bytes == 2;
+    if (scene.render.volume_buffer && samples_scalar(scene)) {
+        const ScalarFormat& f = gpu.tex.scalar;
+        gpu.volume_buffer = create_filled_buffer(ctx, voxel_count(vol), f.texel_bytes, [&](void* dst, size_t first, size_t count) {
+            scalar_texels(vol, f, dst, count, [first](size_t i) { return first + i; });
+        });
+    } else {
+        gpu.volume_buffer = create_filled_buffer(ctx, 1, 4, [](void* dst, size_t, size_t) { std::memset(dst, 0, 4); });
+    }
+    create_pipeline(ctx, gpu, gpu.mode, gpu.flags | (words16 ? shader::kFlagVolumeWords16 : 0), gpu.workgroup);
     size_t pixels = size_t(gpu.width) * gpu.height;
     gpu.params = create_host_buffer(ctx, sizeof(shader::FrameParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     gpu.output = create_host_buffer(ctx, pixels * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -150,7 +164,7 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
 }
 
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
-    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.size + gpu.table.size;
+    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.size + gpu.table.size + gpu.volume_buffer.size;
 }
 
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
@@ -158,6 +172,7 @@ void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     destroy_buffer(ctx, gpu.samples);
     destroy_buffer(ctx, gpu.occupancy);
     destroy_buffer(ctx, gpu.table);
+    destroy_buffer(ctx, gpu.volume_buffer);
     destroy_buffer(ctx, gpu.output);
     destroy_buffer(ctx, gpu.params);
     destroy_volume_textures(ctx, gpu.tex);

@@ -18,6 +18,7 @@ struct RaycastGpu {
     VkDescriptorSet set = VK_NULL_HANDLE;
     VolumeTextures tex;
     Buffer params, output, samples, occupancy, table;
+    Buffer volume_buffer;  // render.volume_fetch "buffer": the scalar texels (one word otherwise)
     BrickRanges ranges;  // empty-space skipping: the bricks' value ranges (empty when not skipping)
     std::string occupancy_key;  // what the occupancy buffer was built from (occupancy_key)
     size_t empty_bricks = 0;

@@ -52,6 +52,39 @@ void destroy_buffer(Context& ctx, Buffer& b) {
     b = {};
 }
 
+// Uploads go through a staging buffer of this size: a few MiB, so no full-size copy of a volume
+// exists beside the device's.
+constexpr size_t kStagingBytes = size_t(4) << 20;
+
+Buffer create_filled_buffer(Context& ctx, size_t count, size_t element_bytes, const TexelFill& fill) {
+    const VkDeviceSize bytes = (VkDeviceSize(count) * element_bytes + 3) / 4 * 4;
+    const VkDeviceSize limit = ctx.properties.limits.maxStorageBufferRange;
+    if (bytes > limit)
+        throw UserError("vulkan: a storage buffer of " + std::to_string(bytes) + " bytes exceeds the device's maxStorageBufferRange (" +
+                        std::to_string(limit) + ")");
+    if (count == 0) throw UserError("vulkan: an empty storage buffer");
+    Buffer b = create_device_buffer(ctx, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    const size_t per_chunk = std::max<size_t>(kStagingBytes / element_bytes / 4 * 4, 4);  // whole words per chunk
+    Buffer staging = create_host_buffer(ctx, per_chunk * element_bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+    for (size_t e0 = 0; e0 < count; e0 += per_chunk) {
+        const size_t n = std::min(per_chunk, count - e0);
+        // The last chunk's copy takes the padding to a whole word too (a full chunk is whole words).
+        const VkDeviceSize offset = VkDeviceSize(e0) * element_bytes, size = std::min<VkDeviceSize>(per_chunk * element_bytes, bytes - offset);
+        std::memset(staging.data, 0, size_t(size));
+        fill(staging.data, e0, n);
+        submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
+            VkBufferCopy copy{0, offset, size};
+            vkCmdCopyBuffer(cmd, staging.buffer, b.buffer, 1, &copy);
+            VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+            mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+            mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+        });
+    }
+    destroy_buffer(ctx, staging);
+    return b;
+}
+
 bool supports_linear_filter(Context& ctx, VkFormat format) {
     VkFormatProperties p;
     vkGetPhysicalDeviceFormatProperties(ctx.physical, format, &p);
@@ -123,7 +156,6 @@ void upload_texture(Context& ctx, const Texture& t, size_t texel_bytes, const Te
     const bool by_depth = t.extent.depth > 1;
     const uint32_t slices = by_depth ? t.extent.depth : t.layers;
     const size_t slice_texels = size_t(t.extent.width) * t.extent.height, slice_bytes = slice_texels * texel_bytes;
-    constexpr size_t kStagingBytes = size_t(4) << 20;
     const uint32_t per_chunk = uint32_t(std::clamp<size_t>(kStagingBytes / slice_bytes, 1, slices));
     Buffer staging = create_host_buffer(ctx, per_chunk * slice_bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
     for (uint32_t s0 = 0; s0 < slices; s0 += per_chunk) {

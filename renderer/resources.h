@@ -44,6 +44,11 @@ Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
                        size_t texel_bytes, uint32_t layers = 1, bool array = false);
 
+// A device-local storage buffer of `count` elements of `element_bytes` (the size rounded up to
+// whole 32-bit words, the padding zero), filled through a staging buffer a few MiB at a time as
+// create_texture fills an image, and left readable by shaders.
+Buffer create_filled_buffer(Context& ctx, size_t count, size_t element_bytes, const TexelFill& fill);
+
 // Replaces all texels of a sampled texture (same size), waiting for the queue. The staging
 // buffer holds a few MiB of whole slices (or layers) at a time.
 void upload_texture(Context& ctx, const Texture& t, size_t texel_bytes, const TexelFill& fill);

@@ -65,7 +65,8 @@ void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene,
     VkExtent3D extent{uint32_t(vol.dims.x), uint32_t(vol.dims.y), uint32_t(vol.dims.z)}, one{1, 1, 1};
     // The 1x1x1 stand-ins hold one zero texel.
     auto zero = [](size_t texel_bytes) { return [texel_bytes](void* dst, size_t, size_t count) { std::memset(dst, 0, count * texel_bytes); }; };
-    if (with_volume && samples_scalar(scene)) {
+    // render.volume_fetch "buffer": raycast-gpu holds the texels in a buffer instead (raycast_gpu.cpp).
+    if (with_volume && samples_scalar(scene) && !scene.render.volume_buffer) {
         const ScalarFormat& f = t.scalar;
         t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, f.format, extent, f.texel_bytes, [&](void* dst, size_t first, size_t count) {
             scalar_texels(vol, f, dst, count, [first](size_t i) { return first + i; });

@@ -1,11 +1,43 @@
 // The roofline's fetch-only diagnostic (render.diagnostic, docs/BENCHMARKS.md) measures what it
 // says: exactly the samples of the rendering it stands for, each fetched (the sum of the values
-// is non-zero where a ray crosses the phantom), and nothing of the rendering.
+// is non-zero where a ray crosses the phantom), and nothing of the rendering. And the variants
+// measured against each other there render what the default does: each passes conformance.
 #include "cpu/formats/loaders.h"
+#include "renderer/conformance.h"
 #include "renderer/render.h"
 #include <gtest/gtest.h>
+#include <filesystem>
 
 using namespace sc;
+
+static const std::string kData = std::string(SLICECAST_SOURCE_DIR) + "/../shared/data";
+
+// render.volume_fetch and render.table_lookup "buffer" and a workgroup other than 8x8, on every
+// raycast-gpu conformance case (the CT ones where ../shared/data is present): within the same
+// per-pixel bound of the reference. The buffer fetch filters with float weights, finer than the
+// sampler's subTexelPrecisionBits the bound allows for, so the bound holds for it a fortiori.
+TEST(Roofline, VariantsPassConformance) {
+    Context ctx;
+    create_context(ctx, -1, true);
+    int cases = 0;
+    for (const ConformanceCase& c : conformance_cases(40, kData)) {
+        if (c.scene.render.method != "raycast-gpu") continue;
+        if (!c.data_file.empty() && !std::filesystem::exists(c.data_file)) continue;
+        for (const char* variant : {"volume_fetch", "table_lookup", "workgroup"}) {
+            Scene v = c.scene;
+            if (std::string(variant) == "volume_fetch") v.render.volume_buffer = true;
+            if (std::string(variant) == "table_lookup") v.render.table_buffer = true;
+            if (std::string(variant) == "workgroup") v.render.workgroup = {16, 4};
+            ConformanceResult r = run_conformance_case(ctx, c, "", &v);
+            EXPECT_EQ(r.validation_errors, 0) << c.name << " " << variant;
+            EXPECT_TRUE(r.passed) << c.name << " " << variant << ": " << r.failing_pixels << " pixels beyond the bound, bias " << r.bias
+                                  << " of " << r.bias_bound << ", flagged " << r.flagged_fraction;
+        }
+        ++cases;
+    }
+    EXPECT_GE(cases, 14) << "the phantom cases of raycast-gpu";
+    destroy_context(ctx);
+}
 
 TEST(Roofline, FetchOnlyTakesTheRenderingsSamples) {
     for (const char* mode : {"composite", "xray", "mip"}) {

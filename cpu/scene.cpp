@@ -146,7 +146,7 @@ std::string relative_to_scene(const std::string& scene_path, const std::string& 
 }
 
 VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
-    v.only({"file", "phantom", "size", "extent_mm"});
+    v.only({"file", "phantom", "size", "extent_mm", "frame"});
     if (v.has("file") == v.has("phantom")) throw UserError(v.where("file") + ": give either file or phantom");
     if (v.has("file") && (v.has("size") || v.has("extent_mm")))
         throw UserError(v.where("size") + ": size and extent_mm belong to phantoms");
@@ -159,6 +159,7 @@ VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
             throw UserError(v.where("size") + ": each must be an integer from 2 to 4096");
     spec.size = glm::ivec3(size);
     spec.extent_mm = v.positive("extent_mm", 256.0);
+    spec.patient_frame = v.choice("frame", "centred", {"centred", "patient"}) == "patient";
     spec.file = relative_to_scene(scene_path, spec.file);
     return spec;
 }
@@ -176,6 +177,7 @@ Camera parse_camera(const Section& c) {
     if (!(std::abs(cam.elevation_deg) < 90)) throw UserError(c.where("elevation_deg") + ": must lie in (-90, 90)");
     cam.distance_mm = c.has("distance_mm") ? c.positive("distance_mm", 0) : 0;
     cam.target_mm = c.vec3("target_mm", glm::dvec3(0));
+    cam.has_target = c.has("target_mm");
     return cam;
 }
 
@@ -272,6 +274,9 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
     s.xray.mu_scale = x.number("mu_scale", s.xray.mu_scale);
     s.xray.mu_offset = x.number("mu_offset", s.xray.mu_offset);
     s.camera = parse_camera(root.sub("camera"));
+    s.camera.patient_frame = s.volume.patient_frame;
+    if (s.volume.patient_frame && s.render.method == "fli")
+        throw UserError(root.sub("volume").where("frame") + ": patient: fli databases keep no orientation (use the centred frame)");
     s.output = parse_output(root.sub("output"));
     return s;
 }

@@ -14,6 +14,9 @@ struct VolumeSpec {
     std::string phantom;  // "shepp-logan" | "marschner-lobb"
     glm::ivec3 size{128};
     double extent_mm = 256.0;
+    // volume.frame: "centred" (default): the box axis-aligned and centred on the origin, whatever
+    // the file says; "patient": the file's own world (LPS, docs/FORMATS.md "The patient frame").
+    bool patient_frame = false;
 };
 
 struct XrayMapping {
@@ -29,6 +32,8 @@ struct Camera {
     double elevation_deg = 0.0;
     double distance_mm = 0.0;  // 0: twice the bounding-sphere diameter
     glm::dvec3 target_mm{0.0};
+    bool has_target = false;     // target_mm given; else the volume's centre
+    bool patient_frame = false;  // given in the volume's patient frame (volume.frame "patient")
 };
 
 enum class Mode { Composite, Xray, Mip, Iso };

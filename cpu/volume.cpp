@@ -1,5 +1,6 @@
 #include "cpu/volume.h"
 #include "cpu/error.h"
+#include <cmath>
 #include <algorithm>
 #include <cstdlib>
 #include <limits>
@@ -48,6 +49,35 @@ size_t checked_voxel_count(glm::ivec3 dims, const std::string& where, size_t vox
                         " needs " + std::to_string(count * voxel_bytes >> 20) + " MiB, over the memory budget of " +
                         std::to_string(memory_budget_bytes() >> 20) + " MiB (SLICECAST_MEMORY_BUDGET_MB)");
     return count;
+}
+
+}  // namespace sc
+
+namespace sc {
+
+void set_patient_frame(Volume& v, glm::dvec3 origin, glm::dmat3 direction, const std::string& where) {
+    for (int a = 0; a < 3; ++a) {
+        const double len = glm::length(direction[a]);
+        if (!(len > 0) || !std::isfinite(len) || !std::isfinite(origin[a]))
+            fail(where, "axis " + std::to_string(a) + " of the orientation is zero or not finite");
+        direction[a] /= len;
+    }
+    v.direction = direction;
+    v.centre = origin + direction * half_extent(v);
+    bool rotated = false;
+    for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) rotated |= a != b && std::abs(direction[a][b]) > 1e-6;
+    if (rotated)
+        v.warnings.push_back("the orientation has a rotation: applied in volume.frame \"patient\"; the default \"centred\" frame "
+                             "places the volume axis-aligned");
+}
+
+bool orthonormal_axes(const Volume& v) {
+    const glm::dmat3& d = v.direction;
+    for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+            if (std::abs(glm::dot(d[a], d[b]) - (a == b ? 1.0 : 0.0)) > 1e-4) return false;
+    return true;
 }
 
 }  // namespace sc

@@ -20,6 +20,12 @@ struct Volume {
     glm::dvec3 spacing{1.0};         // mm between voxel centres
     VoxelData voxels;                // dims.x * dims.y * dims.z stored values
     double scale = 1, offset = 0;    // value = stored * scale + offset (NIfTI scl_slope, scl_inter)
+    // The patient frame (docs/FORMATS.md, "The patient frame"): voxel (i, j, k) lies at
+    // centre + direction * ((i, j, k) * spacing - half_extent) in the file's world, LPS, mm.
+    // Columns of `direction`: the unit vectors of the index axes. A file without an orientation
+    // leaves the identity; one without an origin, the box centred on the origin (as the centred frame).
+    glm::dvec3 centre{0.0};
+    glm::dmat3 direction{1.0};
     std::string voxel_type = "float32";  // the type in the file, for `info`
     std::string source;              // file name or phantom description
     std::vector<std::string> warnings;
@@ -72,6 +78,16 @@ std::vector<float>& float_voxels(Volume& v);
 
 // Half the size of the reconstruction domain: the box between the outermost voxel centres.
 inline glm::dvec3 half_extent(const Volume& v) { return glm::dvec3(v.dims - 1) * 0.5 * v.spacing; }
+
+// Where voxel (0, 0, 0) lies in the patient frame.
+inline glm::dvec3 patient_origin(const Volume& v) { return v.centre - v.direction * half_extent(v); }
+// Sets the patient frame from a file's origin (voxel (0, 0, 0), LPS) and axis directions (any
+// length: normalised here); dims and spacing must be set. Refuses a zero or non-finite axis,
+// naming `where`; warns where the axes are rotated (not only flipped). Axes that are not
+// orthogonal (a sheared grid) are kept; the patient frame refuses them.
+void set_patient_frame(Volume& v, glm::dvec3 origin, glm::dmat3 direction, const std::string& where);
+// Whether the axes are orthonormal to within 1e-4 (a rotation, or a rotation and a reflection).
+bool orthonormal_axes(const Volume& v);
 
 // Continuous voxel index of a world point: voxel (i,j,k) sits at ((i - (n-1)/2) s, ...).
 inline glm::dvec3 world_to_index(const Volume& v, glm::dvec3 p) {

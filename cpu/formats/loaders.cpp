@@ -19,8 +19,9 @@ static bool ends_with(const std::string& s, const std::string& tail) {
 Volume load_volume(const std::string& path) {
     if (ends_with(path, ".nrrd") || ends_with(path, ".nhdr")) return load_nrrd(path);
     if (ends_with(path, ".nii") || ends_with(path, ".nii.gz")) return load_nifti(path);
+    if (ends_with(path, ".mha") || ends_with(path, ".mhd")) return load_metaimage(path);
     if (ends_with(path, ".raw") || ends_with(path, ".raw.gz") || ends_with(path, ".bin")) return load_raw(path);
-    fail(path, "unknown volume format (expected .nrrd, .nhdr, .nii, .nii.gz, or .raw with a .json sidecar)");
+    fail(path, "unknown volume format (expected .nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd, or .raw with a .json sidecar)");
 }
 
 Volume load_scene_volume(const VolumeSpec& spec) {
@@ -58,6 +59,24 @@ std::string gunzip(const std::string& data, size_t expected, const std::string& 
     if (produced < expected)
         fail(where, "data truncated: " + std::to_string(produced) + " of " + std::to_string(expected) +
                         " bytes after decompression");
+    return out;
+}
+
+std::string trim(std::string s) {
+    size_t a = s.find_first_not_of(" \t\r"), b = s.find_last_not_of(" \t\r");
+    return a == std::string::npos ? "" : s.substr(a, b - a + 1);
+}
+
+std::vector<double> parse_numbers(const std::string& s, const std::string& where) {
+    std::vector<double> out;
+    std::istringstream in(s);
+    std::string tok;
+    while (in >> tok) {
+        char* end = nullptr;
+        double v = std::strtod(tok.c_str(), &end);
+        if (end == tok.c_str() || *end) fail(where, "'" + tok + "' is not a number");
+        out.push_back(v);
+    }
     return out;
 }
 

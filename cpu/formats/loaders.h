@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstring>
 #include <string>
+#include <vector>
 
 namespace sc {
 
@@ -15,6 +16,7 @@ Volume load_scene_volume(const VolumeSpec& spec);
 
 Volume load_nrrd(const std::string& path);
 Volume load_nifti(const std::string& path);
+Volume load_metaimage(const std::string& path);
 // `path` is the raw data; its sidecar is `path + ".json"` or the path with its extension
 // replaced by ".json": {"sizes": [nx,ny,nz], "type": "uint16", "spacing": [sx,sy,sz],
 // "endian": "little"|"big", "encoding": "raw"|"gzip", "byte_skip": 0}.
@@ -24,6 +26,9 @@ Volume load_raw(const std::string& path);
 // Inflates gzip or zlib data; `expected` bytes are required (a short stream is "truncated").
 std::string gunzip(const std::string& data, size_t expected, const std::string& where);
 size_t voxel_type_size(const std::string& type);  // 0 when unsupported
+std::string trim(std::string s);  // without leading and trailing blanks (and a CR)
+// The whitespace-separated numbers of `s`; a token that is not a number fails, naming `where`.
+std::vector<double> parse_numbers(const std::string& s, const std::string& where);
 // One value of type T read from unaligned bytes, its bytes reversed when `swap` (the file's byte
 // order is not this machine's).
 template <class T>

@@ -46,6 +46,41 @@ const char* datatype_name(int code) {
     }
 }
 
+// The patient frame from the sform (sform_code > 0) or else the qform (qform_code > 0), nifti1.h
+// "method 3" and "method 2"; with neither, the box stays centred and axis-aligned. NIfTI's world
+// is RAS: x and y are negated into LPS. With an sform the spacing is its column lengths.
+void read_frame(const Reader& r, Volume& v, const std::string& path) {
+    const int qform = r.at<int16_t>(252), sform = r.at<int16_t>(254);
+    const glm::dvec3 lps(-1, -1, 1);
+    glm::dmat3 axes(1.0);
+    glm::dvec3 origin(0.0);
+    if (sform > 0) {
+        for (int row = 0; row < 3; ++row) {
+            for (int col = 0; col < 3; ++col) axes[col][row] = r.at<float>(280 + 16 * row + 4 * col);
+            origin[row] = r.at<float>(280 + 16 * row + 12);
+        }
+        for (int a = 0; a < 3; ++a) {
+            v.spacing[a] = glm::length(axes[a]);
+            if (!(v.spacing[a] > 0) || !std::isfinite(v.spacing[a])) fail(path, "srow: axis " + std::to_string(a) + " is zero or not finite");
+        }
+    } else if (qform > 0) {
+        // The rotation of the unit quaternion (a, b, c, d), a = sqrt(1 - b^2 - c^2 - d^2); the third
+        // axis negated when qfac = pixdim[0] is -1.
+        const double b = r.at<float>(256), c = r.at<float>(260), d = r.at<float>(264);
+        const double a = std::sqrt(std::max(0.0, 1.0 - (b * b + c * c + d * d)));
+        const double qfac = r.at<float>(76) < 0 ? -1.0 : 1.0;
+        axes = glm::dmat3(a * a + b * b - c * c - d * d, 2 * (b * c + a * d), 2 * (b * d - a * c),   // column 0
+                          2 * (b * c - a * d), a * a + c * c - b * b - d * d, 2 * (c * d + a * b),   // column 1
+                          2 * (b * d + a * c), 2 * (c * d - a * b), a * a + d * d - c * c - b * b);  // column 2
+        axes[2] *= qfac;
+        for (int i = 0; i < 3; ++i) origin[i] = r.at<float>(268 + 4 * i);
+    } else {
+        return;
+    }
+    for (int a = 0; a < 3; ++a) axes[a] *= lps;
+    set_patient_frame(v, origin * lps, axes, path + (sform > 0 ? ": srow" : ": quatern"));
+}
+
 }  // namespace
 
 Volume load_nifti(const std::string& path) {
@@ -82,16 +117,7 @@ Volume load_nifti(const std::string& path) {
         if (!(s > 0) || !std::isfinite(s)) fail(path, "pixdim[" + std::to_string(a + 1) + "]: zero or invalid spacing");
         v.spacing[a] = s;
     }
-    int qform = r.at<int16_t>(252), sform = r.at<int16_t>(254);
-    bool rotated = false;
-    if (sform > 0) {
-        for (int row = 0; row < 3; ++row)
-            for (int col = 0; col < 3; ++col)
-                rotated |= row != col && r.at<float>(280 + 16 * row + 4 * col) != 0.0f;
-    } else if (qform > 0) {
-        rotated = r.at<float>(256) != 0 || r.at<float>(260) != 0 || r.at<float>(264) != 0;
-    }
-    if (rotated) v.warnings.push_back("the qform/sform has a rotation; only the spacing is applied");
+    read_frame(r, v, path);
 
     float vox_offset = r.at<float>(108);
     if (!(vox_offset >= 348) || !std::isfinite(vox_offset)) fail(path, "vox_offset: must be at least 348");

@@ -12,11 +12,6 @@
 namespace sc {
 namespace {
 
-std::string trim(std::string s) {
-    size_t a = s.find_first_not_of(" \t\r"), b = s.find_last_not_of(" \t\r");
-    return a == std::string::npos ? "" : s.substr(a, b - a + 1);
-}
-
 std::string canonical_type(const std::string& t, const std::string& where) {
     static const std::map<std::string, std::string> names = {
         {"signed char", "int8"}, {"int8", "int8"}, {"int8_t", "int8"},
@@ -31,19 +26,6 @@ std::string canonical_type(const std::string& t, const std::string& where) {
     auto it = names.find(t);
     if (it == names.end()) fail(where, "type: unsupported voxel type '" + t + "'");
     return it->second;
-}
-
-std::vector<double> parse_numbers(const std::string& s, const std::string& where) {
-    std::vector<double> out;
-    std::istringstream in(s);
-    std::string tok;
-    while (in >> tok) {
-        char* end = nullptr;
-        double v = std::strtod(tok.c_str(), &end);
-        if (end == tok.c_str() || *end) fail(where, "'" + tok + "' is not a number");
-        out.push_back(v);
-    }
-    return out;
 }
 
 // "(1.4,0,0) (0,1.4,0) (0,0,2.5)" -> column vectors.
@@ -112,17 +94,30 @@ Header parse_header(const std::string& file, const std::string& path) {
     return h;
 }
 
-// Spacing from "space directions" (column lengths) or "spacings"; 1 mm with a warning otherwise.
-void read_spacing(const Header& h, Volume& v) {
+// The world a NRRD `space` names, as the signs that turn it into LPS (the patient frame's world,
+// docs/FORMATS.md): RAS and LAS flip x and y, or y. Other spaces (scanner-xyz, 3D-right-handed)
+// are taken as LPS, with a warning.
+glm::dvec3 to_lps(const Header& h, Volume& v) {
+    if (!h.has("space")) return glm::dvec3(1.0);
+    const std::string& space = h.field("space");
+    if (space == "left-posterior-superior" || space == "LPS") return {1, 1, 1};
+    if (space == "right-anterior-superior" || space == "RAS") return {-1, -1, 1};
+    if (space == "left-anterior-superior" || space == "LAS") return {1, -1, 1};
+    v.warnings.push_back("space '" + space + "' is taken as LPS");
+    return glm::dvec3(1.0);
+}
+
+// Spacing and axis directions from "space directions" (column lengths and directions), origin
+// from "space origin"; or spacing from "spacings"; or 1 mm with a warning.
+void read_geometry(const Header& h, Volume& v) {
+    glm::dmat3 direction(1.0);
     if (h.has("space directions")) {
         auto dirs = parse_vectors(h.field("space directions"), h.path + ": space directions");
         if (dirs.size() != 3) fail(h.path, "space directions: needs 3 vectors");
-        bool rotated = false;
         for (int a = 0; a < 3; ++a) {
             v.spacing[a] = glm::length(dirs[a]);
-            for (int b = 0; b < 3; ++b) rotated |= b != a && std::abs(dirs[a][b]) > 1e-6 * v.spacing[a];
+            direction[a] = dirs[a];
         }
-        if (rotated) v.warnings.push_back("space directions has a rotation; only the spacing is applied");
     } else if (h.has("spacings")) {
         auto sp = parse_numbers(h.field("spacings"), h.path + ": spacings");
         if (sp.size() != 3) fail(h.path, "spacings: needs 3 numbers");
@@ -133,6 +128,16 @@ void read_spacing(const Header& h, Volume& v) {
     for (int a = 0; a < 3; ++a)
         if (!(v.spacing[a] > 0) || !std::isfinite(v.spacing[a]))
             fail(h.path, "spacing: axis " + std::to_string(a) + " has zero or invalid spacing");
+    const glm::dvec3 flip = to_lps(h, v);
+    for (int a = 0; a < 3; ++a) direction[a] *= flip;
+    if (h.has("space origin")) {
+        auto o = parse_vectors(h.field("space origin"), h.path + ": space origin");
+        if (o.size() != 1) fail(h.path, "space origin: needs one vector");
+        set_patient_frame(v, o[0] * flip, direction, h.path + ": space origin");
+    } else {
+        set_patient_frame(v, glm::dvec3(0.0), direction, h.path + ": space directions");
+        v.centre = glm::dvec3(0.0);  // no origin: the box stays centred
+    }
 }
 
 // The `bytes` of voxel data, after line skip, byte skip and decompression. `data_where` names
@@ -197,7 +202,7 @@ Volume load_nrrd(const std::string& path) {
     v.voxel_type = type;
     v.source = path;
     size_t count = checked_voxel_count(v.dims, path, voxel_type_size(type));
-    read_spacing(h, v);
+    read_geometry(h, v);
     bool big = h.has("endian") && h.field("endian") == "big";
     std::string data_where;
     std::string payload = read_payload(h, file, count * voxel_type_size(type), data_where);

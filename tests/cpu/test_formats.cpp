@@ -21,6 +21,14 @@ static fs::path temp_dir() {
 
 static void write(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
 
+static std::string zlib(const std::string& raw) {
+    uLongf n = compressBound(uLong(raw.size()));
+    std::string out(n, '\0');
+    compress(reinterpret_cast<Bytef*>(out.data()), &n, reinterpret_cast<const Bytef*>(raw.data()), uLong(raw.size()));
+    out.resize(n);
+    return out;
+}
+
 static std::string gzip(const std::string& raw) {
     std::string out(compressBound(uLong(raw.size())) + 64, '\0');
     z_stream zs{};
@@ -173,4 +181,112 @@ TEST(Loaders, NiftiBadInput) {
     } catch (const UserError& e) {
         EXPECT_NE(std::string(e.what()).find("datatype"), std::string::npos) << e.what();
     }
+}
+
+// MetaImage, and the patient frame every reader keeps (docs/FORMATS.md, "The patient frame").
+TEST(Loaders, MetaImageLocalDetachedAndCompressed) {
+    fs::path d = temp_dir();
+    const std::string head = "ObjectType = Image\nNDims = 3\nDimSize = 3 2 2\nElementSpacing = 0.5 1 2\n"
+                             "ElementType = MET_SHORT\nBinaryDataByteOrderMSB = False\n";
+    write(d / "a.mha", head + "ElementDataFile = LOCAL\n" + ramp_int16());
+    expect_ramp(load_volume((d / "a.mha").string()), {0.5, 1, 2});
+    write(d / "z.mha", head + "CompressedData = True\nElementDataFile = LOCAL\n" + gzip(ramp_int16()));
+    expect_ramp(load_volume((d / "z.mha").string()), {0.5, 1, 2});
+    write(d / "data.raw", ramp_int16());
+    write(d / "b.mhd", head + "ElementDataFile = data.raw\n");
+    expect_ramp(load_volume((d / "b.mhd").string()), {0.5, 1, 2});
+    write(d / "data.zraw", zlib(ramp_int16()));
+    write(d / "c.mhd", head + "CompressedData = True\nElementDataFile = data.zraw\n");
+    expect_ramp(load_volume((d / "c.mhd").string()), {0.5, 1, 2});
+    // Big-endian, and HeaderSize -1: the data are the file's last bytes.
+    std::string be = ramp_int16();
+    for (size_t i = 0; i < be.size(); i += 2) std::swap(be[i], be[i + 1]);
+    write(d / "be.raw", "junk" + be);
+    write(d / "be.mhd", "ObjectType = Image\nNDims = 3\nDimSize = 3 2 2\nElementSpacing = 0.5 1 2\nElementType = MET_SHORT\n"
+                        "ElementByteOrderMSB = True\nHeaderSize = -1\nElementDataFile = be.raw\n");
+    expect_ramp(load_volume((d / "be.mhd").string()), {0.5, 1, 2});
+}
+
+TEST(Loaders, MetaImageBadInput) {
+    fs::path d = temp_dir();
+    struct Case { const char* name; std::string header; const char* want; };
+    const std::string ok = "NDims = 3\nDimSize = 3 2 2\nElementType = MET_SHORT\n";
+    const Case cases[] = {
+        {"ndims", "NDims = 2\nDimSize = 3 2\nElementType = MET_SHORT\nElementDataFile = LOCAL\n", "NDims"},
+        {"type", "NDims = 3\nDimSize = 3 2 2\nElementType = MET_FLOAT_ARRAY\nElementDataFile = LOCAL\n", "ElementType"},
+        {"dims", "NDims = 3\nDimSize = 3 0 2\nElementType = MET_SHORT\nElementDataFile = LOCAL\n", "DimSize"},
+        {"channels", ok + "ElementNumberOfChannels = 3\nElementDataFile = LOCAL\n", "ElementNumberOfChannels"},
+        {"no data file", ok, "ElementDataFile"},
+        {"list", ok + "ElementDataFile = LIST\n", "ElementDataFile"},
+        {"missing file", ok + "ElementDataFile = nowhere.raw\n", "nowhere.raw"},
+        {"matrix", ok + "TransformMatrix = 1 0 0 0 1\nElementDataFile = LOCAL\n", "TransformMatrix"},
+        {"zero axis", ok + "TransformMatrix = 1 0 0 0 0 0 0 0 1\nElementDataFile = LOCAL\n", "TransformMatrix"},
+        {"truncated", ok + "ElementDataFile = LOCAL\n", "truncated"},
+        {"malformed", "NDims 3\n", "malformed"},
+    };
+    for (const Case& c : cases) {
+        fs::path p = d / (std::string(c.name) + ".mha");
+        const std::string name = c.name;
+        write(p, c.header + (name == "truncated" ? std::string(5, '\0') : name == "no data file" ? "" : ramp_int16()));
+        try {
+            load_volume(p.string());
+            ADD_FAILURE() << c.name << ": accepted";
+        } catch (const UserError& e) {
+            EXPECT_NE(std::string(e.what()).find(c.want), std::string::npos) << c.name << ": " << e.what();
+            EXPECT_NE(std::string(e.what()).find(p.filename().string()), std::string::npos) << c.name << ": " << e.what();
+        }
+    }
+}
+
+// The frame each format states, read into LPS: NRRD in LPS and RAS with an origin, NIfTI's sform
+// and qform (RAS), MetaImage's Offset and TransformMatrix (LPS, axis i in values 0..2).
+static void expect_frame(const Volume& v, glm::dvec3 origin, glm::dmat3 axes, const std::string& what) {
+    const glm::dvec3 o = patient_origin(v);
+    for (int a = 0; a < 3; ++a) {
+        EXPECT_NEAR(o[a], origin[a], 1e-5) << what << " origin " << a;
+        for (int b = 0; b < 3; ++b) EXPECT_NEAR(v.direction[a][b], axes[a][b], 1e-6) << what << " axis " << a << " component " << b;
+    }
+}
+
+TEST(Loaders, PatientFrameOfEveryFormat) {
+    fs::path d = temp_dir();
+    // Axis i along y, j along -x, k along z (a quarter turn about z), spacing 0.5, 1, 2.
+    const glm::dmat3 quarter(glm::dvec3(0, 1, 0), glm::dvec3(-1, 0, 0), glm::dvec3(0, 0, 1));
+    const std::string nrrd = "NRRD0004\ntype: short\ndimension: 3\nsizes: 3 2 2\nendian: little\nencoding: raw\n";
+    write(d / "lps.nrrd", nrrd + "space: left-posterior-superior\nspace directions: (0,0.5,0) (-1,0,0) (0,0,2)\n"
+                                 "space origin: (10,-20,30)\n\n" + ramp_int16());
+    Volume v = load_volume((d / "lps.nrrd").string());
+    expect_ramp(v, {0.5, 1, 2});
+    expect_frame(v, {10, -20, 30}, quarter, "NRRD LPS");
+    // RAS: x and y negated.
+    write(d / "ras.nrrd", nrrd + "space: RAS\nspace directions: (0,-0.5,0) (1,0,0) (0,0,2)\nspace origin: (-10,20,30)\n\n" + ramp_int16());
+    expect_frame(load_volume((d / "ras.nrrd").string()), {10, -20, 30}, quarter, "NRRD RAS");
+    // No origin: the box stays centred.
+    write(d / "centred.nrrd", nrrd + "space: LPS\nspace directions: (0,0.5,0) (-1,0,0) (0,0,2)\n\n" + ramp_int16());
+    EXPECT_EQ(load_volume((d / "centred.nrrd").string()).centre, glm::dvec3(0.0));
+
+    // NIfTI, the same frame through the sform, then through the qform: in RAS axis i points to -y,
+    // a quarter turn about -z, quaternion (cos 45, 0, 0, -sin 45).
+    std::string hdr(352, '\0');
+    auto put = [&](size_t off, auto x) { std::memcpy(&hdr[off], &x, sizeof x); };
+    put(0, int32_t(348));
+    put(40, int16_t(3)), put(42, int16_t(3)), put(44, int16_t(2)), put(46, int16_t(2));
+    put(70, int16_t(4)), put(72, int16_t(16));
+    put(76, 1.0f), put(80, 0.5f), put(84, 1.0f), put(88, 2.0f), put(108, 352.0f);
+    std::memcpy(&hdr[344], "n+1", 4);
+    const float srow[3][4] = {{0, 1, 0, -10}, {-0.5f, 0, 0, 20}, {0, 0, 2, 30}};  // RAS rows
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) put(280 + 16 * r + 4 * c, srow[r][c]);
+    put(254, int16_t(1));
+    write(d / "s.nii", hdr + ramp_int16());
+    expect_frame(load_volume((d / "s.nii").string()), {10, -20, 30}, quarter, "NIfTI sform");
+    put(254, int16_t(0)), put(252, int16_t(1));
+    const float h = float(std::sqrt(0.5));
+    put(256, 0.0f), put(260, 0.0f), put(264, -h), put(268, -10.0f), put(272, 20.0f), put(276, 30.0f);
+    write(d / "q.nii", hdr + ramp_int16());
+    expect_frame(load_volume((d / "q.nii").string()), {10, -20, 30}, quarter, "NIfTI qform");
+
+    write(d / "m.mha", "NDims = 3\nDimSize = 3 2 2\nElementSpacing = 0.5 1 2\nElementType = MET_SHORT\n"
+                       "Offset = 10 -20 30\nTransformMatrix = 0 1 0 -1 0 0 0 0 1\nElementDataFile = LOCAL\n" + ramp_int16());
+    expect_frame(load_volume((d / "m.mha").string()), {10, -20, 30}, quarter, "MetaImage");
 }

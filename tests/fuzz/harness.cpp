@@ -77,6 +77,14 @@ void nifti(const uint8_t* d, size_t n) {
     expecting_user_errors([&] { load_volume(path); });
 }
 
+// A MetaImage header (with LOCAL data after it), then the data file it may name as "data.raw".
+void metaimage(const uint8_t* d, size_t n) {
+    auto parts = split(d, n, 2);
+    std::string path = write("volume.mha", parts[0]);
+    write("data.raw", parts[1]);
+    expecting_user_errors([&] { load_volume(path); });
+}
+
 // The JSON sidecar, then the raw data.
 void raw(const uint8_t* d, size_t n) {
     auto parts = split(d, n, 2);
@@ -117,7 +125,7 @@ void fli(const uint8_t* d, size_t n) {
 
 const std::vector<NamedTarget>& targets() {
     static const std::vector<NamedTarget> all = {{"nrrd", nrrd}, {"nrrd_detached", nrrd_detached}, {"nifti", nifti}, {"raw", raw},
-                                                 {"scene", scene}, {"poses", poses},         {"fli", fli}};
+                                                 {"metaimage", metaimage}, {"scene", scene}, {"poses", poses},         {"fli", fli}};
     return all;
 }
 

@@ -26,6 +26,19 @@ int cmd_info(const std::vector<std::string>& args) {
     std::printf("memory      %.1f MiB in the file's type, %.1f MiB as kept (%s)\n", n * voxel_type_size(v.voxel_type) / 1048576.0,
                 stored_bytes(v) / 1048576.0, kept_type_name(voxel_type(v)));
     if (v.scale != 1 || v.offset != 0) std::printf("scaling     value = stored * %g + %g\n", v.scale, v.offset);
+    // The patient frame (docs/FORMATS.md): LPS, so +x, +y, +z point to the patient's left, posterior, superior.
+    const glm::dvec3 o = patient_origin(v);
+    std::printf("frame       LPS; voxel (0,0,0) at (%g, %g, %g) mm, centre (%g, %g, %g) mm\n", o.x, o.y, o.z, v.centre.x, v.centre.y,
+                v.centre.z);
+    std::string towards;
+    for (int a = 0; a < 3; ++a) {
+        const glm::dvec3 d = v.direction[a] + glm::dvec3(0.0);  // + 0: no "-0" printed
+        int m = std::abs(d.x) >= std::abs(d.y) && std::abs(d.x) >= std::abs(d.z) ? 0 : std::abs(d.y) >= std::abs(d.z) ? 1 : 2;
+        towards += (d[m] > 0 ? "LPS" : "RAI")[m];
+        std::printf("axis %c      (%.6g, %.6g, %.6g)\n", "ijk"[a], d.x, d.y, d.z);
+    }
+    std::printf("orientation i, j, k towards %c, %c, %c%s\n", towards[0], towards[1], towards[2],
+                orthonormal_axes(v) ? "" : " (axes not orthogonal: volume.frame \"patient\" refuses this grid)");
     for (auto& w : v.warnings) std::printf("warning     %s\n", w.c_str());
     return 0;
 }

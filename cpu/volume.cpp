@@ -64,12 +64,20 @@ void set_patient_frame(Volume& v, glm::dvec3 origin, glm::dmat3 direction, const
     }
     v.direction = direction;
     v.centre = origin + direction * half_extent(v);
-    bool rotated = false;
+}
+
+bool rotated_axes(const Volume& v) {
     for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) rotated |= a != b && std::abs(direction[a][b]) > 1e-6;
-    if (rotated)
-        v.warnings.push_back("the orientation has a rotation: applied in volume.frame \"patient\"; the default \"centred\" frame "
-                             "places the volume axis-aligned");
+        for (int b = 0; b < 3; ++b)
+            if (a != b && std::abs(v.direction[a][b]) > 1e-6) return true;
+    return false;
+}
+
+std::vector<std::string> frame_warnings(const Volume& v, bool patient_frame) {
+    std::vector<std::string> out = v.warnings;
+    if (!patient_frame && rotated_axes(v))
+        out.push_back("the orientation has a rotation, not applied in the centred frame (volume.frame \"patient\" applies it)");
+    return out;
 }
 
 bool orthonormal_axes(const Volume& v) {

@@ -83,11 +83,15 @@ inline glm::dvec3 half_extent(const Volume& v) { return glm::dvec3(v.dims - 1) *
 inline glm::dvec3 patient_origin(const Volume& v) { return v.centre - v.direction * half_extent(v); }
 // Sets the patient frame from a file's origin (voxel (0, 0, 0), LPS) and axis directions (any
 // length: normalised here); dims and spacing must be set. Refuses a zero or non-finite axis,
-// naming `where`; warns where the axes are rotated (not only flipped). Axes that are not
+// naming `where`. Axes that are not
 // orthogonal (a sheared grid) are kept; the patient frame refuses them.
 void set_patient_frame(Volume& v, glm::dvec3 origin, glm::dmat3 direction, const std::string& where);
 // Whether the axes are orthonormal to within 1e-4 (a rotation, or a rotation and a reflection).
 bool orthonormal_axes(const Volume& v);
+// Whether an axis leaves its own world axis (a rotation, not only flips).
+bool rotated_axes(const Volume& v);
+// The loader's warnings, and whether the frame rendered in leaves the file's rotation out.
+std::vector<std::string> frame_warnings(const Volume& v, bool patient_frame);
 
 // Continuous voxel index of a world point: voxel (i,j,k) sits at ((i - (n-1)/2) s, ...).
 inline glm::dvec3 world_to_index(const Volume& v, glm::dvec3 p) {

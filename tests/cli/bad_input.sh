@@ -53,6 +53,13 @@ printf 'NRRD0004\ntype: float\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n' > 
 expect_error "truncated nrrd data" "truncated" "$bin" info trunc.nrrd
 printf 'NRRD0004\ntype: complex\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n' > type.nrrd
 expect_error "unsupported type" "type" "$bin" info type.nrrd
+expect_error "unknown frame" "volume.frame" "$bin" render good.json -o out.exr --set volume.frame=world
+# A sheared grid (axes not orthogonal, as a gantry tilt leaves them) in the patient frame.
+printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nspace: LPS\nspace directions: (1,0,0) (0,1,0) (0,0.3,1)\nencoding: raw\n\n' > sheared.nrrd
+head -c 64 /dev/zero >> sheared.nrrd
+expect_error "sheared grid in the patient frame" "sheared.nrrd: orientation" "$bin" render good.json -o out.exr --set 'volume={"file":"sheared.nrrd","frame":"patient"}' --set 'transfer_function={"preset":"ct-bone"}'
+printf 'NDims = 3\nDimSize = 4 4 4\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n' > short.mha; head -c 10 /dev/zero >> short.mha
+expect_error "truncated metaimage" "short.mha: data truncated" "$bin" info short.mha
 printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\n\n' > huge.nrrd
 expect_error "over memory budget" "memory budget" "$bin" info huge.nrrd
 printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4294967296 4294967296 4294967296\nencoding: raw\n\n' > overflow.nrrd

@@ -39,7 +39,7 @@ int cmd_info(const std::vector<std::string>& args) {
     }
     std::printf("orientation i, j, k towards %c, %c, %c%s\n", towards[0], towards[1], towards[2],
                 orthonormal_axes(v) ? "" : " (axes not orthogonal: volume.frame \"patient\" refuses this grid)");
-    for (auto& w : v.warnings) std::printf("warning     %s\n", w.c_str());
+    for (auto& w : frame_warnings(v, false)) std::printf("warning     %s\n", w.c_str());
     return 0;
 }
 

@@ -67,7 +67,7 @@ int cmd_render(const std::vector<std::string>& args) {
     if (!a.output.empty()) scene.output.file = a.output;
     check_writable(scene.output.file);
     Volume vol = load_scene_volume(scene.volume);
-    for (auto& w : vol.warnings) std::fprintf(stderr, "warning: %s: %s\n", vol.source.c_str(), w.c_str());
+    for (auto& w : frame_warnings(vol, scene.volume.patient_frame)) std::fprintf(stderr, "warning: %s: %s\n", vol.source.c_str(), w.c_str());
     Renderer r;
     init_renderer(r, scene, vol, a.device);
     FrameStats stats;

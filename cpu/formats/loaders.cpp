@@ -67,6 +67,15 @@ std::string trim(std::string s) {
     return a == std::string::npos ? "" : s.substr(a, b - a + 1);
 }
 
+std::string next_line(const std::string& text, size_t& pos) {
+    size_t eol = text.find('\n', pos);
+    if (eol == std::string::npos) eol = text.size();
+    std::string line = text.substr(pos, eol - pos);
+    pos = std::min(eol + 1, text.size());
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    return line;
+}
+
 std::vector<double> parse_numbers(const std::string& s, const std::string& where) {
     std::vector<double> out;
     std::istringstream in(s);

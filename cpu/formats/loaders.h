@@ -27,6 +27,8 @@ Volume load_raw(const std::string& path);
 std::string gunzip(const std::string& data, size_t expected, const std::string& where);
 size_t voxel_type_size(const std::string& type);  // 0 when unsupported
 std::string trim(std::string s);  // without leading and trailing blanks (and a CR)
+// The line of `text` that starts at `pos`, without its LF or CRLF; `pos` moves past it.
+std::string next_line(const std::string& text, size_t& pos);
 // The whitespace-separated numbers of `s`; a token that is not a number fails, naming `where`.
 std::vector<double> parse_numbers(const std::string& s, const std::string& where);
 // One value of type T read from unaligned bytes, its bytes reversed when `swap` (the file's byte

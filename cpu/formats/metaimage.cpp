@@ -52,11 +52,7 @@ Header parse_header(const std::string& file, const std::string& path) {
     Header h{path, {}, 0};
     size_t pos = 0;
     while (pos < file.size()) {
-        size_t eol = file.find('\n', pos);
-        if (eol == std::string::npos) eol = file.size();
-        std::string line = file.substr(pos, eol - pos);
-        pos = std::min(eol + 1, file.size());
-        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::string line = next_line(file, pos);
         if (trim(line).empty()) continue;
         size_t eq = line.find('=');
         if (eq == std::string::npos) {

@@ -73,11 +73,7 @@ Header parse_header(const std::string& file, const std::string& path) {
     if (pos == std::string::npos) fail(path, "header: truncated");
     ++pos;
     while (pos < file.size()) {
-        size_t eol = file.find('\n', pos);
-        if (eol == std::string::npos) eol = file.size();
-        std::string line = file.substr(pos, eol - pos);
-        pos = std::min(eol + 1, file.size());
-        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::string line = next_line(file, pos);
         if (line.empty()) {
             h.ended = true;
             break;

@@ -1,7 +1,7 @@
 #include "cpu/volume.h"
 #include "cpu/error.h"
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <limits>
 
@@ -50,10 +50,6 @@ size_t checked_voxel_count(glm::ivec3 dims, const std::string& where, size_t vox
                         std::to_string(memory_budget_bytes() >> 20) + " MiB (SLICECAST_MEMORY_BUDGET_MB)");
     return count;
 }
-
-}  // namespace sc
-
-namespace sc {
 
 void set_patient_frame(Volume& v, glm::dvec3 origin, glm::dmat3 direction, const std::string& where) {
     for (int a = 0; a < 3; ++a) {

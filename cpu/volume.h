@@ -83,8 +83,8 @@ inline glm::dvec3 half_extent(const Volume& v) { return glm::dvec3(v.dims - 1) *
 inline glm::dvec3 patient_origin(const Volume& v) { return v.centre - v.direction * half_extent(v); }
 // Sets the patient frame from a file's origin (voxel (0, 0, 0), LPS) and axis directions (any
 // length: normalised here); dims and spacing must be set. Refuses a zero or non-finite axis,
-// naming `where`. Axes that are not
-// orthogonal (a sheared grid) are kept; the patient frame refuses them.
+// naming `where`. Axes that are not orthogonal (a sheared grid) are kept; the patient frame
+// refuses them (cpu/camera.cpp).
 void set_patient_frame(Volume& v, glm::dvec3 origin, glm::dmat3 direction, const std::string& where);
 // Whether the axes are orthonormal to within 1e-4 (a rotation, or a rotation and a reflection).
 bool orthonormal_axes(const Volume& v);

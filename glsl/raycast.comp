@@ -60,6 +60,7 @@ void main() {
     if (pixel.x >= frame.image.x || pixel.y >= frame.image.y) return;
     uint index = uint(pixel.y * frame.image.x + pixel.x);
     const int flags = kFlags, mode = kMode;
+    if ((flags & kFlagVolumeBuffer) != 0) set_buffer_dims();
     bool pre = (flags & kFlagPre) != 0;
 
     Ray ray = camera_ray(pixel);

@@ -7,7 +7,9 @@
 // subTexelPrecisionBits. The result is t, before the value map.
 
 // Voxels per axis: tex_voxel holds 1/n, whose float reciprocal rounds back to n exactly for n < 2^24.
-ivec3 buffer_dims() { return ivec3(round(1.0 / frame.tex_voxel)); }
+// Set once per invocation (main, set_buffer_dims), not per sample.
+ivec3 buffer_n;
+void set_buffer_dims() { buffer_n = ivec3(round(1.0 / frame.tex_voxel)); }
 
 float buffer_texel(ivec3 i, ivec3 n) {
     int index = (i.z * n.y + i.y) * n.x + i.x;
@@ -19,7 +21,7 @@ float buffer_texel(ivec3 i, ivec3 n) {
 }
 
 float buffer_texel_at(vec3 tc) {
-    ivec3 n = buffer_dims();
+    const ivec3 n = buffer_n;
     vec3 u = tc * vec3(n) - 0.5;
     if ((kFlags & kFlagNearest) != 0) return buffer_texel(clamp(ivec3(floor(u + 0.5)), ivec3(0), n - 1), n);
     vec3 i0 = floor(u), w = u - i0;

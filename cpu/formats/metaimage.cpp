@@ -67,7 +67,6 @@ Header parse_header(const std::string& file, const std::string& path) {
             h.data_offset = pos;
             return h;
         }
-        if (h.fields.size() > 256) break;
     }
     fail(path, "ElementDataFile: missing from the header (it must be its last field)");
 }

@@ -49,7 +49,10 @@ target_link_libraries(slicecast_cpu PUBLIC glm::glm nlohmann_json::nlohmann_json
 if(SLICECAST_FUZZ)
   add_library(slicecast_fuzz_harness STATIC tests/fuzz/harness.cpp)
   target_link_libraries(slicecast_fuzz_harness PUBLIC slicecast_cpu)
-  foreach(target nrrd nrrd_detached nifti raw scene poses fli)
+  # One target per seed corpus (tests/fuzz/corpus/<target>/; Fuzz.EveryCorpusInputIsRefusedOrRead
+  # checks that every harness target keeps one).
+  file(GLOB FUZZ_CORPORA LIST_DIRECTORIES true RELATIVE ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus ${CMAKE_SOURCE_DIR}/tests/fuzz/corpus/*)
+  foreach(target ${FUZZ_CORPORA})
     add_executable(fuzz_${target} tests/fuzz/entry.cpp)
     target_compile_definitions(fuzz_${target} PRIVATE SLICECAST_FUZZ_TARGET="${target}")
     target_link_libraries(fuzz_${target} PRIVATE slicecast_fuzz_harness)

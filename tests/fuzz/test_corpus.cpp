@@ -30,4 +30,11 @@ TEST(Fuzz, EveryCorpusInputIsRefusedOrRead) {
         inputs += here;
     }
     EXPECT_GT(inputs, sc::fuzz::targets().size());
+    // And the converse: CMakeLists.txt and tools/fuzz build one fuzzer per corpus folder, so each
+    // folder must name a harness target.
+    for (const auto& e : fs::directory_iterator(root)) {
+        bool known = false;
+        for (const auto& t : sc::fuzz::targets()) known |= t.name == e.path().filename().string();
+        EXPECT_TRUE(known) << e.path() << ": a corpus folder without a harness target";
+    }
 }

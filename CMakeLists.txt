@@ -19,6 +19,8 @@ find_package(nlohmann_json REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_package(ZLIB REQUIRED)
+# DCMTK reads DICOM (cpu/formats/dicom.cpp): docs/FORMATS.md, "DICOM", says why it and not GDCM.
+find_package(DCMTK CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
 find_program(GLSLANG glslangValidator REQUIRED)
@@ -43,7 +45,7 @@ file(GLOB_RECURSE CPU_SOURCES CONFIGURE_DEPENDS cpu/*.cpp)
 add_library(slicecast_cpu STATIC ${CPU_SOURCES})
 target_include_directories(slicecast_cpu PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(slicecast_cpu PUBLIC glm::glm nlohmann_json::nlohmann_json
-  PkgConfig::OIIO ZLIB::ZLIB Threads::Threads)
+  PkgConfig::OIIO ZLIB::ZLIB Threads::Threads DCMTK::dcmdata DCMTK::dcmjpeg DCMTK::dcmjpls)
 
 # tests/fuzz/: one libFuzzer target per parser, all through the harness the test suite also runs.
 if(SLICECAST_FUZZ)

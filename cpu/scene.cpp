@@ -146,7 +146,7 @@ std::string relative_to_scene(const std::string& scene_path, const std::string& 
 }
 
 VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
-    v.only({"file", "phantom", "size", "extent_mm", "frame"});
+    v.only({"file", "phantom", "size", "extent_mm", "frame", "series"});
     if (v.has("file") == v.has("phantom")) throw UserError(v.where("file") + ": give either file or phantom");
     if (v.has("file") && (v.has("size") || v.has("extent_mm")))
         throw UserError(v.where("size") + ": size and extent_mm belong to phantoms");
@@ -160,6 +160,8 @@ VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
     spec.size = glm::ivec3(size);
     spec.extent_mm = v.positive("extent_mm", 256.0);
     spec.patient_frame = v.choice("frame", "centred", {"centred", "patient"}) == "patient";
+    spec.series = v.string("series", "");
+    if (v.has("series") && !v.has("file")) throw UserError(v.where("series") + ": belongs to a DICOM file (a folder)");
     spec.file = relative_to_scene(scene_path, spec.file);
     return spec;
 }

@@ -17,6 +17,7 @@ struct VolumeSpec {
     // volume.frame: "centred" (default): the box axis-aligned and centred on the origin, whatever
     // the file says; "patient": the file's own world (LPS, docs/FORMATS.md "The patient frame").
     bool patient_frame = false;
+    std::string series;  // volume.series: the Series Instance UID, for a DICOM folder holding several
 };
 
 struct XrayMapping {

@@ -5,7 +5,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   mesa-vulkan-drivers libvulkan-dev vulkan-validationlayers glslang-tools
   libglm-dev libopenimageio-dev libopenexr-dev openimageio-tools
-  nlohmann-json3-dev zlib1g-dev libgtest-dev
+  nlohmann-json3-dev zlib1g-dev libgtest-dev libdcmtk-dev
   python3 python3-matplotlib
   clang-14 libclang-rt-14-dev
 )

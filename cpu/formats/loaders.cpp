@@ -16,16 +16,18 @@ static bool ends_with(const std::string& s, const std::string& tail) {
     return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
 }
 
-Volume load_volume(const std::string& path) {
+Volume load_volume(const std::string& path, const std::string& series) {
+    if (is_dicom(path)) return load_dicom(path, series);
+    if (!series.empty()) fail(path, "volume.series: only for DICOM (a folder holding series)");
     if (ends_with(path, ".nrrd") || ends_with(path, ".nhdr")) return load_nrrd(path);
     if (ends_with(path, ".nii") || ends_with(path, ".nii.gz")) return load_nifti(path);
     if (ends_with(path, ".mha") || ends_with(path, ".mhd")) return load_metaimage(path);
     if (ends_with(path, ".raw") || ends_with(path, ".raw.gz") || ends_with(path, ".bin")) return load_raw(path);
-    fail(path, "unknown volume format (expected .nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd, or .raw with a .json sidecar)");
+    fail(path, "unknown volume format (expected .nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd, a DICOM file or folder, or .raw with a .json sidecar)");
 }
 
 Volume load_scene_volume(const VolumeSpec& spec) {
-    return spec.file.empty() ? make_phantom(spec.phantom, spec.size, spec.extent_mm) : load_volume(spec.file);
+    return spec.file.empty() ? make_phantom(spec.phantom, spec.size, spec.extent_mm) : load_volume(spec.file, spec.series);
 }
 
 std::string gunzip(const std::string& data, size_t expected, const std::string& where) {

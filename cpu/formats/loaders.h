@@ -1,5 +1,6 @@
 #pragma once
-// Volume file loaders: NRRD (.nrrd, .nhdr), NIfTI-1 (.nii, .nii.gz), raw data with a JSON sidecar.
+// Volume file loaders: NRRD (.nrrd, .nhdr), NIfTI-1 (.nii, .nii.gz), MetaImage (.mha, .mhd), DICOM
+// (a folder holding a series, or a multi-frame file), raw data with a JSON sidecar.
 // Every failure is a UserError naming the file and the field.
 #include "cpu/scene.h"
 #include "cpu/volume.h"
@@ -10,13 +11,17 @@
 
 namespace sc {
 
-Volume load_volume(const std::string& path);
+// `series`: the Series Instance UID to read from a DICOM folder holding several (volume.series).
+Volume load_volume(const std::string& path, const std::string& series = {});
 // The scene's volume: its file, or the phantom it names.
 Volume load_scene_volume(const VolumeSpec& spec);
 
 Volume load_nrrd(const std::string& path);
 Volume load_nifti(const std::string& path);
 Volume load_metaimage(const std::string& path);
+// Whether `path` is a folder (read as a DICOM series) or a file with the DICOM preamble's "DICM".
+bool is_dicom(const std::string& path);
+Volume load_dicom(const std::string& path, const std::string& series);
 // `path` is the raw data; its sidecar is `path + ".json"` or the path with its extension
 // replaced by ".json": {"sizes": [nx,ny,nz], "type": "uint16", "spacing": [sx,sy,sz],
 // "endian": "little"|"big", "encoding": "raw"|"gzip", "byte_skip": 0}.

@@ -43,7 +43,14 @@ if [ "$(id -u)" -ne 0 ]; then  # root writes anywhere; the folder check is then 
 fi
 expect_error "output folder cannot be made" "cannot create folder" "$bin" render good.json -o /proc/none/out.exr
 mkdir -p folder.nrrd
-expect_error "volume path is a folder" "is a folder" "$bin" info folder.nrrd
+# A folder is read as a DICOM series.
+expect_error "volume path is a folder without DICOM" "folder.nrrd: no DICOM series in this folder" "$bin" info folder.nrrd
+{ head -c 128 /dev/zero; printf 'DICM\002\000\000\000UL\004\000'; } > broken.dcm
+expect_error "broken DICOM file" "broken.dcm: not a DICOM image" "$bin" info broken.dcm
+printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n\n' > tiny.nrrd
+head -c 8 /dev/zero >> tiny.nrrd
+expect_error "series for a non-DICOM file" "tiny.nrrd: volume.series" "$bin" render good.json -o out.exr --set 'volume={"file":"tiny.nrrd","series":"1.2.3"}' --set 'transfer_function={"preset":"ct-bone"}'
+expect_error "series for a phantom" "volume.series" "$bin" render good.json -o out.exr --set 'volume={"phantom":"shepp-logan","series":"1.2.3"}'
 printf 'xxxx' > bad.nii
 expect_error "malformed nifti" "bad.nii" "$bin" info bad.nii
 expect_error "gpu tricubic" "render.filter" "$bin" render good.json -o out.exr --set render.filter=tricubic

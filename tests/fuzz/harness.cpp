@@ -116,6 +116,22 @@ void poses(const uint8_t* d, size_t n) {
     expecting_user_errors([&] { read_poses(path, base); });
 }
 
+// One DICOM file, or with separators up to four files of a folder read as a series.
+void dicom(const uint8_t* d, size_t n) {
+    auto parts = split(d, n, 4);
+    if (parts[1].empty() && parts[2].empty() && parts[3].empty()) {
+        std::string path = write("volume.dcm", parts[0]);
+        expecting_user_errors([&] { load_volume(path); });
+        return;
+    }
+    fs::path series = folder() / "series";
+    fs::remove_all(series);
+    fs::create_directories(series);
+    for (size_t i = 0; i < parts.size(); ++i)
+        std::ofstream(series / (std::to_string(i) + ".dcm"), std::ios::binary).write(parts[i].data(), std::streamsize(parts[i].size()));
+    expecting_user_errors([&] { load_volume(series.string()); });
+}
+
 void fli(const uint8_t* d, size_t n) {
     std::string path = write("database.fli", std::string(reinterpret_cast<const char*>(d), n));
     expecting_user_errors([&] { read_fli(path); });
@@ -125,7 +141,8 @@ void fli(const uint8_t* d, size_t n) {
 
 const std::vector<NamedTarget>& targets() {
     static const std::vector<NamedTarget> all = {{"nrrd", nrrd}, {"nrrd_detached", nrrd_detached}, {"nifti", nifti}, {"raw", raw},
-                                                 {"metaimage", metaimage}, {"scene", scene}, {"poses", poses},         {"fli", fli}};
+                                                 {"metaimage", metaimage}, {"scene", scene}, {"poses", poses},         {"fli", fli},
+                                                 {"dicom", dicom}};
     return all;
 }
 

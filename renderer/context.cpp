@@ -199,7 +199,7 @@ void destroy_context(Context& ctx) {
     ctx.instance = VK_NULL_HANDLE;
 }
 
-VkCommandBuffer begin_one_shot(Context& ctx) {
+static VkCommandBuffer begin_commands(Context& ctx, VkCommandBufferUsageFlags usage) {
     VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
     ai.commandPool = ctx.command_pool;
     ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
@@ -207,18 +207,25 @@ VkCommandBuffer begin_one_shot(Context& ctx) {
     VkCommandBuffer cmd;
     VK_CHECK(vkAllocateCommandBuffers(ctx.device, &ai, &cmd));
     VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
-    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    bi.flags = usage;
     VK_CHECK(vkBeginCommandBuffer(cmd, &bi));
     return cmd;
 }
 
-void end_one_shot(Context& ctx, VkCommandBuffer cmd) {
-    VK_CHECK(vkEndCommandBuffer(cmd));
+VkCommandBuffer begin_one_shot(Context& ctx) { return begin_commands(ctx, VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT); }
+VkCommandBuffer begin_reusable(Context& ctx) { return begin_commands(ctx, 0); }
+
+void submit_recorded_and_wait(Context& ctx, VkCommandBuffer cmd) {
     VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
     si.commandBufferCount = 1;
     si.pCommandBuffers = &cmd;
     VK_CHECK(vkQueueSubmit(ctx.queue, 1, &si, VK_NULL_HANDLE));
     VK_CHECK(vkQueueWaitIdle(ctx.queue));
+}
+
+void end_one_shot(Context& ctx, VkCommandBuffer cmd) {
+    VK_CHECK(vkEndCommandBuffer(cmd));
+    submit_recorded_and_wait(ctx, cmd);
     vkFreeCommandBuffers(ctx.device, ctx.command_pool, 1, &cmd);
 }
 

@@ -44,6 +44,10 @@ template <class F>
 void submit_and_wait(Context& ctx, F&& record);
 VkCommandBuffer begin_one_shot(Context& ctx);
 void end_one_shot(Context& ctx, VkCommandBuffer cmd);
+// A command buffer to record once and submit many times (the caller ends and later frees it).
+VkCommandBuffer begin_reusable(Context& ctx);
+// Submits a recorded command buffer and waits for the queue to finish.
+void submit_recorded_and_wait(Context& ctx, VkCommandBuffer cmd);
 
 template <class F>
 void submit_and_wait(Context& ctx, F&& record) {

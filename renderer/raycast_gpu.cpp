@@ -67,6 +67,27 @@ static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, co
     return p;
 }
 
+// The frame's commands with the skipping pipeline or the plain one, recorded on first use.
+// Recording them anew for every frame, as this path once did, grew lavapipe's heap (Mesa 22.3.6)
+// by about 0.3 MB a frame, which a long sequence or a Python batch of thousands of frames cannot
+// afford; resubmitting one recording keeps the memory flat (tests/python, docs/PYTHON.md).
+static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool skipping) {
+    VkCommandBuffer& cmd = gpu.frame_commands[skipping ? 1 : 0];
+    if (cmd) return cmd;
+    cmd = begin_reusable(ctx);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, skipping ? gpu.pipeline : gpu.pipeline_plain);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
+    uint32_t gx = (uint32_t(gpu.width) + uint32_t(gpu.workgroup.x) - 1) / uint32_t(gpu.workgroup.x);
+    uint32_t gy = (uint32_t(gpu.height) + uint32_t(gpu.workgroup.y) - 1) / uint32_t(gpu.workgroup.y);
+    vkCmdDispatch(cmd, gx, gy, 1);
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    VK_CHECK(vkEndCommandBuffer(cmd));
+    return cmd;
+}
+
 void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol) {
     if (scene.render.filter == Filter::Tricubic)
         throw UserError(scene.path + ": render.filter: raycast-gpu filters nearest or trilinear (tricubic is raycast-cpu only)");
@@ -128,19 +149,9 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
         }
         empty = gpu.empty_bricks;
     }
-    submit_and_wait(ctx, [&](VkCommandBuffer cmd) {
-        bool skip = (gpu.flags & shader::kFlagSkipEmpty) &&
-                    double(gpu.empty_bricks) >= scene.render.skip_min_empty * double(gpu.ranges.range.size());
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, skip || !gpu.pipeline_plain ? gpu.pipeline : gpu.pipeline_plain);
-        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
-        uint32_t gx = (uint32_t(gpu.width) + uint32_t(gpu.workgroup.x) - 1) / uint32_t(gpu.workgroup.x);
-        uint32_t gy = (uint32_t(gpu.height) + uint32_t(gpu.workgroup.y) - 1) / uint32_t(gpu.workgroup.y);
-        vkCmdDispatch(cmd, gx, gy, 1);
-        VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-        mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-        mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
-    });
+    const bool skip = (gpu.flags & shader::kFlagSkipEmpty) &&
+                      double(gpu.empty_bricks) >= scene.render.skip_min_empty * double(gpu.ranges.range.size());
+    submit_recorded_and_wait(ctx, frame_commands(ctx, gpu, skip || !gpu.pipeline_plain));
     auto end = std::chrono::steady_clock::now();
 
     bool xray = scene.render.mode == Mode::Xray;
@@ -169,6 +180,8 @@ uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
 
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     vkDeviceWaitIdle(ctx.device);
+    for (VkCommandBuffer& cmd : gpu.frame_commands)
+        if (cmd) vkFreeCommandBuffers(ctx.device, ctx.command_pool, 1, &cmd);
     destroy_buffer(ctx, gpu.samples);
     destroy_buffer(ctx, gpu.occupancy);
     destroy_buffer(ctx, gpu.table);

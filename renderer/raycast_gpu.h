@@ -25,6 +25,9 @@ struct RaycastGpu {
     int width = 0, height = 0;
     int mode = 0, flags = 0;  // the pipeline's specialisation constants
     glm::ivec2 workgroup{8, 8};
+    // A frame's commands, recorded once per pipeline ([1]: the skipping one) and submitted again
+    // for every frame: the dispatch and its buffers stay, only their contents change.
+    VkCommandBuffer frame_commands[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
 };
 
 struct GpuFrameStats {

@@ -10,7 +10,19 @@ namespace sc {
 
 bool is_slicing_method(const std::string& m) { return m.rfind("slices-", 0) == 0 || m == "shells"; }
 
+// Frees what an earlier init_renderer set up for its method; the context stays.
+static void release_method(Renderer& r) {
+    if (r.has_context && r.method == "raycast-gpu") destroy_raycast_gpu(r.ctx, r.gpu);
+    else if (r.has_context && is_slicing_method(r.method)) destroy_slicing(r.ctx, r.slicing);
+    r.gpu = {};
+    r.slicing = {};
+    r.fli = {};
+    r.cpu_bricks = {};
+    r.method.clear();
+}
+
 void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index) {
+    release_method(r);
     r.method = scene.render.method;
     if (r.method == "raycast-cpu") {
         // The bricks' ranges once per volume, as raycast-gpu keeps them, not once per frame.
@@ -23,8 +35,10 @@ void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int devic
         check_fli_matches(r.fli, vol, scene.xray, scene.render.fli.database);
         return;
     }
-    create_context(r.ctx, device_index);
-    r.has_context = true;
+    if (!r.has_context) {
+        create_context(r.ctx, device_index);
+        r.has_context = true;
+    }
     if (r.method == "raycast-gpu") init_raycast_gpu(r.ctx, r.gpu, scene, vol);
     else init_slicing(r.ctx, r.slicing, scene, vol);
 }
@@ -82,9 +96,8 @@ Image render_on(Context& ctx, const Scene& scene, const Volume& vol) {
 }
 
 void destroy_renderer(Renderer& r) {
+    release_method(r);
     if (r.has_context) {
-        if (r.method == "raycast-gpu") destroy_raycast_gpu(r.ctx, r.gpu);
-        else destroy_slicing(r.ctx, r.slicing);
         destroy_context(r.ctx);
         r.has_context = false;
     }

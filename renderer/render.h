@@ -31,6 +31,9 @@ struct FrameStats {
     uint64_t skipped = 0;       // ray casting: samples in the box left out as empty space
 };
 
+// Sets `r` up for the scene's method and volume. Called again on the same `r` (another volume, or
+// settings the set-up depends on), it frees the earlier set-up and keeps the Vulkan context, so
+// the device is created once (device_index is read only then).
 void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int device_index);
 Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStats* stats = nullptr);
 void destroy_renderer(Renderer& r);

@@ -121,8 +121,7 @@ int run_sequence(const SequenceRequest& a) {
             }
             Scene s = parse_scene(base, a.scene, p.sets);
             if (s.camera.perspective != scene.camera.perspective) {  // slicing pipelines depend on the projection
-                destroy_renderer(r);
-                init_renderer(r, s, vol, a.device);
+                init_renderer(r, s, vol, a.device);  // the device is kept
                 scene = s;
             }
             FrameStats stats;

@@ -61,7 +61,7 @@ Volume make_phantom(const std::string& name, glm::ivec3 dims, double extent_mm) 
 
     checked_voxel_count(dims, "volume.size");
     Volume v = float_volume(dims, glm::dvec3(extent_mm) / glm::dvec3(dims - 1));
-    std::vector<float>& data = float_voxels(v);
+    std::span<float> data = float_voxels(v);
     v.source = name + " phantom";
     for (int k = 0; k < dims.z; ++k)
         for (int j = 0; j < dims.y; ++j)

@@ -15,10 +15,10 @@ Volume float_volume(glm::ivec3 dims, glm::dvec3 spacing) {
     return v;
 }
 
-std::vector<float>& float_voxels(Volume& v) {
-    auto* f = std::get_if<std::vector<float>>(&v.voxels);
-    if (!f) throw std::logic_error("float_voxels: the volume is not float32");
-    return *f;
+std::span<float> float_voxels(Volume& v) {
+    auto* f = std::get_if<Voxels<float>>(&v.voxels);
+    if (!f || !f->writable()) throw std::logic_error("float_voxels: the volume does not own float32 voxels");
+    return {f->writable(), f->size()};
 }
 
 ValueRange value_range(const Volume& v) {

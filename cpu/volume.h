@@ -4,15 +4,55 @@
 // (docs/FORMATS.md, "Voxel types"): a value is stored * scale + offset.
 #include <glm/glm.hpp>
 #include <cstdint>
+#include <memory>
+#include <span>
 #include <string>
 #include <variant>
 #include <vector>
 
 namespace sc {
 
+// Voxels of one stored type, read-only once made: owned (the vector a loader filled) or borrowed
+// from memory another owner keeps alive (a numpy array, docs/PYTHON.md), read the same way.
+template <class T>
+class Voxels {
+public:
+    Voxels() = default;
+    Voxels(std::vector<T> v) : owned_(std::move(v)), data_(owned_.data()), size_(owned_.size()) {}
+    // `owner` keeps `data` alive as long as any copy of these voxels.
+    Voxels(const T* data, size_t size, std::shared_ptr<const void> owner) : owner_(std::move(owner)), data_(data), size_(size) {}
+    Voxels(const Voxels& o) : owned_(o.owned_), owner_(o.owner_), data_(o.owner_ ? o.data_ : owned_.data()), size_(o.size_) {}
+    Voxels(Voxels&& o) noexcept { swap(o); }
+    Voxels& operator=(Voxels o) noexcept {
+        swap(o);
+        return *this;
+    }
+    const T* data() const { return data_; }
+    size_t size() const { return size_; }
+    bool empty() const { return size_ == 0; }
+    const T& operator[](size_t i) const { return data_[i]; }
+    const T* begin() const { return data_; }
+    const T* end() const { return data_ + size_; }
+    bool borrowed() const { return owner_ != nullptr; }
+    // Writable voxels of an owned volume (phantoms and tests fill a volume made by float_volume).
+    T* writable() { return owner_ ? nullptr : owned_.data(); }
+
+private:
+    void swap(Voxels& o) noexcept {
+        // A moved vector keeps its buffer, so data_ stays valid for owned voxels too.
+        std::swap(owned_, o.owned_);
+        std::swap(owner_, o.owner_);
+        std::swap(data_, o.data_);
+        std::swap(size_, o.size_);
+    }
+    std::vector<T> owned_;
+    std::shared_ptr<const void> owner_;
+    const T* data_ = nullptr;
+    size_t size_ = 0;
+};
+
 // The types kept as stored; the alternatives' order is VoxelType's.
-using VoxelData = std::variant<std::vector<uint8_t>, std::vector<int8_t>, std::vector<uint16_t>, std::vector<int16_t>,
-                               std::vector<float>>;
+using VoxelData = std::variant<Voxels<uint8_t>, Voxels<int8_t>, Voxels<uint16_t>, Voxels<int16_t>, Voxels<float>>;
 enum class VoxelType { Uint8, Int8, Uint16, Int16, Float32 };
 
 struct Volume {
@@ -73,8 +113,8 @@ inline double voxel(const Volume& v, int i, int j, int k) { return voxel_value(v
 
 // A float volume of `dims` (every voxel 0): phantoms and tests.
 Volume float_volume(glm::ivec3 dims, glm::dvec3 spacing = glm::dvec3(1.0));
-// Its voxels, to write; the volume must be Float32.
-std::vector<float>& float_voxels(Volume& v);
+// Its voxels, to write; the volume must own Float32 voxels.
+std::span<float> float_voxels(Volume& v);
 
 // Half the size of the reconstruction domain: the box between the outermost voxel centres.
 inline glm::dvec3 half_extent(const Volume& v) { return glm::dvec3(v.dims - 1) * 0.5 * v.spacing; }

@@ -10,7 +10,7 @@ using namespace sc;
 
 TEST(EmptySpace, RangesAndDistancesMatchBruteForce) {
     Volume vol = float_volume({23, 9, 14});
-    std::vector<float>& data = float_voxels(vol);
+    std::span<float> data = float_voxels(vol);
     std::mt19937 rng(5);
     // Scattered values in the low-x third, zeros elsewhere: occupied and empty bricks at every size.
     for (int k = 0; k < 14; ++k)

@@ -8,6 +8,7 @@
 #include "cpu/phantom.h"
 #include "cpu/reference/raycast.h"
 #include <gtest/gtest.h>
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -18,7 +19,7 @@ namespace fs = std::filesystem;
 
 static Volume constant_volume(glm::ivec3 n, glm::dvec3 spacing, float value) {
     Volume v = float_volume(n, spacing);
-    float_voxels(v).assign(voxel_count(v), value);
+    std::ranges::fill(float_voxels(v), value);
     return v;
 }
 

@@ -5,6 +5,7 @@
 #include "cpu/reference/raycast.h"
 #include "cpu/scene.h"
 #include <gtest/gtest.h>
+#include <algorithm>
 #include <cmath>
 
 using namespace sc;
@@ -13,7 +14,7 @@ static Scene scene_from(nlohmann::json j) { return parse_scene(j, "test"); }
 
 static Volume constant_volume(glm::ivec3 n, double spacing, float value) {
     Volume v = float_volume(n, glm::dvec3(spacing));
-    float_voxels(v).assign(voxel_count(v), value);
+    std::ranges::fill(float_voxels(v), value);
     return v;
 }
 

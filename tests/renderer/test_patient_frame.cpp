@@ -35,7 +35,7 @@ Volume permuted(const Volume& aligned, const SignedPermutation& p) {
         direction[a][p.perm[a]] = p.sign[a];
     }
     Volume v = float_volume(dims, spacing);
-    std::vector<float>& out = float_voxels(v);
+    std::span<float> out = float_voxels(v);
     for (int k = 0; k < dims.z; ++k)
         for (int j = 0; j < dims.y; ++j)
             for (int i = 0; i < dims.x; ++i) {

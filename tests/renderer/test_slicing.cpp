@@ -6,6 +6,7 @@
 #include "cpu/reference/raycast.h"
 #include "renderer/render.h"
 #include <gtest/gtest.h>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -134,7 +135,7 @@ TEST_F(SlicingPaths, StackSwitchShowsAsAJump) {
 // caster's arithmetic, the rasteriser's edge rule decided and pixels along the box edges differed.)
 TEST_F(SlicingPaths, TakeTheRayCastersSamplesAtTheBoxFaces) {
     Volume vol = float_volume({37, 29, 23}, {1.1, 0.9, 1.7});
-    float_voxels(vol).assign(voxel_count(vol), 1.0f);
+    std::ranges::fill(float_voxels(vol), 1.0f);
     // The last view is far away through a narrow field: there a near plane at a fraction of delta
     // let the far-plane clip test cut patches out of the shells (depth and w differed by less
     // than their rounding at 2000 mm).

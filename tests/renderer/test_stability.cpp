@@ -177,7 +177,7 @@ TEST_F(Stability, MarschnerLobbFilters) {
 // the conformance bound of the reference.
 TEST_F(Stability, ThinAndAnisotropicVolumes) {
     Volume thin = float_volume({32, 32, 1}, {2, 2, 2});
-    std::vector<float>& data = float_voxels(thin);
+    std::span<float> data = float_voxels(thin);
     for (size_t i = 0; i < data.size(); ++i) data[i] = float((i % 7) * 0.1);
     // A volume one voxel thick is a plane: a ray meets it at one point, so no method may add more
     // than one sample to L, mu_max times the longest length of ray a sample stands for (delta,

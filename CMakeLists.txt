@@ -10,6 +10,21 @@ option(SLICECAST_SHADER_DEBUG "Compile shaders with debug info (-g)" OFF)
 option(SLICECAST_WERROR "Treat compiler warnings as errors (CI builds)" OFF)
 option(SLICECAST_FUZZ "Build only the CPU library and the libFuzzer targets fuzz_<parser> (clang; tools/fuzz)" OFF)
 set(SLICECAST_SANITIZE "" CACHE STRING "Sanitizers to build with, as -fsanitize takes them (e.g. address,undefined)")
+# The Python module (python/, docs/PYTHON.md). Off in sanitizer and fuzz builds: a sanitized
+# extension needs the sanitizer runtime preloaded into the interpreter.
+option(SLICECAST_PYTHON "Build the Python module slicecast (pybind11)" ON)
+if(SLICECAST_SANITIZE OR SLICECAST_FUZZ)
+  set(SLICECAST_PYTHON OFF)
+endif()
+if(SLICECAST_PYTHON)
+  # The static libraries go into the module, a shared object.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  # Debian's interpreter, where tools/setup.sh installs numpy, pytest and pybind11 (a pyenv or
+  # virtual environment first on PATH may lack them); pip install . names its own.
+  if(NOT DEFINED Python3_EXECUTABLE AND NOT DEFINED SKBUILD AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+endif()
 
 find_package(Vulkan REQUIRED)
 find_package(glm REQUIRED)
@@ -22,7 +37,9 @@ find_package(ZLIB REQUIRED)
 # DCMTK reads DICOM (cpu/formats/dicom.cpp): docs/FORMATS.md, "DICOM", says why it and not GDCM.
 find_package(DCMTK CONFIG REQUIRED)
 find_package(Threads REQUIRED)
-find_package(GTest REQUIRED)
+if(NOT DEFINED SKBUILD)
+  find_package(GTest REQUIRED)
+endif()
 find_program(GLSLANG glslangValidator REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
@@ -78,5 +95,19 @@ file(GLOB_RECURSE TOOL_SOURCES CONFIGURE_DEPENDS tools/cli/*.cpp tools/runs/*.cp
 add_executable(slicecast ${TOOL_SOURCES})
 target_link_libraries(slicecast PRIVATE slicecast_renderer)
 
-enable_testing()
-add_subdirectory(tests)
+# python/: the module `slicecast`, into build/python/ (tests put it on PYTHONPATH); pip install .
+# (pyproject.toml, scikit-build-core) builds and installs only this target.
+if(SLICECAST_PYTHON)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python3 COMPONENTS Interpreter Development.Module REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(slicecast_python MODULE python/module.cpp)
+  target_link_libraries(slicecast_python PRIVATE slicecast_renderer)
+  set_target_properties(slicecast_python PROPERTIES OUTPUT_NAME slicecast LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+  install(TARGETS slicecast_python LIBRARY DESTINATION . COMPONENT python)
+endif()
+
+if(NOT DEFINED SKBUILD)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

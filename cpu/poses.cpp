@@ -49,6 +49,14 @@ std::vector<std::string> split_csv(const std::string& line) {
     return out;
 }
 
+// At least one pose, and no two with one name (their files would overwrite each other).
+void check_pose_list(const std::vector<Pose>& poses, const std::string& where) {
+    if (poses.empty()) fail(where, "no poses");
+    std::set<std::string> names;
+    for (const Pose& p : poses)
+        if (!names.insert(p.name).second) fail(where, "name: '" + p.name + "' appears twice");
+}
+
 }  // namespace
 
 std::vector<Pose> orbit_poses(int frames, double from_deg, double to_deg) {
@@ -67,12 +75,8 @@ std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base
     bool json_file = path.size() > 5 && path.compare(path.size() - 5, 5, ".json") == 0;
     if (json_file) {
         nlohmann::json j = try_parse_json(text);
-        if (j.is_discarded() || !j.is_array()) fail(path, "must be a JSON array of pose objects");
-        for (size_t i = 0; i < j.size(); ++i) {
-            std::string where = path + ": pose " + std::to_string(i);
-            if (!j[i].is_object()) fail(where, "must be an object");
-            out.push_back(make_pose(j[i], i, where, base));
-        }
+        if (j.is_discarded()) fail(path, "must be a JSON array of pose objects");
+        return poses_from_json(j, path, base);
     } else {
         std::istringstream in(text);
         std::string line;
@@ -110,10 +114,19 @@ std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base
             out.push_back(make_pose(values, out.size(), where, base));
         }
     }
-    if (out.empty()) fail(path, "no poses");
-    std::set<std::string> names;
-    for (const Pose& p : out)
-        if (!names.insert(p.name).second) fail(path, "name: '" + p.name + "' appears twice");
+    check_pose_list(out, path);
+    return out;
+}
+
+std::vector<Pose> poses_from_json(const nlohmann::json& j, const std::string& where, const nlohmann::json& base) {
+    if (!j.is_array()) fail(where, "must be a JSON array of pose objects");
+    std::vector<Pose> out;
+    for (size_t i = 0; i < j.size(); ++i) {
+        std::string at = where + ": pose " + std::to_string(i);
+        if (!j[i].is_object()) fail(at, "must be an object");
+        out.push_back(make_pose(j[i], i, at, base));
+    }
+    check_pose_list(out, where);
     return out;
 }
 

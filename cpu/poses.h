@@ -21,5 +21,8 @@ std::vector<Pose> orbit_poses(int frames, double from_deg, double to_deg);
 // camera key of the scene (target_mm as "x y z" in CSV, an array in JSON) and "name". Each pose
 // is checked by parsing `base` (the scene's JSON) with it.
 std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base);
+// The same from a JSON array of pose objects (the Python module's list of dicts); `where` names
+// it in errors.
+std::vector<Pose> poses_from_json(const nlohmann::json& poses, const std::string& where, const nlohmann::json& base);
 
 }  // namespace sc

@@ -11,3 +11,8 @@ set_tests_properties(cli.bad_input PROPERTIES ENVIRONMENT "SLICECAST_VALIDATION=
 add_test(NAME cli.fli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fli.sh $<TARGET_FILE:slicecast>)
 add_test(NAME cli.sequence COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sequence.sh $<TARGET_FILE:slicecast>)
 add_test(NAME cli.sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep.sh $<TARGET_FILE:slicecast> ${CMAKE_SOURCE_DIR})
+# tests/python/: the module through pytest, the built module first on the path, the CLI beside it.
+if(SLICECAST_PYTHON)
+  add_test(NAME python COMMAND ${CMAKE_COMMAND} -E env SLICECAST_VALIDATION=1 PYTHONPATH=$<TARGET_FILE_DIR:slicecast_python>
+    SLICECAST_BIN=$<TARGET_FILE:slicecast> ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+endif()

@@ -6,6 +6,7 @@ packages=(
   mesa-vulkan-drivers libvulkan-dev vulkan-validationlayers glslang-tools
   libglm-dev libopenimageio-dev libopenexr-dev openimageio-tools
   nlohmann-json3-dev zlib1g-dev libgtest-dev libdcmtk-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest
   python3 python3-matplotlib
   clang-14 libclang-rt-14-dev
 )

@@ -238,24 +238,28 @@ def test_keyboard_interrupt_stops_a_batch(renderer):
 
 
 def test_the_gil_is_released_while_rendering(renderer):
-    s = scene("raycast-cpu", size=(256, 256), render={"step": 0.02})
     took = {}
 
-    def work():
+    def work(s):
         t = time.perf_counter()
         renderer.render(s)
         took["s"] = time.perf_counter() - t
 
-    thread = threading.Thread(target=work)
-    gaps, last = [], time.perf_counter()
-    thread.start()
-    while thread.is_alive():
-        now = time.perf_counter()
-        gaps.append(now - last)
-        last = now
-        time.sleep(0.001)
-    thread.join()
-    assert took["s"] > 0.2, "the frame is too quick to tell"
+    # A frame long enough to see a stall in (at least 0.3 s), however fast the machine.
+    for side in (256, 512, 1024, 2048):
+        s = scene("raycast-cpu", size=(side, side), render={"step": 0.02})
+        thread = threading.Thread(target=work, args=(s,))
+        gaps, last = [], time.perf_counter()
+        thread.start()
+        while thread.is_alive():
+            now = time.perf_counter()
+            gaps.append(now - last)
+            last = now
+            time.sleep(0.001)
+        thread.join()
+        if took["s"] > 0.3:
+            break
+    assert took["s"] > 0.3, "no frame was long enough to tell"
     # Holding the GIL, the render would stop this loop for its whole length.
     assert max(gaps) < took["s"] / 4, f"the main thread stalled {max(gaps):.3f} s of a {took['s']:.3f} s render"
 

@@ -12,6 +12,8 @@
 
 namespace sc {
 
+static void create_compute_pipelines(Context& ctx, RaycastGpu& gpu, int mode, int flags, glm::ivec2 workgroup);
+
 // The bindings of glsl/raycast.comp, named by glsl/shared.h.
 static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags, glm::ivec2 workgroup) {
     const VkShaderStageFlags c = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -27,6 +29,11 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags, 
                            {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
+    gpu.pipeline_flags = flags;
+    create_compute_pipelines(ctx, gpu, mode, flags, workgroup);
+}
+
+static void create_compute_pipelines(Context& ctx, RaycastGpu& gpu, int mode, int flags, glm::ivec2 workgroup) {
     std::vector<int> constants(5);  // id 2 (the slicing geometry) unused here
     constants[shader::kSpecMode] = mode, constants[shader::kSpecFlags] = flags;
     constants[shader::kSpecWorkgroupX] = workgroup.x, constants[shader::kSpecWorkgroupY] = workgroup.y;
@@ -86,6 +93,25 @@ static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool skippi
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
     VK_CHECK(vkEndCommandBuffer(cmd));
     return cmd;
+}
+
+// On lavapipe (Mesa 22.3.6) each dispatch leaves about 0.3 MB with the compute pipeline until
+// the pipeline is destroyed: 2000 frames of 8 x 8 grew the process from 220 MB to 775 MB. Built
+// again every kLavapipePipelineFrames frames, the same SPIR-V and constants give the same code and
+// the memory is reused (2000 frames: 273 MB). 200 frames hold at most about 66 MB; the rebuild
+// costs one pipeline creation per 200 frames (docs/PYTHON.md, "Memory", measures both).
+constexpr int kLavapipePipelineFrames = 200;
+
+static void rebuild_pipelines(Context& ctx, RaycastGpu& gpu) {
+    VK_CHECK(vkQueueWaitIdle(ctx.queue));
+    for (VkCommandBuffer& cmd : gpu.frame_commands)
+        if (cmd) vkFreeCommandBuffers(ctx.device, ctx.command_pool, 1, &cmd), cmd = VK_NULL_HANDLE;
+    vkDestroyPipeline(ctx.device, gpu.pipeline, nullptr);
+    if (gpu.pipeline_plain) vkDestroyPipeline(ctx.device, gpu.pipeline_plain, nullptr);
+    gpu.pipeline = gpu.pipeline_plain = VK_NULL_HANDLE;
+    create_compute_pipelines(ctx, gpu, gpu.mode, gpu.pipeline_flags, gpu.workgroup);
+    gpu.frames_on_pipelines = 0;
+    ++gpu.pipeline_builds;
 }
 
 void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol) {
@@ -149,6 +175,8 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
         }
         empty = gpu.empty_bricks;
     }
+    if (ctx.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU && ++gpu.frames_on_pipelines > kLavapipePipelineFrames)
+        rebuild_pipelines(ctx, gpu);
     const bool skip = (gpu.flags & shader::kFlagSkipEmpty) &&
                       double(gpu.empty_bricks) >= scene.render.skip_min_empty * double(gpu.ranges.range.size());
     submit_recorded_and_wait(ctx, frame_commands(ctx, gpu, skip || !gpu.pipeline_plain));

@@ -28,6 +28,9 @@ struct RaycastGpu {
     // A frame's commands, recorded once per pipeline ([1]: the skipping one) and submitted again
     // for every frame: the dispatch and its buffers stay, only their contents change.
     VkCommandBuffer frame_commands[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
+    int pipeline_flags = 0;       // the flags constant the pipelines were built with
+    int frames_on_pipelines = 0;  // lavapipe: frames since the pipelines were built (raycast_gpu.cpp)
+    int pipeline_builds = 0;      // rebuilds so far, for the tests
 };
 
 struct GpuFrameStats {

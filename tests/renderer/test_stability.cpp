@@ -244,3 +244,19 @@ TEST_F(Stability, AxisAlignedViewsTakeTheReferencesSamples) {
                 << projection << " azimuth " << az << ": GPU " << gpu_samples << " samples, reference " << cpu_samples;
         }
 }
+
+// Frame after frame on one set-up: on lavapipe the compute pipelines are built again every 200
+// frames (renderer/raycast_gpu.cpp, kLavapipePipelineFrames), and the frames after a rebuild are
+// the frames before it, bit for bit; on other devices nothing is rebuilt.
+TEST_F(Stability, ManyFramesOnOneSetUpStayTheSame) {
+    Scene s = scene({{"render", {{"method", "raycast-gpu"}, {"mode", "xray"}}}, {"output", {{"width", 8}, {"height", 8}}}});
+    Volume vol = load_scene_volume(s.volume);
+    RaycastGpu gpu;
+    init_raycast_gpu(ctx, gpu, s, vol);
+    Image first = render_raycast_gpu(ctx, gpu, s, vol), last;
+    for (int i = 0; i < 450; ++i) last = render_raycast_gpu(ctx, gpu, s, vol);
+    const bool cpu_device = ctx.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+    EXPECT_EQ(gpu.pipeline_builds, cpu_device ? 2 : 0);
+    destroy_raycast_gpu(ctx, gpu);
+    EXPECT_EQ(first.pixels, last.pixels);
+}

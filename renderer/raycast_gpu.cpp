@@ -74,10 +74,10 @@ static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, co
     return p;
 }
 
-// The frame's commands with the skipping pipeline or the plain one, recorded on first use.
-// Recording them anew for every frame, as this path once did, grew lavapipe's heap (Mesa 22.3.6)
-// by about 0.3 MB a frame, which a long sequence or a Python batch of thousands of frames cannot
-// afford; resubmitting one recording keeps the memory flat (tests/python, docs/PYTHON.md).
+// The frame's commands with the skipping pipeline or the plain one, recorded on first use and
+// submitted again for every frame. Recording them anew per frame, as this path once did, also
+// grew lavapipe's heap (0.29 MB a frame against 0.20 resubmitted, before the pipeline rebuilds
+// below; docs/PYTHON.md, "Memory").
 static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool skipping) {
     VkCommandBuffer& cmd = gpu.frame_commands[skipping ? 1 : 0];
     if (cmd) return cmd;

@@ -326,3 +326,51 @@ TEST(Dicom, SharedMultiFrameFile) {
     EXPECT_EQ(v.spacing, glm::dvec3(1, 1, 1.2));
     EXPECT_EQ(v.warnings.size(), 3u);
 }
+
+// Real CT as a scanner would send it: the shared lung1 volume (512 x 512 x 48, HU) written as a
+// series of signed 16-bit slices with Rescale Intercept -1024, in its own patient frame, read back
+// voxel for voxel and placed where the NRRD puts it.
+TEST(Dicom, SharedCtAsASeriesReadsBackAsTheNrrd) {
+    const std::string nrrd = SLICECAST_SOURCE_DIR "/../shared/data/ct-lung1-hu/lung1_image.nrrd";
+    if (!fs::exists(nrrd)) GTEST_SKIP() << nrrd << " is absent";
+    Volume ct = load_volume(nrrd);
+    fs::path d = fresh_dir("lung1");
+    const glm::dvec3 origin = patient_origin(ct);
+    const size_t per = size_t(ct.dims.x) * ct.dims.y;
+    for (int k = 0; k < ct.dims.z; ++k) {
+        DcmDataset ds;
+        put(ds, DCM_SOPClassUID, kCtImage);
+        put(ds, DCM_SOPInstanceUID, "1.2.826.0.1.3680043.9.7777.20." + std::to_string(k + 1));
+        put(ds, DCM_Modality, "CT");
+        put(ds, DCM_SeriesInstanceUID, "1.2.826.0.1.3680043.9.7777.20");
+        put_us(ds, DCM_SamplesPerPixel, 1);
+        put(ds, DCM_PhotometricInterpretation, "MONOCHROME2");
+        put_us(ds, DCM_Rows, uint16_t(ct.dims.y));
+        put_us(ds, DCM_Columns, uint16_t(ct.dims.x));
+        put_us(ds, DCM_BitsAllocated, 16);
+        put_us(ds, DCM_BitsStored, 16);
+        put_us(ds, DCM_HighBit, 15);
+        put_us(ds, DCM_PixelRepresentation, 1);
+        put(ds, DCM_RescaleIntercept, "-1024");
+        put(ds, DCM_RescaleSlope, "1");
+        put(ds, DCM_ImagePositionPatient, ds3(origin + double(k) * ct.spacing.z * ct.direction[2]));
+        put(ds, DCM_ImageOrientationPatient, ds6(ct.direction[0], ct.direction[1]));
+        char spacing[64];
+        std::snprintf(spacing, sizeof spacing, "%.10g\\%.10g", ct.spacing.y, ct.spacing.x);
+        put(ds, DCM_PixelSpacing, spacing);
+        // Signed values in OW words: the same bits as their two's-complement uint16.
+        std::vector<uint16_t> px(per);
+        for (size_t n = 0; n < per; ++n) px[n] = uint16_t(int16_t(voxel_value(ct, size_t(k) * per + n) + 1024));
+        put_pixels(ds, px);
+        write_dataset(d / ("slice" + std::to_string(ct.dims.z - k) + ".dcm"), ds);
+    }
+    Volume v = load_volume(d.string());
+    ASSERT_EQ(v.dims, ct.dims);
+    EXPECT_EQ(voxel_type(v), VoxelType::Int16);
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(v.spacing[a], ct.spacing[a], 1e-8) << a;
+    EXPECT_LT(glm::length(v.centre - ct.centre), 1e-6);
+    for (int c = 0; c < 3; ++c) EXPECT_LT(glm::length(v.direction[c] - ct.direction[c]), 1e-9) << c;
+    size_t differ = 0;
+    for (size_t n = 0; n < voxel_count(ct); ++n) differ += voxel_value(v, n) != voxel_value(ct, n);
+    EXPECT_EQ(differ, 0u);
+}

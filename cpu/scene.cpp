@@ -185,7 +185,7 @@ Camera parse_camera(const Section& c) {
 
 RenderSettings parse_render(const Section& r) {
     r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli", "skip_empty",
-            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "volume_fetch", "workgroup"});
+            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "volume_fetch", "workgroup", "integration"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
                                                  "slices-oa2d", "slices-oa2d-trilinear", "fli", "analytic"});
@@ -219,6 +219,17 @@ RenderSettings parse_render(const Section& r) {
     out.skip_brick = int(r.integer("skip_brick", out.skip_brick, 1, 4096));
     out.skip_min_empty = r.number("skip_min_empty", out.skip_min_empty);
     if (!(out.skip_min_empty >= 0 && out.skip_min_empty <= 1)) throw UserError(r.where("skip_min_empty") + ": must lie in [0, 1]");
+    std::string integration = r.choice("integration", "sampled", {"sampled", "siddon", "trilinear-exact"});
+    out.integration = integration == "siddon" ? Integration::Siddon : integration == "trilinear-exact" ? Integration::TrilinearExact
+                                                                                                       : Integration::Sampled;
+    if (out.integration != Integration::Sampled) {
+        // The exact integrals define their own field (nearest or trilinear), so render.filter
+        // and render.step do not apply; the GPU paths take the sampled sum.
+        if (out.mode != Mode::Xray) throw UserError(r.where("integration") + ": " + integration + " integrates mu: mode xray only");
+        if (out.method != "raycast-cpu")
+            throw UserError(r.where("integration") + ": " + integration + ": raycast-cpu only so far (the other methods take the sampled sum)");
+        if (r.has("filter")) throw UserError(r.where("filter") + ": " + integration + " fixes the field it integrates (siddon nearest, trilinear-exact trilinear)");
+    }
     if (r.has("slices") && out.method != "slices-oa2d-trilinear")
         throw UserError(r.where("slices") + ": only slices-oa2d-trilinear takes a slice count (the others follow render.step)");
     if (r.has("fli") != (out.method == "fli")) throw UserError(r.where("fli") + ": belongs with render.method fli, and fli needs it");

@@ -53,6 +53,10 @@ struct FliSettings {
     FliPositionFilter position = FliPositionFilter::Trilinear;
 };
 
+// render.integration, X-ray only (docs/CONVENTIONS.md, "Integration"): the sampled sum, or an
+// exact integral of the nearest-voxel (Siddon) or trilinear field (cpu/reference/exact.h).
+enum class Integration { Sampled, Siddon, TrilinearExact };
+
 struct RenderSettings {
     std::string method = "raycast-gpu";  // raycast-cpu, raycast-gpu, slices-va3d, slices-va3d-clip, shells, slices-oa2d, slices-oa2d-trilinear, fli
     Mode mode = Mode::Composite;
@@ -79,6 +83,7 @@ struct RenderSettings {
     double skip_min_empty = 0.5;  // raycast-gpu: the skipping loop only where at least this share of bricks is empty
     int skip_brick = 4;      // voxels along a brick's edge for skipping (4: fastest on the lidc2 scenes, docs/BENCHMARKS.md)
     FliSettings fli;       // method fli
+    Integration integration = Integration::Sampled;
 };
 
 struct Output {

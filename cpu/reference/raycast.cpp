@@ -1,4 +1,5 @@
 #include "cpu/reference/raycast.h"
+#include "cpu/reference/exact.h"
 #include "cpu/camera.h"
 #include "cpu/empty_space.h"
 #include "cpu/field.h"
@@ -95,7 +96,16 @@ Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats, const 
         for (int u = 0; u < W; ++u) {
             uint32_t pixel = uint32_t(v) * uint32_t(W) + uint32_t(u);
             double offset = s.render.jitter ? jitter_offset(s.render.seed, pixel) : 0.0;
-            PixelResult r = trace(s, field, skip, pixel_ray(frame, u, v), delta, offset, half);
+            PixelResult r;
+            if (s.render.integration == Integration::Sampled) {
+                r = trace(s, field, skip, pixel_ray(frame, u, v), delta, offset, half);
+            } else {
+                const Ray ray = pixel_ray(frame, u, v);
+                r.value.x = s.render.integration == Integration::Siddon
+                                ? siddon_integral(vol, s.xray, ray, s.camera.perspective, &r.samples)
+                                : trilinear_exact_integral(vol, s.xray, ray, s.camera.perspective, s.render.pre_classification, &r.samples);
+                r.value.y = std::exp(-r.value.x);
+            }
             local += r.samples;
             local_skipped += r.skipped;
             for (size_t c = 0; c < img.channels.size(); ++c) img.at(u, v, int(c)) = float(r.value[int(c)]);

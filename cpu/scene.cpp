@@ -226,8 +226,8 @@ RenderSettings parse_render(const Section& r) {
         // The exact integrals define their own field (nearest or trilinear), so render.filter
         // and render.step do not apply; the GPU paths take the sampled sum.
         if (out.mode != Mode::Xray) throw UserError(r.where("integration") + ": " + integration + " integrates mu: mode xray only");
-        if (out.method != "raycast-cpu")
-            throw UserError(r.where("integration") + ": " + integration + ": raycast-cpu only so far (the other methods take the sampled sum)");
+        if (out.method != "raycast-cpu" && out.method != "raycast-gpu")
+            throw UserError(r.where("integration") + ": " + integration + ": raycast-cpu and raycast-gpu only so far (the other methods take the sampled sum)");
         if (r.has("filter")) throw UserError(r.where("filter") + ": " + integration + " fixes the field it integrates (siddon nearest, trilinear-exact trilinear)");
     }
     if (r.has("slices") && out.method != "slices-oa2d-trilinear")

@@ -35,6 +35,7 @@ float scalar_at(vec3 tc) { return (kFlags & kFlagVolumeBuffer) != 0 ? buffer_tex
 vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, tc, 0.0); }
 
 #include "shading.glsl"
+#include "exact.glsl"
 
 // Empty-space skipping (cpu/empty_space.cpp, the same rules in double): the brick holding texture
 // coordinate tc; its signed distance (> 0 empty: to the nearest brick that may contribute; < 0:
@@ -64,6 +65,13 @@ void main() {
     bool pre = (flags & kFlagPre) != 0;
 
     Ray ray = camera_ray(pixel);
+    if (mode == kModeXray && (flags & (kFlagSiddon | kFlagTrilinearExact)) != 0) {
+        uint cells;
+        float L = exact_integral(ray, (flags & kFlagSiddon) != 0, pre, cells);
+        pixels[index] = vec4(L, exp(-L), 0.0, 0.0);
+        sample_count[index] = uvec2(cells, 0u);
+        return;
+    }
     float delta = frame.delta;
     float offset = (flags & kFlagJitter) != 0 ? jitter_offset(frame.seed, index) : 0.0;
     vec2 range = sample_range(ray, offset);

@@ -51,6 +51,8 @@ SC_CONST kFlagTableBuffer = 256;  // classify() reads the table from a buffer (r
 SC_CONST kFlagVolumeBuffer = 512;  // scalar_at() interpolates the texels of a buffer itself (raycast-gpu)
 SC_CONST kFlagVolumeWords16 = 1024;  // with it: the texels are 16-bit UNORM, two to a word (else 32-bit floats)
 SC_CONST kFlagNearest = 2048;  // with it: nearest instead of trilinear (the sampler's filter otherwise)
+SC_CONST kFlagSiddon = 4096;          // X-ray: render.integration siddon (glsl/exact.glsl)
+SC_CONST kFlagTrilinearExact = 8192;  // X-ray: render.integration trilinear-exact
 
 SC_CONST kWorkgroupSize = 8;
 

@@ -55,7 +55,9 @@ int flag_constants(const Scene& s) {
            (s.render.early_termination ? shader::kFlagEarlyTermination : 0) | (s.render.jitter ? shader::kFlagJitter : 0) |
            (skips_empty_space(s) ? shader::kFlagSkipEmpty : 0) | (s.render.fetch_only ? shader::kFlagFetchOnly : 0) |
            (s.render.table_buffer ? shader::kFlagTableBuffer : 0) | (s.render.volume_buffer ? shader::kFlagVolumeBuffer : 0) |
-           (s.render.filter == Filter::Nearest ? shader::kFlagNearest : 0);
+           (s.render.filter == Filter::Nearest ? shader::kFlagNearest : 0) |
+           (s.render.integration == Integration::Siddon ? shader::kFlagSiddon : 0) |
+           (s.render.integration == Integration::TrilinearExact ? shader::kFlagTrilinearExact : 0);
 }
 
 }  // namespace sc

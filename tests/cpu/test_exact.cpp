@@ -161,7 +161,8 @@ TEST(ExactIntegrals, SceneRefusesWhatDoesNotApply) {
         return std::string("(accepted)");
     };
     EXPECT_NE(refused({{"integration", "siddon"}}).find("mode xray only"), std::string::npos);
-    EXPECT_NE(refused({{"integration", "siddon"}, {"mode", "xray"}}).find("raycast-cpu only"), std::string::npos);
+    EXPECT_NE(refused({{"integration", "siddon"}, {"mode", "xray"}, {"method", "slices-va3d"}}).find("raycast-cpu and raycast-gpu only"),
+              std::string::npos);
     EXPECT_NE(refused({{"integration", "siddon"}, {"mode", "xray"}, {"method", "raycast-cpu"}, {"filter", "nearest"}}).find("render.filter"),
               std::string::npos);
     EXPECT_NE(refused({{"integration", "exact"}}).find("render.integration"), std::string::npos);

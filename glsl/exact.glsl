@@ -1,0 +1,114 @@
+// Exact X-ray integrals (render.integration; docs/CONVENTIONS.md, "Integration"): the same cells
+// and formulas as cpu/reference/exact.cpp, in float. Reads `frame`, `volume_tex` and
+// `classified_tex` (raycast.comp).
+
+// mu at voxel i: the classified texel (pre), or the mapped value.
+float voxel_mu(ivec3 i, ivec3 n, bool pre) {
+    i = clamp(i, ivec3(0), n - 1);
+    if (pre) return texelFetch(classified_tex, i, 0).r;
+    return frame.mu_scale * (texelFetch(volume_tex, i, 0).r * frame.value_scale + frame.value_offset) + frame.mu_offset;
+}
+
+// ∫_0^3 max(0, c0 + c1 x + c2 x² + c3 x³) dx (cpu/reference/exact.cpp, positive_integral).
+float cubic(vec4 c, float x) { return ((c.w * x + c.z) * x + c.y) * x + c.x; }
+float cubic_antiderivative(vec4 c, float x) { return (((c.w / 4.0 * x + c.z / 3.0) * x + c.y / 2.0) * x + c.x) * x; }
+float positive_integral(vec4 c) {
+    float cuts[4] = float[4](0.0, 3.0, 3.0, 3.0);
+    int ncuts = 2;
+    float A = 3.0 * c.w, B = 2.0 * c.z, C = c.y;
+    if (A != 0.0) {
+        float d = B * B - 4.0 * A * C;
+        if (d >= 0.0) {
+            float s = sqrt(d), r0 = (-B - s) / (2.0 * A), r1 = (-B + s) / (2.0 * A);
+            if (r0 > 0.0 && r0 < 3.0) cuts[ncuts++] = r0;
+            if (r1 > 0.0 && r1 < 3.0) cuts[ncuts++] = r1;
+        }
+    } else if (B != 0.0 && -C / B > 0.0 && -C / B < 3.0) {
+        cuts[ncuts++] = -C / B;
+    }
+    // Sort the (at most four) cuts.
+    for (int i = 1; i < ncuts; ++i)
+        for (int j = i; j > 0 && cuts[j - 1] > cuts[j]; --j) { float s = cuts[j]; cuts[j] = cuts[j - 1]; cuts[j - 1] = s; }
+    float points[5] = float[5](0.0, 3.0, 3.0, 3.0, 3.0);
+    int npoints = 1;
+    for (int i = 0; i + 1 < ncuts; ++i) {
+        float lo = cuts[i], hi = cuts[i + 1];
+        bool neg = cubic(c, lo) < 0.0;
+        if (neg != (cubic(c, hi) < 0.0)) {
+            for (int it = 0; it < 40; ++it) {
+                float mid = 0.5 * (lo + hi);
+                if ((cubic(c, mid) < 0.0) == neg) lo = mid; else hi = mid;
+            }
+            points[npoints++] = 0.5 * (lo + hi);
+        }
+    }
+    points[npoints++] = 3.0;
+    float sum = 0.0;
+    for (int i = 0; i + 1 < npoints; ++i)
+        if (cubic(c, 0.5 * (points[i] + points[i + 1])) > 0.0)
+            sum += cubic_antiderivative(c, points[i + 1]) - cubic_antiderivative(c, points[i]);
+    return sum;
+}
+
+// The trilinear interpolant of the eight corners m (x fastest) at w in [0, 1]^3.
+float trilinear8(float m[8], vec3 w) {
+    float x00 = mix(m[0], m[1], w.x), x10 = mix(m[2], m[3], w.x), x01 = mix(m[4], m[5], w.x), x11 = mix(m[6], m[7], w.x);
+    return mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z);
+}
+
+// L along the ray's part inside the box; `cells` counts the cells crossed.
+float exact_integral(Ray ray, bool siddon, bool pre, out uint cells) {
+    cells = 0u;
+    vec2 span = ray_box(ray, frame.box_half);
+    if (perspective()) span.x = max(span.x, 0.0);
+    if (!(span.y > span.x)) return 0.0;
+    const ivec3 n = ivec3(round(1.0 / frame.tex_voxel));
+    const vec3 p0 = texcoord_of(ray.origin) / frame.tex_voxel - 0.5, q = ray.dir * frame.tex_scale / frame.tex_voxel;
+    const float face = siddon ? 0.5 : 0.0;
+    // Per axis the next face's index j (kept as a whole number, so t does not drift) and its t.
+    vec3 j = vec3(0.0), dj = vec3(0.0), next = vec3(3.0e38);
+    for (int a = 0; a < 3; ++a) {
+        if (q[a] == 0.0) continue;
+        float c = p0[a] + span.x * q[a] - face;
+        dj[a] = q[a] > 0.0 ? 1.0 : -1.0;
+        j[a] = q[a] > 0.0 ? floor(c) + 1.0 : ceil(c) - 1.0;
+        next[a] = (j[a] + face - p0[a]) / q[a];
+    }
+    float t = span.x, sum = 0.0;
+    for (int guard = 0; guard < 3 * (n.x + n.y + n.z) + 8 && t < span.y; ++guard) {
+        int a = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
+        float tb = min(next[a], span.y);
+        if (tb > t) {
+            ++cells;
+            vec3 mid = p0 + 0.5 * (t + tb) * q;
+            if (siddon) {
+                float mu = voxel_mu(ivec3(floor(mid + 0.5)), n, pre);
+                sum += max(mu, 0.0) * (tb - t);
+            } else {
+                ivec3 i0 = clamp(ivec3(floor(mid)), ivec3(0), max(n - 2, ivec3(0)));
+                float m[8];
+                float lo = 3.0e38, hi = -3.0e38;
+                for (int k = 0; k < 8; ++k) {
+                    m[k] = voxel_mu(i0 + ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1), n, pre);
+                    lo = min(lo, m[k]);
+                    hi = max(hi, m[k]);
+                }
+                if (hi > 0.0) {
+                    float h = tb - t;
+                    vec3 base = p0 + t * q - vec3(i0), along = h * q;
+                    float y0 = trilinear8(m, clamp(base, 0.0, 1.0));
+                    float y1 = trilinear8(m, clamp(base + along / 3.0, 0.0, 1.0));
+                    float y2 = trilinear8(m, clamp(base + 2.0 * along / 3.0, 0.0, 1.0));
+                    float y3 = trilinear8(m, clamp(base + along, 0.0, 1.0));
+                    float d1 = y1 - y0, d2 = y2 - 2.0 * y1 + y0, d3 = y3 - 3.0 * y2 + 3.0 * y1 - y0;
+                    vec4 c = vec4(y0, d1 - d2 / 2.0 + d3 / 3.0, d2 / 2.0 - d3 / 2.0, d3 / 6.0);
+                    sum += h / 3.0 * (lo >= 0.0 ? 3.0 * c.x + 4.5 * c.y + 9.0 * c.z + 20.25 * c.w : positive_integral(c));
+                }
+            }
+        }
+        t = max(t, tb);
+        j[a] += dj[a];
+        next[a] = (j[a] + face - p0[a]) / q[a];
+    }
+    return sum;
+}

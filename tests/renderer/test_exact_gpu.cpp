@@ -5,6 +5,7 @@
 #include "cpu/formats/loaders.h"
 #include "cpu/reference/raycast.h"
 #include "renderer/render.h"
+#include "renderer/volume_textures.h"
 #include <gtest/gtest.h>
 #include <algorithm>
 #include <cmath>
@@ -25,36 +26,41 @@ Context ExactGpu::ctx;
 
 void expect_gpu_matches_cpu(Context& ctx, nlohmann::json j, const std::string& name) {
     for (const char* integration : {"siddon", "trilinear-exact"})
-        for (const char* projection : {"orthographic", "perspective"}) {
-            nlohmann::json k = j;
-            k["render"] = {{"method", "raycast-cpu"}, {"mode", "xray"}, {"integration", integration}};
-            k["camera"]["projection"] = projection;
-            Scene cpu_scene = parse_scene(k, name);
-            k["render"]["method"] = "raycast-gpu";
-            Scene gpu_scene = parse_scene(k, name);
-            Volume vol = load_scene_volume(cpu_scene.volume);
-            Image want = raycast_cpu(cpu_scene, vol);
-            Image got = render_on(ctx, gpu_scene, vol);
-            // The bound, from float arithmetic (eps = 2^-24) against double: each cell's mu h to
-            // 16 eps of itself (the corner fetches, four interpolations, the differences and
-            // the closed form), the float sum over N cells N eps L, and each face's t off by eps T
-            // (T the largest ray parameter), which moves eps T of length between neighbouring
-            // cells: at most eps T TV, TV <= N mu_max the variation of mu along the ray.
-            const double eps = std::ldexp(1.0, -24);
-            double mu_max = 0;
-            for (size_t n = 0; n < voxel_count(vol); ++n) mu_max = std::max(mu_max, mu_of(cpu_scene.xray, voxel_value(vol, n)));
-            const CameraFrame f = make_frame(cpu_scene.camera, vol, want.width, want.height);
-            const double T = glm::length(f.eye) + glm::length(half_extent(vol));
-            const double N = 3.0 * std::max({vol.dims.x, vol.dims.y, vol.dims.z}) + 3;
-            double worst = 0;
-            for (size_t p = 0; p < want.pixels.size(); p += 2) {
-                double L = want.pixels[p], e = std::abs(double(got.pixels[p]) - L);
-                double bound = eps * (16 * L + N * L + T * N * mu_max) + eps * L;  // + the float the CPU's L is stored in
-                ASSERT_LE(e, bound) << name << " " << integration << " " << projection << " pixel " << p / 2 << ": L " << L;
-                worst = std::max(worst, e);
+        for (const char* projection : {"orthographic", "perspective"})
+            for (const char* classification : {"post", "pre"}) {
+                nlohmann::json k = j;
+                k["render"] = {{"method", "raycast-cpu"}, {"mode", "xray"}, {"integration", integration}, {"classification", classification}};
+                k["camera"]["projection"] = projection;
+                Scene cpu_scene = parse_scene(k, name);
+                k["render"]["method"] = "raycast-gpu";
+                Scene gpu_scene = parse_scene(k, name);
+                Volume vol = load_scene_volume(cpu_scene.volume);
+                Image want = raycast_cpu(cpu_scene, vol);
+                Image got = render_on(ctx, gpu_scene, vol);
+                // The bound, from float arithmetic (eps = 2^-24) against double: each cell's mu h to
+                // 16 eps of itself (the corner fetches, four interpolations, the differences and
+                // the closed form), the float sum over N cells N eps L, and each face's t off by eps T
+                // (T the largest ray parameter), which moves eps T of length between neighbouring
+                // cells: at most eps T TV, TV <= N mu_max the variation of mu along the ray.
+                const double eps = std::ldexp(1.0, -24);
+                double mu_max = 0;
+                for (size_t n = 0; n < voxel_count(vol); ++n) mu_max = std::max(mu_max, mu_of(cpu_scene.xray, voxel_value(vol, n)));
+                const CameraFrame f = make_frame(cpu_scene.camera, vol, want.width, want.height);
+                const double T = glm::length(f.eye) + glm::length(half_extent(vol));
+                const double N = 3.0 * std::max({vol.dims.x, vol.dims.y, vol.dims.z}) + 3;
+                // Pre-classified, each voxel's mu is stored as a half float where the device filters
+                // those (renderer/volume_textures.cpp): rounded to 2^-11 of itself, so L to 2^-11 L.
+                const bool half = std::string(classification) == "pre" && classified_format(ctx, Mode::Xray).half;
+                const double stored = half ? std::ldexp(1.0, -11) : 0.0;
+                double worst = 0;
+                for (size_t p = 0; p < want.pixels.size(); p += 2) {
+                    double L = want.pixels[p], e = std::abs(double(got.pixels[p]) - L);
+                    double bound = eps * (16 * L + N * L + T * N * mu_max) + eps * L + stored * L;  // + the float the CPU's L is stored in
+                    ASSERT_LE(e, bound) << name << " " << integration << " " << projection << " pixel " << p / 2 << ": L " << L;
+                    worst = std::max(worst, e);
+                }
+                std::printf("%s %s %s %s: largest |L_gpu - L_cpu| %.3g\n", name.c_str(), integration, projection, classification, worst);
             }
-            std::printf("%s %s %s: largest |L_gpu - L_cpu| %.3g\n", name.c_str(), integration, projection, worst);
-        }
 }
 
 }  // namespace

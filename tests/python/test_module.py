@@ -201,36 +201,33 @@ def resident_bytes():
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
+def growth_over(method, size, settle, frames):
+    """Resident bytes gained over `frames` orbit renders, after `settle` renders for the driver's
+    caches, the allocator's pools (and, for raycast-gpu, lavapipe's hold) to reach their size."""
+    r = slicecast.Renderer()
+    s = scene(method, size=size)
+    before = 0
+    for i in range(settle + frames):
+        if i == settle:
+            before = resident_bytes()
+        s["camera"] = {"azimuth_deg": i % 360}
+        r.render(s)
+    return resident_bytes() - before
+
+
 # raycast-gpu has its own bound below: on lavapipe each dispatch holds memory until the pipeline
 # is rebuilt (docs/PYTHON.md, "Memory"); the module's own path (scene, frame, array) is the same
 # for every method.
 @pytest.mark.parametrize("method", ["raycast-cpu", "slices-va3d"])
 def test_no_memory_grows_over_1000_renders(method):
-    r = slicecast.Renderer()
-    s = scene(method, size=(32, 32))
-    for _ in range(50):  # the driver's caches and the allocator's pools settle first
-        r.render(s)
-    before = resident_bytes()
-    for i in range(1000):
-        s["camera"] = {"azimuth_deg": i % 360}
-        r.render(s)
-    grown = resident_bytes() - before
+    grown = growth_over(method, (32, 32), 50, 1000)
     # A frame is 32 x 32 x 4 floats = 16 KiB: leaking one per render would add 16 MiB. 4 MiB
     # leaves room for the allocator's own growth and catches any leak of 4 KiB or more a render.
     assert grown < 4 << 20, f"resident memory grew by {grown / 2**20:.1f} MiB over 1000 renders"
 
 
 def test_raycast_gpu_memory_stays_bounded():
-    r = slicecast.Renderer()
-    s = scene("raycast-gpu", size=(64, 64))
-    for i in range(600):  # past the first pipeline rebuilds, where lavapipe's hold reaches its size
-        s["camera"] = {"azimuth_deg": i % 360}
-        r.render(s)
-    before = resident_bytes()
-    for i in range(1200):
-        s["camera"] = {"azimuth_deg": i % 360}
-        r.render(s)
-    grown = resident_bytes() - before
+    grown = growth_over("raycast-gpu", (64, 64), 600, 1200)
     # Leaking the 64 KiB frame would add 75 MiB over 1200 renders, and the driver's hold without
     # the rebuilds 0.33 MB a frame, 390 MiB; measured with them: about 12 MiB per 1000 frames
     # (docs/PYTHON.md). 32 MiB is between.

@@ -71,6 +71,13 @@ inline glm::dvec3 shade(glm::dvec3 colour, glm::dvec3 gradient, glm::dvec3 dir) 
 // Distance between samples in mm: step times the finest spacing.
 double sample_distance(const Scene& scene, const Volume& vol);
 
+// Half the size of the box rays integrate over (volume.domain, docs/CONVENTIONS.md): between the
+// outermost voxel centres ("voxel-centres"), or half a voxel further on each side, each voxel a
+// cell of its spacing with the border voxel's value held to the cell's edge ("voxel-cells").
+inline glm::dvec3 domain_half_extent(const Scene& scene, const Volume& vol) {
+    return half_extent(vol) + (scene.volume.cells_domain ? 0.5 * vol.spacing : glm::dvec3(0.0));
+}
+
 // The classified form a mode samples (see transfer.h).
 Classified classified_kind(Mode m);
 

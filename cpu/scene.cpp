@@ -146,7 +146,7 @@ std::string relative_to_scene(const std::string& scene_path, const std::string& 
 }
 
 VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
-    v.only({"file", "phantom", "size", "extent_mm", "frame", "series"});
+    v.only({"file", "phantom", "size", "extent_mm", "frame", "series", "domain"});
     if (v.has("file") == v.has("phantom")) throw UserError(v.where("file") + ": give either file or phantom");
     if (v.has("file") && (v.has("size") || v.has("extent_mm")))
         throw UserError(v.where("size") + ": size and extent_mm belong to phantoms");
@@ -161,6 +161,7 @@ VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
     spec.extent_mm = v.positive("extent_mm", 256.0);
     spec.patient_frame = v.choice("frame", "centred", {"centred", "patient"}) == "patient";
     spec.series = v.string("series", "");
+    spec.cells_domain = v.choice("domain", "voxel-centres", {"voxel-centres", "voxel-cells"}) == "voxel-cells";
     if (v.has("series") && !v.has("file")) throw UserError(v.where("series") + ": belongs to a DICOM file (a folder)");
     spec.file = relative_to_scene(scene_path, spec.file);
     return spec;
@@ -291,6 +292,8 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
     if (s.volume.patient_frame && s.render.method == "fli")
         throw UserError(root.sub("volume").where("frame") + ": patient: fli databases keep no orientation (use the centred frame)");
     s.output = parse_output(root.sub("output"));
+    if (s.volume.cells_domain && s.render.method != "raycast-cpu" && s.render.method != "raycast-gpu")
+        throw UserError(root.sub("volume").where("domain") + ": voxel-cells: raycast-cpu and raycast-gpu only so far");
     return s;
 }
 

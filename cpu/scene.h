@@ -18,6 +18,7 @@ struct VolumeSpec {
     // the file says; "patient": the file's own world (LPS, docs/FORMATS.md "The patient frame").
     bool patient_frame = false;
     std::string series;  // volume.series: the Series Instance UID, for a DICOM folder holding several
+    bool cells_domain = false;  // volume.domain "voxel-cells" (cpu/field.h, domain_half_extent)
 };
 
 struct XrayMapping {

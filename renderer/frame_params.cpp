@@ -16,7 +16,7 @@ shader::FrameParams frame_params(const Scene& s, const Volume& vol, const Camera
     p.lens = float(f.perspective ? f.tan_half_fov : f.half_height_mm);
     p.up = glm::vec3(f.up);
     p.early_termination_alpha = float(kEarlyTerminationAlpha);
-    p.box_half = glm::vec3(half_extent(vol));
+    p.box_half = glm::vec3(domain_half_extent(s, vol));
     p.table_length = float(delta);
     // texcoord = (index + 0.5)/n with index = world/spacing + (n - 1)/2 (docs/CONVENTIONS.md).
     glm::dvec3 n(vol.dims);

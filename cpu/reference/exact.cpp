@@ -13,8 +13,8 @@ namespace {
 // each axis (face 0.5: the voxels' own cells; 0: the cells between centres), calling
 // segment(ta, tb) for each piece in order. t is in mm along the unit direction.
 template <class Segment>
-void traverse(const Volume& vol, const Ray& ray, bool perspective, double face, Segment segment) {
-    Interval iv = ray_path(ray, half_extent(vol), perspective);
+void traverse(const Volume& vol, const Ray& ray, glm::dvec3 half, bool perspective, double face, Segment segment) {
+    Interval iv = ray_path(ray, half, perspective);
     if (iv.empty() || iv.t1 <= iv.t0) return;
     const glm::dvec3 p0 = world_to_index(vol, ray.origin), q = ray.dir / vol.spacing;
     const double inf = std::numeric_limits<double>::infinity();
@@ -78,12 +78,12 @@ double positive_integral(double c0, double c1, double c2, double c3) {
 
 }  // namespace
 
-double siddon_integral(const Volume& vol, const XrayMapping& x, const Ray& ray, bool perspective, uint64_t* cells) {
+double siddon_integral(const Volume& vol, const XrayMapping& x, const Ray& ray, glm::dvec3 half, bool perspective, uint64_t* cells) {
     double sum = 0;
     uint64_t n = 0;
     const glm::dvec3 p0 = world_to_index(vol, ray.origin), q = ray.dir / vol.spacing;
     auto fetch = [&](int i, int j, int k) { return voxel(vol, i, j, k); };
-    traverse(vol, ray, perspective, 0.5, [&](double ta, double tb) {
+    traverse(vol, ray, half, perspective, 0.5, [&](double ta, double tb) {
         // The cell is the one its middle lies in; mu is constant over it.
         glm::dvec3 c = p0 + 0.5 * (ta + tb) * q;
         sum += mu_of(x, sample_nearest<double>(fetch, vol.dims, c)) * (tb - ta);
@@ -93,7 +93,8 @@ double siddon_integral(const Volume& vol, const XrayMapping& x, const Ray& ray, 
     return sum;
 }
 
-double trilinear_exact_integral(const Volume& vol, const XrayMapping& x, const Ray& ray, bool perspective, bool pre, uint64_t* cells) {
+double trilinear_exact_integral(const Volume& vol, const XrayMapping& x, const Ray& ray, glm::dvec3 half, bool perspective, bool pre,
+                                uint64_t* cells) {
     double sum = 0;
     uint64_t n = 0;
     const glm::dvec3 p0 = world_to_index(vol, ray.origin), q = ray.dir / vol.spacing;
@@ -102,7 +103,7 @@ double trilinear_exact_integral(const Volume& vol, const XrayMapping& x, const R
         double f = sample_trilinear<double>(fetch, vol.dims, glm::clamp(p0 + t * q, glm::dvec3(0), glm::dvec3(vol.dims - 1)));
         return pre ? f : x.mu_scale * f + x.mu_offset;
     };
-    traverse(vol, ray, perspective, 0.0, [&](double ta, double tb) {
+    traverse(vol, ray, half, perspective, 0.0, [&](double ta, double tb) {
         const double h = tb - ta;
         // The trilinear interpolant is a weighted mean of the cell's eight corners, so where mu is
         // positive at all of them it is positive throughout (no roots to find), and where it is

@@ -85,7 +85,7 @@ Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats, const 
     const Field field = make_field(s, vol, delta);
     Image img = make_image(W, H, output_channels(s.render.mode));
     const CameraFrame frame = make_frame(s.camera, vol, W, H);
-    const glm::dvec3 half = half_extent(vol);
+    const glm::dvec3 half = domain_half_extent(s, vol);
     Occupancy occ;
     if (skips_empty_space(s)) occ = occupancy(bricks && bricks->size == s.render.skip_brick ? *bricks : brick_ranges(vol, s.render.skip_brick), s);
     const Occupancy* skip = occ.distance.empty() ? nullptr : &occ;
@@ -102,8 +102,8 @@ Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats, const 
             } else {
                 const Ray ray = pixel_ray(frame, u, v);
                 r.value.x = s.render.integration == Integration::Siddon
-                                ? siddon_integral(vol, s.xray, ray, s.camera.perspective, &r.samples)
-                                : trilinear_exact_integral(vol, s.xray, ray, s.camera.perspective, s.render.pre_classification, &r.samples);
+                                ? siddon_integral(vol, s.xray, ray, half, s.camera.perspective, &r.samples)
+                                : trilinear_exact_integral(vol, s.xray, ray, half, s.camera.perspective, s.render.pre_classification, &r.samples);
                 r.value.y = std::exp(-r.value.x);
             }
             local += r.samples;

@@ -67,10 +67,10 @@ TEST(ExactIntegrals, TrilinearExactIsTheIntegralOfPolynomialFields) {
             if (iv.empty()) continue;
             auto mu = [&](double t) { return x.mu_scale * f(world_to_index(v, ray.origin + t * ray.dir)); };
             double want = gauss2(mu, iv.t0, iv.t1);
-            double got = trilinear_exact_integral(v, x, ray, perspective, false);
+            double got = trilinear_exact_integral(v, x, ray, half_extent(v), perspective, false);
             EXPECT_NEAR(got, want, 1e-9 * want) << (perspective ? "perspective" : "orthographic");
             // Pre-classified (the voxels' mu interpolated) is the same field here: mu is never negative.
-            EXPECT_NEAR(trilinear_exact_integral(v, x, ray, perspective, true), want, 1e-9 * want);
+            EXPECT_NEAR(trilinear_exact_integral(v, x, ray, half_extent(v), perspective, true), want, 1e-9 * want);
         }
     }
 }
@@ -93,7 +93,7 @@ TEST(ExactIntegrals, TrilinearExactSplitsCellsWhereMuReachesZero) {
         if (b < 0) hi = std::min(hi, root);
         if (b == 0 && a <= 0) hi = lo;
         if (hi > lo) want = F(hi) - F(lo);
-        EXPECT_NEAR(trilinear_exact_integral(v, x, ray, perspective, false), want, 1e-10 * std::max(1.0, want));
+        EXPECT_NEAR(trilinear_exact_integral(v, x, ray, half_extent(v), perspective, false), want, 1e-10 * std::max(1.0, want));
     }
 }
 
@@ -106,7 +106,7 @@ TEST(ExactIntegrals, SiddonAlongARowIsTheSumOverCells) {
     double want = 0;
     for (int i = 0; i < 8; ++i) want += mu_of(x, voxel(v, i, 1, 1)) * 0.7 * (i == 0 || i == 7 ? 0.5 : 1.0);
     uint64_t cells = 0;
-    EXPECT_NEAR(siddon_integral(v, x, ray, false, &cells), want, 1e-12 * want);
+    EXPECT_NEAR(siddon_integral(v, x, ray, half_extent(v), false, &cells), want, 1e-12 * want);
     EXPECT_EQ(cells, 8u);
 }
 
@@ -151,6 +151,29 @@ TEST(ExactIntegrals, SampledSumsConvergeToTheExactIntegrals) {
     }
 }
 
+// volume.domain "voxel-cells": each voxel a cell of its spacing. A constant volume seen along an
+// axis: L = mu n s in the cells domain, mu (n - 1) s between centres; the sampled sum takes the
+// samples k Δ in the closed box, so it differs from that by at most one sample, mu Δ.
+TEST(ExactIntegrals, VoxelCellsReachHalfAVoxelPastTheCentres) {
+    for (const char* domain : {"voxel-centres", "voxel-cells"})
+        for (const char* integration : {"sampled", "siddon", "trilinear-exact"}) {
+            nlohmann::json j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {6, 5, 4}}, {"domain", domain}}},
+                                {"camera", {{"azimuth_deg", 0}, {"elevation_deg", 0}, {"projection", "orthographic"}}},
+                                {"render", {{"method", "raycast-cpu"}, {"mode", "xray"}, {"integration", integration}, {"skip_empty", false}}},
+                                {"xray", {{"mu_scale", 0.0}, {"mu_offset", 0.02}}},
+                                {"output", {{"width", 3}, {"height", 3}}}};
+            if (std::string(integration) == "sampled") j["render"]["step"] = 0.25;
+            Scene s = parse_scene(j, "cells");
+            Volume v = load_scene_volume(s.volume);
+            Image img = raycast_cpu(s, v);
+            // Azimuth 0 looks along y (docs/CONVENTIONS.md): n = 5 voxels of v.spacing.y.
+            const bool cells = std::string(domain) == "voxel-cells";
+            const double want = 0.02 * (cells ? 5 : 4) * v.spacing.y, L = img.at(1, 1, 0);
+            const double tolerance = std::string(integration) == "sampled" ? 0.02 * sample_distance(s, v) + 1e-6 : 1e-6 * want;
+            EXPECT_NEAR(L, want, tolerance) << domain << " " << integration;
+        }
+}
+
 TEST(ExactIntegrals, SceneRefusesWhatDoesNotApply) {
     auto refused = [](nlohmann::json render) {
         try {
@@ -166,4 +189,10 @@ TEST(ExactIntegrals, SceneRefusesWhatDoesNotApply) {
     EXPECT_NE(refused({{"integration", "siddon"}, {"mode", "xray"}, {"method", "raycast-cpu"}, {"filter", "nearest"}}).find("render.filter"),
               std::string::npos);
     EXPECT_NE(refused({{"integration", "exact"}}).find("render.integration"), std::string::npos);
+    try {
+        parse_scene({{"volume", {{"phantom", "shepp-logan"}, {"domain", "voxel-cells"}}}, {"render", {{"method", "slices-va3d"}}}}, "s");
+        ADD_FAILURE() << "voxel-cells accepted for slices-va3d";
+    } catch (const UserError& e) {
+        EXPECT_NE(std::string(e.what()).find("volume.domain: voxel-cells: raycast-cpu and raycast-gpu only"), std::string::npos) << e.what();
+    }
 }

@@ -65,6 +65,18 @@ void expect_gpu_matches_cpu(Context& ctx, nlohmann::json j, const std::string& n
 
 }  // namespace
 
+// volume.domain voxel-cells on CT, whose tissue the box cuts (the phantoms vanish at the faces,
+// so they would not tell the half voxel past the centres).
+TEST_F(ExactGpu, VoxelCellsMatchTheReference) {
+    const std::string path = SLICECAST_SOURCE_DIR "/../shared/data/ct-chest-lidc2/lidc2.nhdr";
+    if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
+    expect_gpu_matches_cpu(ctx, {{"volume", {{"file", path}, {"domain", "voxel-cells"}}},
+                                 {"xray", {{"mu_scale", 1e-4}, {"mu_offset", -2e-3}}},
+                                 {"camera", {{"azimuth_deg", 0}, {"elevation_deg", 0}}},
+                                 {"output", {{"width", 40}, {"height", 32}}}},
+                           "lidc2 voxel-cells");
+}
+
 TEST_F(ExactGpu, PhantomMatchesTheReference) {
     expect_gpu_matches_cpu(ctx, {{"volume", {{"phantom", "shepp-logan"}, {"size", {32, 32, 32}}}},
                                  {"camera", {{"azimuth_deg", 31}, {"elevation_deg", 17}}},

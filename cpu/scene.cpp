@@ -225,7 +225,7 @@ RenderSettings parse_render(const Section& r) {
                                                                                                        : Integration::Sampled;
     if (out.integration != Integration::Sampled) {
         // The exact integrals define their own field (nearest or trilinear), so render.filter
-        // and render.step do not apply; the GPU paths take the sampled sum.
+        // and render.step do not apply; only the ray casters compute them.
         if (out.mode != Mode::Xray) throw UserError(r.where("integration") + ": " + integration + " integrates mu: mode xray only");
         if (out.method != "raycast-cpu" && out.method != "raycast-gpu")
             throw UserError(r.where("integration") + ": " + integration + ": raycast-cpu and raycast-gpu only so far (the other methods take the sampled sum)");

@@ -98,14 +98,18 @@ static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool skippi
 // On lavapipe (Mesa 22.3.6) each dispatch leaves about 0.3 MB with the compute pipeline until
 // the pipeline is destroyed: 2000 frames of 8 x 8 grew the process from 220 MB to 775 MB. Built
 // again every kLavapipePipelineFrames frames, the same SPIR-V and constants give the same code and
-// the memory is reused (2000 frames: 273 MB). 200 frames hold at most about 66 MB; the rebuild
-// costs one pipeline creation per 200 frames (docs/PYTHON.md, "Memory", measures both).
+// the memory is reused (2000 frames: 301 MB; every 50 frames, 273 MB). 200 frames hold at most
+// about 66 MB; a rebuild takes 31 to 63 ms (docs/PYTHON.md, "Memory", measures both).
 constexpr int kLavapipePipelineFrames = 200;
+
+static void free_frame_commands(Context& ctx, RaycastGpu& gpu) {
+    for (VkCommandBuffer& cmd : gpu.frame_commands)
+        if (cmd) vkFreeCommandBuffers(ctx.device, ctx.command_pool, 1, &cmd), cmd = VK_NULL_HANDLE;
+}
 
 static void rebuild_pipelines(Context& ctx, RaycastGpu& gpu) {
     VK_CHECK(vkQueueWaitIdle(ctx.queue));
-    for (VkCommandBuffer& cmd : gpu.frame_commands)
-        if (cmd) vkFreeCommandBuffers(ctx.device, ctx.command_pool, 1, &cmd), cmd = VK_NULL_HANDLE;
+    free_frame_commands(ctx, gpu);
     vkDestroyPipeline(ctx.device, gpu.pipeline, nullptr);
     if (gpu.pipeline_plain) vkDestroyPipeline(ctx.device, gpu.pipeline_plain, nullptr);
     gpu.pipeline = gpu.pipeline_plain = VK_NULL_HANDLE;
@@ -208,8 +212,7 @@ uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
 
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     vkDeviceWaitIdle(ctx.device);
-    for (VkCommandBuffer& cmd : gpu.frame_commands)
-        if (cmd) vkFreeCommandBuffers(ctx.device, ctx.command_pool, 1, &cmd);
+    free_frame_commands(ctx, gpu);
     destroy_buffer(ctx, gpu.samples);
     destroy_buffer(ctx, gpu.occupancy);
     destroy_buffer(ctx, gpu.table);

@@ -267,7 +267,12 @@ TEST(Dicom, CompressedTransferSyntaxes) {
     DcmRLEEncoderRegistration::registerCodecs();
     DJEncoderRegistration::registerCodecs();
     DJLSEncoderRegistration::registerCodecs();
+    // Larger slices than the other tests': DCMTK 3.6.7's JPEG-LS encoder writes past its output
+    // buffer (fixPaddingIfNecessary, seen with valgrind) when a frame's code stream is longer than
+    // the raw frame, as it is for 5 x 4 pixels; it crashed the test on a fresh CI machine.
     Grid g;
+    g.nx = 32;
+    g.ny = 24;
     fs::path plain = fresh_dir("plain");
     write_series(plain, g, "1.2.826.0.1.3680043.9.7777.9");
     const std::pair<const char*, E_TransferSyntax> syntaxes[] = {{"rle", EXS_RLELossless},

@@ -1,6 +1,7 @@
 #include "cpu/camera.h"
 #include "cpu/error.h"
 #include <cmath>
+#include <glm/gtc/matrix_transform.hpp>
 #include <numbers>
 
 namespace sc {
@@ -18,10 +19,85 @@ static CameraFrame to_centred(CameraFrame f, const Volume& vol) {
     const glm::dmat3 to = glm::transpose(vol.direction);
     f.eye = to * (f.eye - vol.centre);
     f.forward = to * f.forward, f.right = to * f.right, f.up = to * f.up;
+    f.lens_centre = to * f.lens_centre, f.lens_x = to * f.lens_x, f.lens_y = to * f.lens_y;
+    return f;
+}
+
+// The orbit's centre and the detector's isocentre: target_mm, or the volume's centre in the frame
+// the camera is given in.
+static glm::dvec3 camera_target(const Camera& cam, const Volume& vol) {
+    return cam.has_target ? cam.target_mm : cam.patient_frame ? vol.centre : glm::dvec3(0.0);
+}
+
+CarmFrame carm_frame(const Camera& cam, const Volume& vol) {
+    CarmFrame c;
+    if (cam.has_pose) {
+        // The C-arm frame: origin at the isocentre, +z the central ray (source to detector), +x
+        // along the detector's rows (image u), +y down its columns (image v).
+        const glm::dmat3 R(cam.pose);
+        c.forward = R[2], c.u = R[0], c.v = R[1];
+        c.source = glm::dvec3(cam.pose[3]) - cam.source_to_isocenter_mm * c.forward;
+        return c;
+    }
+    // Angles 0: source posterior (+y), detector anterior, the image seen from the source with the
+    // head (+z) up. Primary turns the detector toward the patient's left (+x: LAO) about z;
+    // secondary then tilts it toward the head (cranial), about the image's horizontal axis
+    // (DICOM PS3.3 C.8.7.5, Positioner Primary and Secondary Angle).
+    const double a = glm::radians(cam.primary_deg), b = glm::radians(cam.secondary_deg);
+    const glm::dvec3 lateral(std::sin(a), -std::cos(a), 0.0), z(0, 0, 1);
+    c.forward = std::cos(b) * lateral + std::sin(b) * z;
+    c.u = glm::dvec3(-std::cos(a), -std::sin(a), 0.0);
+    c.v = std::sin(b) * lateral - std::cos(b) * z;
+    c.source = camera_target(cam, vol) - cam.source_to_isocenter_mm * c.forward;
+    return c;
+}
+
+glm::dmat4x3 detector_matrix(const Camera& cam, const Volume& vol) {
+    const CarmFrame c = carm_frame(cam, vol);
+    const Detector& d = cam.detector;
+    const double sid = cam.source_to_detector_mm;
+    // Principal point: the central ray meets the detector offset_mm from its centre's opposite.
+    const double cu = 0.5 * d.pixels.x - d.offset_mm.x / d.spacing_mm.x, cv = 0.5 * d.pixels.y - d.offset_mm.y / d.spacing_mm.y;
+    const glm::dvec3 rows[3] = {sid / d.spacing_mm.x * c.u + cu * c.forward, sid / d.spacing_mm.y * c.v + cv * c.forward, c.forward};
+    glm::dmat4x3 P;
+    for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) P[k][r] = rows[r][k];
+        P[3][r] = -glm::dot(rows[r], c.source);
+    }
+    return P;
+}
+
+// A pinhole from P = [M | p]: the source -M^-1 p; pixel (i, j)'s ray M^-1 (i + 1/2, j + 1/2, 1), on
+// which w grows (Hartley & Zisserman, Multiple View Geometry, 2nd ed., section 6.2.2).
+static CameraFrame matrix_frame(const glm::dmat3& M, const glm::dvec3& p, int width, int height) {
+    CameraFrame f;
+    f.width = width;
+    f.height = height;
+    const glm::dmat3 inv = glm::inverse(M);
+    f.eye = -(inv * p);
+    // In the image coordinates x, y of pixel_ray: i + 1/2 = (x H/W + 1) W/2, j + 1/2 = (1 - y) H/2.
+    f.lens_centre = inv[0] * (0.5 * width) + inv[1] * (0.5 * height) + inv[2];
+    f.lens_x = inv[0] * (0.5 * height);
+    f.lens_y = -inv[1] * (0.5 * height);
+    f.lens = 1;
+    f.forward = glm::normalize(glm::dvec3(M[0][2], M[1][2], M[2][2]));  // P's third row: w grows along it
+    f.right = glm::normalize(f.lens_x - glm::dot(f.lens_x, f.forward) * f.forward);
+    f.up = glm::cross(f.right, f.forward);
     return f;
 }
 
 CameraFrame make_frame(const Camera& cam, const Volume& vol, int width, int height) {
+    if (cam.geometry != Geometry::Orbit) {
+        glm::dmat3 M = cam.matrix_m;
+        glm::dvec3 p = cam.matrix_p;
+        if (cam.geometry == Geometry::Detector) {
+            const glm::dmat4x3 P = detector_matrix(cam, vol);
+            M = glm::dmat3(P[0], P[1], P[2]);
+            p = P[3];
+        }
+        CameraFrame f = matrix_frame(M, p, width, height);
+        return cam.patient_frame ? to_centred(f, vol) : f;
+    }
     CameraFrame f;
     f.perspective = cam.perspective;
     f.width = width;
@@ -31,14 +107,14 @@ CameraFrame make_frame(const Camera& cam, const Volume& vol, int width, int heig
     double az = cam.azimuth_deg * std::numbers::pi / 180, el = cam.elevation_deg * std::numbers::pi / 180;
     // Azimuth 0, elevation 0: on -y looking toward +y; azimuth turns toward +x first.
     glm::dvec3 offset(std::sin(az) * std::cos(el), -std::cos(az) * std::cos(el), std::sin(el));
-    // The orbit's centre: target_mm, or the volume's centre in the frame the camera is given in.
-    const glm::dvec3 target = cam.has_target ? cam.target_mm : cam.patient_frame ? vol.centre : glm::dvec3(0.0);
-    f.eye = target + distance * offset;
+    f.eye = camera_target(cam, vol) + distance * offset;
     f.forward = -offset;
     f.right = glm::normalize(glm::cross(f.forward, glm::dvec3(0, 0, 1)));
     f.up = glm::cross(f.right, f.forward);
     f.tan_half_fov = std::tan(cam.fov_deg * std::numbers::pi / 360);
     f.half_height_mm = 0.5 * (cam.height_mm > 0 ? cam.height_mm : diameter);
+    f.lens_centre = f.forward, f.lens_x = f.right, f.lens_y = f.up;
+    f.lens = f.tan_half_fov;
     return cam.patient_frame ? to_centred(f, vol) : f;
 }
 
@@ -46,7 +122,7 @@ Ray pixel_ray(const CameraFrame& f, int u, int v) {
     double aspect = double(f.width) / f.height;
     double x = (2.0 * (u + 0.5) / f.width - 1.0) * aspect, y = 1.0 - 2.0 * (v + 0.5) / f.height;
     if (f.perspective) {
-        glm::dvec3 d = f.forward + f.tan_half_fov * (x * f.right + y * f.up);
+        glm::dvec3 d = f.lens_centre + f.lens * (x * f.lens_x + y * f.lens_y);
         return {f.eye, glm::normalize(d)};
     }
     glm::dvec3 p = f.eye + f.half_height_mm * (x * f.right + y * f.up);

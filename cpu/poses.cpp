@@ -9,7 +9,11 @@
 namespace sc {
 namespace {
 
-const std::set<std::string> kCameraKeys = {"projection", "fov_deg", "height_mm", "azimuth_deg", "elevation_deg", "distance_mm", "target_mm"};
+const std::set<std::string> kCameraKeys = {"projection", "fov_deg", "height_mm", "azimuth_deg", "elevation_deg", "distance_mm", "target_mm",
+                                           "source_to_detector_mm", "source_to_isocenter_mm", "detector", "primary_deg", "secondary_deg",
+                                           "pose", "matrix"};
+// CSV cells of these keys are numbers separated by spaces (a vector, P's 12 or a pose's 16, row-major).
+const std::set<std::string> kVectorKeys = {"target_mm", "matrix", "pose"};
 
 std::string frame_name(size_t i) {
     char buf[32];
@@ -17,11 +21,13 @@ std::string frame_name(size_t i) {
     return buf;
 }
 
-// A pose's values turned into overrides, then checked by parsing the scene with them.
+// A pose's values turned into overrides, then checked by parsing the scene with them. A pose that
+// gives `matrix` is the whole camera (docs/SEQUENCES.md): the scene's camera is replaced.
 Pose make_pose(const nlohmann::json& values, size_t index, const std::string& where, const nlohmann::json& base_json) {
     Pose p;
     p.values = values;
     p.name = frame_name(index);
+    if (values.contains("matrix")) p.sets = {"camera={}", "camera.projection=\"matrix\""};
     for (auto& [k, v] : values.items()) {
         if (k == "name") {
             if (!v.is_string() || v.get<std::string>().empty() || v.get<std::string>().find('/') != std::string::npos)
@@ -33,7 +39,12 @@ Pose make_pose(const nlohmann::json& values, size_t index, const std::string& wh
         p.sets.push_back("camera." + k + "=" + v.dump());
     }
     // The scene's own parser checks types and ranges, naming `where` and the key.
-    parse_scene(base_json, where, p.sets);
+    const Scene posed = parse_scene(base_json, where, p.sets), base = parse_scene(base_json, where);
+    // One image size for the whole sequence (the renderer's images are made once).
+    if (posed.output.width != base.output.width || posed.output.height != base.output.height)
+        fail(where, "camera.detector.pixels: " + std::to_string(posed.output.width) + " x " + std::to_string(posed.output.height) +
+                        ", the scene's image is " + std::to_string(base.output.width) + " x " + std::to_string(base.output.height) +
+                        " (every pose keeps the image size)");
     return p;
 }
 
@@ -99,11 +110,20 @@ std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base
                 if (cells[c].empty()) fail(where, k + ": missing value");
                 if (k == "name" || k == "projection") {
                     values[k] = cells[c];
-                } else if (k == "target_mm") {
-                    std::istringstream xyz(cells[c]);
-                    double x, y, z;
-                    if (!(xyz >> x >> y >> z)) fail(where, "target_mm: expected three numbers separated by spaces");
-                    values[k] = {x, y, z};
+                } else if (kVectorKeys.count(k)) {
+                    // The count is the scene parser's to check, which names the key.
+                    std::istringstream in_cell(cells[c]);
+                    std::string word;
+                    nlohmann::json list = nlohmann::json::array();
+                    while (in_cell >> word) {
+                        char* end = nullptr;
+                        double v = std::strtod(word.c_str(), &end);
+                        if (end == word.c_str() || *end) fail(where, k + ": '" + word + "' is not a number (numbers separated by spaces)");
+                        list.push_back(v);
+                    }
+                    values[k] = list;
+                } else if (k == "detector") {
+                    fail(where, "detector: give it in the scene or in a JSON pose file (a CSV cell holds numbers)");
                 } else {
                     char* end = nullptr;
                     double v = std::strtod(cells[c].c_str(), &end);

@@ -18,7 +18,8 @@ struct Pose {
 std::vector<Pose> orbit_poses(int frames, double from_deg, double to_deg);
 
 // CSV: a header row of keys, then one row per pose. JSON: an array of objects. Keys: every
-// camera key of the scene (target_mm as "x y z" in CSV, an array in JSON) and "name". Each pose
+// camera key of the scene (vectors as numbers separated by spaces in CSV, arrays in JSON) and "name"; a
+// pose giving "matrix" replaces the scene's camera (docs/SEQUENCES.md). Each pose
 // is checked by parsing `base` (the scene's JSON) with it.
 std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base);
 // The same from a JSON array of pose objects (the Python module's list of dicts); `where` names

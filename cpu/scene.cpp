@@ -65,6 +65,30 @@ struct Section {
         if (!j[key].is_object()) throw UserError(where(key) + ": must be an object");
         return {j[key], name.empty() ? key : name + "." + key, file};
     }
+    // n finite numbers, flat or as rows of equal length (a 3 x 4 matrix as 12 numbers or 3 rows of
+    // 4, as numpy's tolist() gives), row-major.
+    std::vector<double> numbers(const std::string& key, size_t n, const std::string& shape) const {
+        const std::string what = where(key) + ": must be " + shape;
+        const json& a = j[key];
+        if (!a.is_array()) throw UserError(what);
+        std::vector<double> out;
+        for (const json& e : a) {
+            if (e.is_array()) {
+                if (e.size() * a.size() != n) throw UserError(what);
+                for (const json& x : e) {
+                    if (!x.is_number()) throw UserError(what);
+                    out.push_back(x.get<double>());
+                }
+            } else {
+                if (!e.is_number()) throw UserError(what);
+                out.push_back(e.get<double>());
+            }
+        }
+        if (out.size() != n) throw UserError(what + " (got " + std::to_string(out.size()) + ")");
+        for (double x : out)
+            if (!std::isfinite(x)) throw UserError(where(key) + ": must be finite");
+        return out;
+    }
     glm::dvec3 vec3(const std::string& key, glm::dvec3 fallback) const {
         if (!has(key)) return fallback;
         const json& a = j[key];
@@ -167,10 +191,80 @@ VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
     return spec;
 }
 
+// camera.projection "detector": source, isocentre, flat detector and pose (docs/CONVENTIONS.md,
+// "Projection geometry").
+void parse_detector(const Section& c, Camera& cam) {
+    c.only({"projection", "source_to_detector_mm", "source_to_isocenter_mm", "detector", "target_mm", "primary_deg", "secondary_deg", "pose"});
+    for (const char* k : {"source_to_detector_mm", "source_to_isocenter_mm", "detector"})
+        if (!c.has(k)) throw UserError(c.where(k) + ": missing (projection detector)");
+    cam.source_to_detector_mm = c.positive("source_to_detector_mm", 0);
+    cam.source_to_isocenter_mm = c.positive("source_to_isocenter_mm", 0);
+    Section d = c.sub("detector");
+    d.only({"pixels", "spacing_mm", "offset_mm"});
+    if (!d.has("pixels") || !d.has("spacing_mm")) throw UserError(d.where(d.has("pixels") ? "spacing_mm" : "pixels") + ": missing");
+    std::vector<double> px = d.numbers("pixels", 2, "[columns, rows]");
+    for (double n : px)
+        if (n != std::floor(n) || n < 1 || n > 16384) throw UserError(d.where("pixels") + ": each must be an integer from 1 to 16384");
+    cam.detector.pixels = {int(px[0]), int(px[1])};
+    std::vector<double> sp = d.numbers("spacing_mm", 2, "[along u, along v] in mm");
+    if (!(sp[0] > 0 && sp[1] > 0)) throw UserError(d.where("spacing_mm") + ": each must be greater than 0");
+    cam.detector.spacing_mm = {sp[0], sp[1]};
+    if (d.has("offset_mm")) {
+        std::vector<double> off = d.numbers("offset_mm", 2, "[along u, along v] in mm");
+        cam.detector.offset_mm = {off[0], off[1]};
+    }
+    cam.target_mm = c.vec3("target_mm", glm::dvec3(0));
+    cam.has_target = c.has("target_mm");
+    cam.primary_deg = c.number("primary_deg", 0);
+    cam.secondary_deg = c.number("secondary_deg", 0);
+    if (c.has("pose")) {
+        for (const char* k : {"primary_deg", "secondary_deg", "target_mm"})
+            if (c.has(k)) throw UserError(c.where(k) + ": the pose gives the C-arm's angles and isocentre; give one or the other");
+        std::vector<double> m = c.numbers("pose", 16, "a 4 x 4 rigid transform (16 numbers or 4 rows of 4)");
+        for (int r = 0; r < 4; ++r)
+            for (int k = 0; k < 4; ++k) cam.pose[k][r] = m[size_t(4 * r + k)];  // glm is column-major
+        glm::dmat3 R(cam.pose);
+        // Rigid: R orthonormal with determinant +1, last row (0, 0, 0, 1); 1e-6 admits matrices
+        // printed to 7 digits.
+        double off = 0;
+        glm::dmat3 e = glm::transpose(R) * R - glm::dmat3(1.0);
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) off = std::max(off, std::abs(e[a][b]));
+        if (off > 1e-6 || std::abs(glm::determinant(R) - 1) > 1e-6 || m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1)
+            throw UserError(c.where("pose") + ": must be rigid (a rotation with determinant +1 and a translation; last row 0 0 0 1)");
+        cam.has_pose = true;
+    }
+}
+
+// camera.projection "matrix": P, 3 x 4, row-major. Its left block must be invertible: the source
+// is P's null space, -M^-1 p.
+void parse_matrix(const Section& c, Camera& cam) {
+    c.only({"projection", "matrix"});
+    if (!c.has("matrix")) throw UserError(c.where("matrix") + ": missing (projection matrix)");
+    std::vector<double> m = c.numbers("matrix", 12, "a 3 x 4 projection matrix (12 numbers or 3 rows of 4)");
+    double scale = 1;
+    for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) cam.matrix_m[k][r] = m[size_t(4 * r + k)];
+        cam.matrix_p[r] = m[size_t(4 * r + 3)];
+        scale *= glm::length(glm::dvec3(m[size_t(4 * r)], m[size_t(4 * r + 1)], m[size_t(4 * r + 2)]));
+    }
+    // |det M| against the product of its row lengths (Hadamard's bound): 1 for orthogonal rows, 0
+    // for dependent ones; below 1e-12 the source and the rays are lost to rounding.
+    if (!(std::abs(glm::determinant(cam.matrix_m)) > 1e-12 * scale))
+        throw UserError(c.where("matrix") + ": its left 3 x 3 block is singular (P has no single source point)");
+}
+
 Camera parse_camera(const Section& c) {
-    c.only({"projection", "fov_deg", "height_mm", "azimuth_deg", "elevation_deg", "distance_mm", "target_mm"});
     Camera cam;
-    cam.perspective = c.choice("projection", "perspective", {"perspective", "orthographic"}) == "perspective";
+    const std::string projection = c.choice("projection", "perspective", {"perspective", "orthographic", "detector", "matrix"});
+    if (projection == "detector" || projection == "matrix") {
+        cam.geometry = projection == "detector" ? Geometry::Detector : Geometry::Matrix;
+        if (projection == "detector") parse_detector(c, cam);
+        else parse_matrix(c, cam);
+        return cam;
+    }
+    c.only({"projection", "fov_deg", "height_mm", "azimuth_deg", "elevation_deg", "distance_mm", "target_mm"});
+    cam.perspective = projection == "perspective";
     cam.fov_deg = c.number("fov_deg", cam.fov_deg);
     if (!(cam.fov_deg > 0 && cam.fov_deg < 180)) throw UserError(c.where("fov_deg") + ": must lie in (0, 180)");
     cam.height_mm = c.has("height_mm") ? c.positive("height_mm", 0) : 0;
@@ -186,7 +280,7 @@ Camera parse_camera(const Section& c) {
 
 RenderSettings parse_render(const Section& r) {
     r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli", "skip_empty",
-            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "volume_fetch", "workgroup", "integration"});
+            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "volume_fetch", "workgroup", "integration", "batch"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
                                                  "slices-oa2d", "slices-oa2d-trilinear", "fli", "analytic"});
@@ -218,6 +312,7 @@ RenderSettings parse_render(const Section& r) {
         out.workgroup = {x, y};
     }
     out.skip_brick = int(r.integer("skip_brick", out.skip_brick, 1, 4096));
+    out.batch = int(r.integer("batch", out.batch, 1, 1024));
     out.skip_min_empty = r.number("skip_min_empty", out.skip_min_empty);
     if (!(out.skip_min_empty >= 0 && out.skip_min_empty <= 1)) throw UserError(r.where("skip_min_empty") + ": must lie in [0, 1]");
     std::string integration = r.choice("integration", "sampled", {"sampled", "siddon", "trilinear-exact"});
@@ -292,6 +387,21 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
     if (s.volume.patient_frame && s.render.method == "fli")
         throw UserError(root.sub("volume").where("frame") + ": patient: fli databases keep no orientation (use the centred frame)");
     s.output = parse_output(root.sub("output"));
+    if (s.camera.geometry == Geometry::Detector) {
+        // The detector's pixels are the image; output.width and height may repeat them.
+        Section o = root.sub("output");
+        const glm::ivec2 px = s.camera.detector.pixels;
+        if (size_t(px.x) * size_t(px.y) > size_t(64) << 20)
+            throw UserError(root.sub("camera").sub("detector").where("pixels") + ": columns x rows exceeds 64 Mpixel");
+        if ((o.has("width") && s.output.width != px.x) || (o.has("height") && s.output.height != px.y))
+            throw UserError(o.where(o.has("width") && s.output.width != px.x ? "width" : "height") + ": differs from camera.detector.pixels");
+        s.output.width = px.x;
+        s.output.height = px.y;
+    }
+    if (s.camera.geometry != Geometry::Orbit && s.render.method != "raycast-cpu" && s.render.method != "raycast-gpu" &&
+        s.render.method != "fli" && s.render.method != "analytic")
+        throw UserError(root.sub("camera").where("projection") + ": " + (s.camera.geometry == Geometry::Detector ? "detector" : "matrix") +
+                        ": the ray casters, fli and analytic only so far (texture slicing builds its geometry for the orbit camera)");
     if (s.volume.cells_domain && s.render.method != "raycast-cpu" && s.render.method != "raycast-gpu")
         throw UserError(root.sub("volume").where("domain") + ": voxel-cells: raycast-cpu and raycast-gpu only so far");
     return s;

@@ -26,8 +26,18 @@ struct XrayMapping {
     double mu_offset = 0.0;  // 1/mm
 };
 
+// camera.projection "detector" and "matrix" (docs/CONVENTIONS.md, "Projection geometry"): a point
+// source and a flat detector, pinholes like "perspective" but with their own principal point.
+enum class Geometry { Orbit, Detector, Matrix };
+struct Detector {
+    glm::ivec2 pixels{0};       // columns, rows: the image size
+    glm::dvec2 spacing_mm{1.0};  // along u (columns) and v (rows)
+    glm::dvec2 offset_mm{0.0};   // where the detector's centre lies from the central ray's foot, along u and v
+};
+
 struct Camera {
-    bool perspective = true;
+    Geometry geometry = Geometry::Orbit;
+    bool perspective = true;  // detector and matrix are perspective too
     double fov_deg = 30.0;
     double height_mm = 0.0;    // orthographic image height; 0: the volume's bounding-sphere diameter
     double azimuth_deg = 0.0;
@@ -35,6 +45,16 @@ struct Camera {
     double distance_mm = 0.0;  // 0: twice the bounding-sphere diameter
     glm::dvec3 target_mm{0.0};
     bool has_target = false;     // target_mm given; else the volume's centre
+    // Detector: the isocentre is target_mm; the pose is C-arm angles or a rigid transform.
+    double source_to_detector_mm = 0, source_to_isocenter_mm = 0;
+    Detector detector;
+    double primary_deg = 0;    // LAO positive, RAO negative
+    double secondary_deg = 0;  // cranial positive, caudal negative
+    bool has_pose = false;
+    glm::dmat4 pose{1.0};      // C-arm frame to world (replaces the angles and target_mm)
+    // Matrix: P, 3 x 4, world mm (x, y, z, 1) to (u w, v w, w); pixel (i, j) at (i + 1/2, j + 1/2).
+    glm::dmat3 matrix_m{1.0};  // P's left 3 x 3 block
+    glm::dvec3 matrix_p{0.0};  // P's last column
     bool patient_frame = false;  // given in the volume's patient frame (volume.frame "patient")
 };
 
@@ -85,6 +105,9 @@ struct RenderSettings {
     int skip_brick = 4;      // voxels along a brick's edge for skipping (4: fastest on the lidc2 scenes, docs/BENCHMARKS.md)
     FliSettings fli;       // method fli
     Integration integration = Integration::Sampled;
+    // Poses per dispatch and read-back when a sequence, a pose list or bench --poses renders
+    // several (raycast-gpu; the other methods render them one by one). docs/BENCHMARKS.md, "Batches".
+    int batch = 1;
 };
 
 struct Output {

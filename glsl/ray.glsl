@@ -7,22 +7,24 @@ struct Ray { vec3 origin; vec3 dir; };
 
 bool perspective() { return frame.perspective > 0.5; }
 
-// The ray through the centre of `pixel` (docs/CONVENTIONS.md, Camera).
-Ray camera_ray(ivec2 pixel) {
+// The ray through the centre of `pixel` (docs/CONVENTIONS.md, Camera) of the camera at `eye`
+// with the lens vectors of cpu/camera.h (orthographic: the view's axes and half height).
+Ray camera_ray(ivec2 pixel, vec3 eye, vec3 forward, vec3 right, vec3 up, float lens) {
     float aspect = float(frame.image.x) / float(frame.image.y);
     float x = (2.0 * (float(pixel.x) + 0.5) / float(frame.image.x) - 1.0) * aspect;
     float y = 1.0 - 2.0 * (float(pixel.y) + 0.5) / float(frame.image.y);
     Ray r;
     if (perspective()) {
-        r.origin = frame.eye;
-        r.dir = normalize(frame.forward + frame.lens * (x * frame.right + y * frame.up));
+        r.origin = eye;
+        r.dir = normalize(forward + lens * (x * right + y * up));
     } else {
-        vec3 q = frame.eye + frame.lens * (x * frame.right + y * frame.up);
-        r.origin = q - dot(q, frame.forward) * frame.forward;  // on the plane through the world origin
-        r.dir = frame.forward;
+        vec3 q = eye + lens * (x * right + y * up);
+        r.origin = q - dot(q, forward) * forward;  // on the plane through the world origin
+        r.dir = forward;
     }
     return r;
 }
+Ray camera_ray(ivec2 pixel) { return camera_ray(pixel, frame.eye, frame.forward, frame.right, frame.up, frame.lens); }
 
 // Slab method (as cpu/geometry.cpp's ray_box): a ray parallel to a slab lies inside it for every t
 // or misses the box. Dividing by a stand-in for zero instead gives spans of 1e30 that a sample loop

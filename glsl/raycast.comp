@@ -20,6 +20,7 @@ layout(std430, binding = kBindingSamples) writeonly buffer Samples { uvec2 sampl
 layout(std430, binding = kBindingOccupancy) readonly buffer Occupancy { int brick_distances[]; };
 layout(std430, binding = kBindingTable) readonly buffer Table { vec4 table[]; };
 layout(std430, binding = kBindingVolumeBuffer) readonly buffer VolumeWords { uint volume_words[]; };
+layout(std430, binding = kBindingCameras) readonly buffer Cameras { CameraParams cameras[]; };
 #define SC_TABLE_BUFFER 1
 
 #include "ray.glsl"
@@ -59,12 +60,17 @@ float cube_exit(ivec3 b, int distance, vec3 tc_origin, vec3 tc_dir) {
 void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
     if (pixel.x >= frame.image.x || pixel.y >= frame.image.y) return;
-    uint index = uint(pixel.y * frame.image.x + pixel.x);
+    // Frame z of the batch: its camera, and its image after the z before it. The pixel index
+    // within the frame seeds the jitter, so a frame is the same in a batch or alone.
+    const uint z = gl_GlobalInvocationID.z;
+    const CameraParams cam = cameras[z];
+    uint pixel_index = uint(pixel.y * frame.image.x + pixel.x);
+    uint index = z * uint(frame.image.x * frame.image.y) + pixel_index;
     const int flags = kFlags, mode = kMode;
     if ((flags & kFlagVolumeBuffer) != 0) set_buffer_dims();
     bool pre = (flags & kFlagPre) != 0;
 
-    Ray ray = camera_ray(pixel);
+    Ray ray = camera_ray(pixel, cam.eye, cam.forward, cam.right, cam.up, cam.lens);
     if (mode == kModeXray && (flags & (kFlagSiddon | kFlagTrilinearExact)) != 0) {
         uint cells;
         float L = exact_integral(ray, (flags & kFlagSiddon) != 0, pre, cells);
@@ -73,7 +79,7 @@ void main() {
         return;
     }
     float delta = frame.delta;
-    float offset = (flags & kFlagJitter) != 0 ? jitter_offset(frame.seed, index) : 0.0;
+    float offset = (flags & kFlagJitter) != 0 ? jitter_offset(frame.seed, pixel_index) : 0.0;
     vec2 range = sample_range(ray, offset);
     float first = range.x, last = range.y;
 

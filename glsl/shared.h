@@ -27,6 +27,7 @@ SC_CONST kBindingSamples = 5;     // uvec2 per pixel: samples taken, samples ski
 SC_CONST kBindingOccupancy = 6;   // int per brick: its signed distance to bricks unlike it (cpu/empty_space.h, Occupancy)
 SC_CONST kBindingTable = 7;       // vec4 per entry: the transfer table as a buffer (render.table_lookup "buffer")
 SC_CONST kBindingVolumeBuffer = 8;  // uint words: the scalar texels as a buffer (render.volume_fetch "buffer")
+SC_CONST kBindingCameras = 9;       // CameraParams per frame of a batch (render.batch); the output holds the frames in turn
 
 // Specialisation-constant ids: the mode, the flags below and (slicing) the geometry. The C++ side
 // fills its constants by these indices (renderer/pipeline.h: constant i has id i).
@@ -62,9 +63,9 @@ SC_CONST kWorkgroupSize = 8;
 // followed by a 4-byte scalar, so std140 and C++ put each member at the same offset (asserted below).
 struct FrameParams {
     vec3 eye;        float perspective;              // camera position (mm); 1: perspective, 0: orthographic
-    vec3 forward;    float delta;                    // view direction; the sample distance (mm)
-    vec3 right;      float lens;                     // image x; tan(fov/2) (perspective) or half the image height in mm (orthographic)
-    vec3 up;         float early_termination_alpha;  // image y; the opacity at which composite rays stop
+    vec3 forward;    float delta;                    // view direction (perspective: the lens centre, cpu/camera.h); the sample distance (mm)
+    vec3 right;      float lens;                     // image x (perspective: lens_x); the lens (perspective) or half the image height in mm (orthographic)
+    vec3 up;         float early_termination_alpha;  // image y (perspective: lens_y); the opacity at which composite rays stop
     vec3 box_half;   float table_length;             // half extent of the box (mm); the ray length (mm) the table's opacities are corrected for
     vec3 tex_scale;  float tf_lo;                    // texcoord = world * tex_scale + tex_offset; the value of the table's first entry
     vec3 tex_offset; float tf_inv_range;             // 1 / (value of the last entry - tf_lo)
@@ -75,6 +76,15 @@ struct FrameParams {
     ivec3 bricks;    int brick_size;                 // empty-space skipping: bricks per axis, voxels along a brick's edge
     float value_scale; float value_offset;           // value = texel * value_scale + value_offset (renderer/volume_textures.h)
     int unused0;     int unused1;
+};
+
+// One frame's camera in a batch (raycast.comp): FrameParams' eye, forward, right, up and lens,
+// which differ between the frames of a batch while everything else is shared.
+struct CameraParams {
+    vec3 eye;     float lens;
+    vec3 forward; float unused0;
+    vec3 right;   float unused1;
+    vec3 up;      float unused2;
 };
 
 // Texture slicing (renderer/slicing.cpp, glsl/slice.vert, glsl/slice.frag).

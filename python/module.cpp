@@ -159,9 +159,13 @@ std::string setup_key(json j) {
     bool perspective = true;
     if (j.contains("camera") && j["camera"].is_object() && j["camera"].contains("projection"))
         perspective = j["camera"]["projection"] != "orthographic";
+    // A detector's pixels are the image size, which the set-up is made for.
+    std::string pixels;
+    if (j.contains("camera") && j["camera"].is_object() && j["camera"].contains("detector") && j["camera"]["detector"].is_object())
+        pixels = j["camera"]["detector"].value("pixels", json()).dump();
     j.erase("camera");
     if (j.contains("output") && j["output"].is_object()) j["output"].erase("file");
-    return j.dump() + (perspective ? " perspective" : " orthographic");
+    return j.dump() + (perspective ? " perspective" : " orthographic") + pixels;
 }
 
 struct PyRenderer {
@@ -195,7 +199,7 @@ std::string file_stamp(const std::string& path) {
 }
 
 // The scene parsed, and the volume it renders: `volume` when given (the scene's "volume" may then
-// hold only "frame"), else the file or phantom the scene names.
+// hold only how it is rendered, "frame" and "domain"), else the file or phantom the scene names.
 std::pair<Scene, VolumePtr> prepare(PyRenderer& pr, const py::object& scene_arg, const py::object& volume_arg, json& j,
                                     std::string& where) {
     std::tie(j, where) = scene_json(scene_arg);
@@ -206,7 +210,8 @@ std::pair<Scene, VolumePtr> prepare(PyRenderer& pr, const py::object& scene_arg,
         json spec = j.contains("volume") ? j["volume"] : json::object();
         if (!spec.is_object()) fail(where, "volume: must be an object");
         for (auto& [k, value] : spec.items())
-            if (k != "frame") fail(where, "volume." + k + ": the volume is the argument; the scene's volume may hold only frame");
+            if (k != "frame" && k != "domain")
+                fail(where, "volume." + k + ": the volume is the argument; the scene's volume may hold only frame and domain");
         spec["file"] = vol->source;  // only named in messages: the volume is not loaded from it
         j["volume"] = spec;
     }
@@ -265,10 +270,21 @@ py::array_t<float> render_poses(PyRenderer& pr, const py::object& scene, const p
     auto [base_scene, vol] = prepare(pr, scene, volume, j, where);
     std::vector<Pose> poses;
     py::object list = poses_arg;
-    if (py::isinstance<py::array>(poses_arg)) {
+    if (py::isinstance<py::array>(poses_arg) && poses_arg.attr("dtype").attr("names").is_none()) {
+        // An (N, 3, 4) array: N projection matrices, each pose the whole camera (cpu/poses.cpp).
+        py::array a = poses_arg;
+        if (a.ndim() != 3 || a.shape(1) != 3 || a.shape(2) != 4)
+            fail("poses", "an array of poses is a numpy structured array (fields named as pose keys) or N projection matrices, shape (N, 3, 4)");
+        py::list rows;
+        for (py::handle m : poses_arg) {
+            py::dict d;
+            d["matrix"] = m.attr("tolist")();
+            rows.append(d);
+        }
+        list = rows;
+    } else if (py::isinstance<py::array>(poses_arg)) {
         // A structured array: its field names are the pose keys (target_mm a field of 3).
         py::object names = poses_arg.attr("dtype").attr("names");
-        if (names.is_none()) fail("poses", "an array of poses needs named fields (a numpy structured array, e.g. azimuth_deg)");
         py::list rows;
         for (py::handle row : poses_arg) {
             py::dict d;
@@ -290,7 +306,7 @@ py::array_t<float> render_poses(PyRenderer& pr, const py::object& scene, const p
     const size_t channels = output_channels(base_scene.render.mode).size();
     py::array_t<float> out({py::ssize_t(poses.size()), py::ssize_t(o.height), py::ssize_t(o.width), py::ssize_t(channels)});
     const size_t per = size_t(o.height) * o.width * channels;
-    for (size_t i = 0; i < scenes.size(); ++i) {
+    for (size_t i = 0; i < scenes.size();) {
         // A pose that changes the projection needs the slicing pipelines built again.
         if (scenes[i].camera.perspective != base_scene.camera.perspective) {
             py::gil_scoped_release unlocked;
@@ -300,12 +316,19 @@ py::array_t<float> render_poses(PyRenderer& pr, const py::object& scene, const p
             base_scene = scenes[i];
             pr.key = "";  // the next call sets up for its own scene
         }
+        // The next batch (render.batch, raycast-gpu): poses of the same projection, one dispatch.
+        size_t n = 1;
+        while (i + n < scenes.size() && n < size_t(batch_size(pr.r)) && scenes[i + n].camera.perspective == scenes[i].camera.perspective) ++n;
         {
             py::gil_scoped_release unlocked;
-            Image img = render_frame(pr.r, scenes[i], *vol, &pr.last);
-            std::memcpy(out.mutable_data() + i * per, img.pixels.data(), per * sizeof(float));
+            const std::vector<Scene> part(scenes.begin() + std::ptrdiff_t(i), scenes.begin() + std::ptrdiff_t(i + n));
+            std::vector<FrameStats> stats;
+            std::vector<Image> images = render_frames(pr.r, part, *vol, &stats);
+            for (size_t k = 0; k < n; ++k) std::memcpy(out.mutable_data() + (i + k) * per, images[k].pixels.data(), per * sizeof(float));
+            pr.last = stats.back();
         }
-        // Ctrl-C (or any signal handler that raises) stops the batch after the frame in flight.
+        i += n;
+        // Ctrl-C (or any signal handler that raises) stops the list after the batch in flight.
         if (PyErr_CheckSignals() != 0) throw py::error_already_set();
     }
     return out;

@@ -1,5 +1,6 @@
 #include "renderer/conformance.h"
 #include "cpu/reference/bounds.h"
+#include "cpu/camera.h"
 #include "cpu/formats/loaders.h"
 #include "cpu/reference/raycast.h"
 #include "renderer/render.h"
@@ -103,6 +104,30 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
     j["render"]["jitter"] = true;
     j["render"]["seed"] = 7;
     add("raycast-gpu", "composite/post jittered", j);
+    // A C-arm view (camera.projection "detector", principal point off the centre, non-square
+    // pixels) and a projection matrix with skew, which no orbit camera gives: the ray caster's
+    // lens vectors (cpu/camera.h) in float against the reference's in double.
+    const json carm = {{"projection", "detector"}, {"source_to_detector_mm", 1000}, {"source_to_isocenter_mm", 700},
+                       {"detector", {{"pixels", {n, n}}, {"spacing_mm", {700.0 / n, 640.0 / n}}, {"offset_mm", {40, -25}}}},
+                       {"primary_deg", 35}, {"secondary_deg", 20}};
+    for (const char* mode : {"composite", "xray"}) {
+        j = shepp_logan();
+        j["camera"] = carm;
+        j["render"]["mode"] = mode;
+        add("raycast-gpu", std::string(mode) + "/post detector", j);
+    }
+    {
+        Camera cam = parse_scene({{"volume", {{"phantom", "shepp-logan"}}}, {"camera", carm}}, "conformance").camera;
+        cam.primary_deg = -50, cam.secondary_deg = -10;
+        glm::dmat4x3 P = detector_matrix(cam, Volume{});
+        for (int k = 0; k < 4; ++k) P[k][0] += 0.1 * P[k][1];  // u' = u + 0.1 v: a skewed pixel grid
+        json rows = json::array();
+        for (int r = 0; r < 3; ++r) rows.push_back({P[0][r], P[1][r], P[2][r], P[3][r]});
+        j = shepp_logan();
+        j["camera"] = {{"projection", "matrix"}, {"matrix", rows}};
+        j["render"]["mode"] = "xray";
+        add("raycast-gpu", "xray/post matrix with skew", j);
+    }
     // Views along an axis and exactly through a corner of the box, where slice polygons degenerate.
     // Step 0.4: 31.5 / 0.4 is no integer, so the box faces are not sample planes (with step 0.5
     // they would be, and every ray's first and last sample would hang on rounding).
@@ -128,6 +153,13 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
                     add(method, std::string(mode) + "/" + cls + " (" + v.name + ")", j);
                     cases.back().data_file = data_path(data_dir, v.file);
                 }
+    for (const CtVolume& v : kCtVolumes) {
+        j = ct(v, data_dir);
+        j["camera"] = carm;
+        j["render"]["mode"] = "xray";
+        add("raycast-gpu", "xray/post detector (" + std::string(v.name) + ")", j);
+        cases.back().data_file = data_path(data_dir, v.file);
+    }
     return cases;
 }
 

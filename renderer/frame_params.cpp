@@ -10,11 +10,13 @@ shader::FrameParams frame_params(const Scene& s, const Volume& vol, const Camera
     double delta = sample_distance(s, vol);
     p.eye = glm::vec3(f.eye);
     p.perspective = f.perspective ? 1.f : 0.f;
-    p.forward = glm::vec3(f.forward);
+    // Perspective rays from the pinhole's lens vectors (cpu/camera.h; for the orbit camera the
+    // view's forward, right, up and tan(fov/2)); orthographic from the view's axes.
+    p.forward = glm::vec3(f.perspective ? f.lens_centre : f.forward);
     p.delta = float(delta);
-    p.right = glm::vec3(f.right);
-    p.lens = float(f.perspective ? f.tan_half_fov : f.half_height_mm);
-    p.up = glm::vec3(f.up);
+    p.right = glm::vec3(f.perspective ? f.lens_x : f.right);
+    p.lens = float(f.perspective ? f.lens : f.half_height_mm);
+    p.up = glm::vec3(f.perspective ? f.lens_y : f.up);
     p.early_termination_alpha = float(kEarlyTerminationAlpha);
     p.box_half = glm::vec3(domain_half_extent(s, vol));
     p.table_length = float(delta);

@@ -7,6 +7,7 @@
 #include "cpu/field.h"
 #include "glsl/shared.h"
 #include "raycast.comp.h"
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 
@@ -26,7 +27,8 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags, 
                            {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
-                           {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
+                           {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
+                           {shader::kBindingCameras, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
     gpu.pipeline_flags = flags;
@@ -52,7 +54,7 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
     const VkImageLayout ro = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
     VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, ob{gpu.output.buffer, 0, VK_WHOLE_SIZE},
         sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE}, occ{gpu.occupancy.buffer, 0, VK_WHOLE_SIZE}, tb{gpu.table.buffer, 0, VK_WHOLE_SIZE},
-        vb{gpu.volume_buffer.buffer, 0, VK_WHOLE_SIZE};
+        vb{gpu.volume_buffer.buffer, 0, VK_WHOLE_SIZE}, cb{gpu.cameras.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
         ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro};
     write_descriptor_set(ctx, gpu.set,
@@ -64,7 +66,8 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
                           {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &sb},
                           {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &occ},
                           {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &tb},
-                          {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &vb}});
+                          {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &vb},
+                          {shader::kBindingCameras, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &cb}});
 }
 
 static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, const Volume& vol) {
@@ -74,19 +77,26 @@ static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, co
     return p;
 }
 
+// A frame's camera as raycast.comp reads it: the same floats FrameParams would hold.
+static shader::CameraParams camera_params(const shader::FrameParams& p) {
+    shader::CameraParams c{};
+    c.eye = p.eye, c.lens = p.lens, c.forward = p.forward, c.right = p.right, c.up = p.up;
+    return c;
+}
+
 // The frame's commands with the skipping pipeline or the plain one, recorded on first use and
 // submitted again for every frame. Recording them anew per frame, as this path once did, also
 // grew lavapipe's heap (0.29 MB a frame against 0.20 resubmitted, before the pipeline rebuilds
 // below; docs/PYTHON.md, "Memory").
-static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool skipping) {
-    VkCommandBuffer& cmd = gpu.frame_commands[skipping ? 1 : 0];
+static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool skipping, int frames) {
+    VkCommandBuffer& cmd = gpu.frame_commands[{skipping, frames}];
     if (cmd) return cmd;
     cmd = begin_reusable(ctx);
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, skipping ? gpu.pipeline : gpu.pipeline_plain);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
     uint32_t gx = (uint32_t(gpu.width) + uint32_t(gpu.workgroup.x) - 1) / uint32_t(gpu.workgroup.x);
     uint32_t gy = (uint32_t(gpu.height) + uint32_t(gpu.workgroup.y) - 1) / uint32_t(gpu.workgroup.y);
-    vkCmdDispatch(cmd, gx, gy, 1);
+    vkCmdDispatch(cmd, gx, gy, uint32_t(frames));
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
@@ -103,8 +113,9 @@ static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool skippi
 constexpr int kLavapipePipelineFrames = 200;
 
 static void free_frame_commands(Context& ctx, RaycastGpu& gpu) {
-    for (VkCommandBuffer& cmd : gpu.frame_commands)
-        if (cmd) vkFreeCommandBuffers(ctx.device, ctx.command_pool, 1, &cmd), cmd = VK_NULL_HANDLE;
+    for (auto& [key, cmd] : gpu.frame_commands)
+        if (cmd) vkFreeCommandBuffers(ctx.device, ctx.command_pool, 1, &cmd);
+    gpu.frame_commands.clear();
 }
 
 static void rebuild_pipelines(Context& ctx, RaycastGpu& gpu) {
@@ -146,9 +157,16 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     }
     create_pipeline(ctx, gpu, gpu.mode, gpu.flags | (words16 ? shader::kFlagVolumeWords16 : 0), gpu.workgroup);
     size_t pixels = size_t(gpu.width) * gpu.height;
+    // A batch's images, and their sample counts, in host-visible memory: at most kBatchBytes, so
+    // a large image batches fewer frames (512 x 512: 42), and at least one frame.
+    constexpr size_t kBatchBytes = size_t(256) << 20;
+    const size_t per_frame = pixels * (sizeof(glm::vec4) + sizeof(glm::uvec2));
+    gpu.batch = int(std::clamp<size_t>(kBatchBytes / per_frame, 1, size_t(scene.render.batch)));
+    const size_t frames = size_t(gpu.batch);
     gpu.params = create_host_buffer(ctx, sizeof(shader::FrameParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-    gpu.output = create_host_buffer(ctx, pixels * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    gpu.samples = create_host_buffer(ctx, pixels * sizeof(glm::uvec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    gpu.cameras = create_host_buffer(ctx, frames * sizeof(shader::CameraParams), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    gpu.output = create_host_buffer(ctx, frames * pixels * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    gpu.samples = create_host_buffer(ctx, frames * pixels * sizeof(glm::uvec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     // The value ranges of the bricks, once per volume; the occupancy, per frame from them.
     if (gpu.flags & shader::kFlagSkipEmpty) gpu.ranges = brick_ranges(vol, scene.render.skip_brick);
     gpu.occupancy = create_host_buffer(ctx, std::max<size_t>(gpu.ranges.range.size(), 1) * sizeof(int32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -159,17 +177,27 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     write_descriptors(ctx, gpu);
 }
 
-Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol, GpuFrameStats* stats) {
+// Renders scenes[0..n) (n <= gpu.batch), which differ only in their cameras, in one dispatch.
+static std::vector<Image> render_batch(Context& ctx, RaycastGpu& gpu, const Scene* const* scenes, size_t n, const Volume& vol,
+                                       std::vector<GpuFrameStats>* stats) {
+    const Scene& scene = *scenes[0];
+    if (n < 1 || n > size_t(gpu.batch)) throw UserError("raycast-gpu: a batch of " + std::to_string(n) + " frames, at most " + std::to_string(gpu.batch));
     shader::FrameParams params = make_params(gpu, scene, vol);
-    if (scene.output.width != gpu.width || scene.output.height != gpu.height || mode_constant(scene.render.mode) != gpu.mode ||
-        flag_constants(scene) != gpu.flags)
-        throw UserError("raycast-gpu: the image size, mode or flags changed since init");
+    auto* cameras = static_cast<shader::CameraParams*>(gpu.cameras.data);
+    for (size_t f = 0; f < n; ++f) {
+        const Scene& s = *scenes[f];
+        if (s.output.width != gpu.width || s.output.height != gpu.height || mode_constant(s.render.mode) != gpu.mode ||
+            flag_constants(s) != gpu.flags)
+            throw UserError("raycast-gpu: the image size, mode or flags changed since init");
+        cameras[f] = camera_params(f == 0 ? params : make_params(gpu, s, vol));
+    }
     std::memcpy(gpu.params.data, &params, sizeof params);
     auto start = std::chrono::steady_clock::now();
     size_t empty = 0;
     if (gpu.flags & shader::kFlagSkipEmpty) {
         // Rebuilt from the ranges when the transfer function or the mapping changes (7 ms for the
-        // 135,168 bricks of lidc2 at 4 voxels); the step changes no brick's emptiness.
+        // 135,168 bricks of lidc2 at 4 voxels); the step changes no brick's emptiness. The frames
+        // of a batch share both (the caller's to ensure: only cameras differ).
         std::string key = occupancy_key(scene);
         if (key != gpu.occupancy_key) {
             Occupancy occ = occupancy(gpu.ranges, scene);
@@ -183,31 +211,49 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
         rebuild_pipelines(ctx, gpu);
     const bool skip = (gpu.flags & shader::kFlagSkipEmpty) &&
                       double(gpu.empty_bricks) >= scene.render.skip_min_empty * double(gpu.ranges.range.size());
-    submit_recorded_and_wait(ctx, frame_commands(ctx, gpu, skip || !gpu.pipeline_plain));
+    submit_recorded_and_wait(ctx, frame_commands(ctx, gpu, skip || !gpu.pipeline_plain, int(n)));
     auto end = std::chrono::steady_clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(end - start).count();
 
     bool xray = scene.render.mode == Mode::Xray;
-    Image img = make_image(gpu.width, gpu.height, output_channels(xray ? Mode::Xray : Mode::Composite));
-    const auto* out = static_cast<const glm::vec4*>(gpu.output.data);
-    const auto* counts = static_cast<const glm::uvec2*>(gpu.samples.data);
-    size_t pixels = size_t(gpu.width) * gpu.height, nc = img.channels.size();
-    uint64_t total = 0, skipped = 0;
-    for (size_t i = 0; i < pixels; ++i) {
-        for (size_t c = 0; c < nc; ++c) img.pixels[i * nc + c] = out[i][int(c)];
-        total += counts[i].x;
-        skipped += counts[i].y;
+    const size_t pixels = size_t(gpu.width) * gpu.height;
+    std::vector<Image> images;
+    if (stats) stats->assign(n, {});
+    for (size_t f = 0; f < n; ++f) {
+        Image img = make_image(gpu.width, gpu.height, output_channels(xray ? Mode::Xray : Mode::Composite));
+        const auto* out = static_cast<const glm::vec4*>(gpu.output.data) + f * pixels;
+        const auto* counts = static_cast<const glm::uvec2*>(gpu.samples.data) + f * pixels;
+        const size_t nc = img.channels.size();
+        uint64_t total = 0, skipped = 0;
+        for (size_t i = 0; i < pixels; ++i) {
+            for (size_t c = 0; c < nc; ++c) img.pixels[i * nc + c] = out[i][int(c)];
+            total += counts[i].x;
+            skipped += counts[i].y;
+        }
+        if (stats) (*stats)[f] = {total, skipped, empty, ms / double(n)};
+        images.push_back(std::move(img));
     }
-    if (stats) {
-        stats->samples = total;
-        stats->skipped = skipped;
-        stats->empty_bricks = empty;
-        stats->milliseconds = std::chrono::duration<double, std::milli>(end - start).count();
-    }
-    return img;
+    return images;
+}
+
+Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol, GpuFrameStats* stats) {
+    const Scene* one = &scene;
+    std::vector<GpuFrameStats> s;
+    std::vector<Image> images = render_batch(ctx, gpu, &one, 1, vol, stats ? &s : nullptr);
+    if (stats) *stats = s[0];
+    return std::move(images[0]);
+}
+
+std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, const std::vector<Scene>& scenes, const Volume& vol,
+                                            std::vector<GpuFrameStats>* stats) {
+    std::vector<const Scene*> list;
+    for (const Scene& s : scenes) list.push_back(&s);
+    return render_batch(ctx, gpu, list.data(), list.size(), vol, stats);
 }
 
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
-    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.size + gpu.table.size + gpu.volume_buffer.size;
+    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.size + gpu.table.size +
+           gpu.volume_buffer.size + gpu.cameras.size;
 }
 
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
@@ -219,6 +265,7 @@ void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     destroy_buffer(ctx, gpu.volume_buffer);
     destroy_buffer(ctx, gpu.output);
     destroy_buffer(ctx, gpu.params);
+    destroy_buffer(ctx, gpu.cameras);
     destroy_volume_textures(ctx, gpu.tex);
     if (gpu.pool) vkDestroyDescriptorPool(ctx.device, gpu.pool, nullptr);
     if (gpu.pipeline) vkDestroyPipeline(ctx.device, gpu.pipeline, nullptr);

@@ -6,6 +6,8 @@
 #include "cpu/scene.h"
 #include "cpu/volume.h"
 #include "renderer/volume_textures.h"
+#include <map>
+#include <vector>
 
 namespace sc {
 
@@ -18,6 +20,8 @@ struct RaycastGpu {
     VkDescriptorSet set = VK_NULL_HANDLE;
     VolumeTextures tex;
     Buffer params, output, samples, occupancy, table;
+    Buffer cameras;  // CameraParams per frame of a batch (glsl/shared.h)
+    int batch = 1;   // frames the output holds: render.batch, fewer where the image is large
     Buffer volume_buffer;  // render.volume_fetch "buffer": the scalar texels (one word otherwise)
     BrickRanges ranges;  // empty-space skipping: the bricks' value ranges (empty when not skipping)
     std::string occupancy_key;  // what the occupancy buffer was built from (occupancy_key)
@@ -25,9 +29,9 @@ struct RaycastGpu {
     int width = 0, height = 0;
     int mode = 0, flags = 0;  // the pipeline's specialisation constants
     glm::ivec2 workgroup{8, 8};
-    // A frame's commands, recorded once per pipeline ([1]: the skipping one) and submitted again
-    // for every frame: the dispatch and its buffers stay, only their contents change.
-    VkCommandBuffer frame_commands[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
+    // A dispatch's commands, recorded once per pipeline (skipping or not) and frame count, and
+    // submitted again for every frame or batch: the buffers stay, only their contents change.
+    std::map<std::pair<bool, int>, VkCommandBuffer> frame_commands;
     int pipeline_flags = 0;       // the flags constant the pipelines were built with
     int frames_on_pipelines = 0;  // lavapipe: frames since the pipelines were built (raycast_gpu.cpp)
     int pipeline_builds = 0;      // rebuilds so far, for the tests
@@ -42,6 +46,11 @@ struct GpuFrameStats {
 
 void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol);
 Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol, GpuFrameStats* stats = nullptr);
+// Up to gpu.batch scenes that differ only in their cameras, in one dispatch and one read-back;
+// each image equals the one render_raycast_gpu gives (tests/renderer/test_batches.cpp). `stats`
+// gets one entry per frame, the batch's time shared out evenly.
+std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, const std::vector<Scene>& scenes, const Volume& vol,
+                                            std::vector<GpuFrameStats>* stats = nullptr);
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu);
 // Bytes of device memory the path holds.
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu);

@@ -1,4 +1,5 @@
 #include "renderer/render.h"
+#include <algorithm>
 #include "cpu/field.h"
 #include "cpu/fli/file.h"
 #include "cpu/fli/render.h"
@@ -41,6 +42,29 @@ void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int devic
     }
     if (r.method == "raycast-gpu") init_raycast_gpu(r.ctx, r.gpu, scene, vol);
     else init_slicing(r.ctx, r.slicing, scene, vol);
+}
+
+int batch_size(const Renderer& r) { return r.method == "raycast-gpu" ? r.gpu.batch : 1; }
+
+std::vector<Image> render_frames(Renderer& r, const std::vector<Scene>& scenes, const Volume& vol, std::vector<FrameStats>* stats) {
+    std::vector<Image> images;
+    if (stats) stats->clear();
+    const size_t batch = size_t(batch_size(r));
+    for (size_t first = 0; first < scenes.size(); first += batch) {
+        const size_t n = std::min(batch, scenes.size() - first);
+        if (r.method != "raycast-gpu" || n == 1) {
+            FrameStats fs;
+            images.push_back(render_frame(r, scenes[first], vol, &fs));
+            if (stats) stats->push_back(fs);
+            continue;
+        }
+        std::vector<GpuFrameStats> g;
+        const std::vector<Scene> part(scenes.begin() + std::ptrdiff_t(first), scenes.begin() + std::ptrdiff_t(first + n));
+        for (Image& img : render_raycast_gpu_batch(r.ctx, r.gpu, part, vol, &g)) images.push_back(std::move(img));
+        if (stats)
+            for (const GpuFrameStats& f : g) stats->push_back({f.samples, f.milliseconds, raycast_gpu_memory(r.gpu), 0, 0, f.skipped});
+    }
+    return images;
 }
 
 Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStats* stats) {

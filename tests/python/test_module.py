@@ -94,6 +94,55 @@ def test_poses_are_single_frames_and_the_cli_sequence(renderer, tmp_path):
     assert np.array_equal(renderer.render_poses(s, table), frames)  # a structured array
 
 
+def orbit_matrix(azimuth_deg, elevation_deg, distance, fov_deg, w, h):
+    """P = K [R | -R eye] of the orbit camera (docs/CONVENTIONS.md): focal length in pixels
+    h / (2 tan(fov / 2)), principal point the image centre, R's rows right, down, forward."""
+    a, e = np.radians(azimuth_deg), np.radians(elevation_deg)
+    offset = np.array([np.sin(a) * np.cos(e), -np.cos(a) * np.cos(e), np.sin(e)])
+    eye, forward = distance * offset, -offset
+    right = np.cross(forward, [0, 0, 1.0])
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    f = h / (2 * np.tan(np.radians(fov_deg) / 2))
+    K = np.array([[f, 0, w / 2], [0, f, h / 2], [0, 0, 1]])
+    R = np.stack([right, down, forward])
+    return K @ np.hstack([R, -(R @ eye)[:, None]])
+
+
+def test_projection_matrices_are_poses(renderer, tmp_path):
+    """An (N, 3, 4) array is N matrix cameras: each frame is that matrix's single render and the
+    CLI's pose file of the same rows; and each is its orbit view (within float rounding of rays)."""
+    s = scene("raycast-gpu", mode="xray", camera={"azimuth_deg": 0, "distance_mm": 500})
+    views = [(0, 0), (45, 10), (200, -30)]
+    P = np.stack([orbit_matrix(a, e, 500, 30, 40, 32) for a, e in views])
+    frames = renderer.render_poses(s, P)
+    assert frames.shape == (3, 32, 40, 2)
+    for f, m, (a, e) in zip(frames, P, views):
+        one = json.loads(json.dumps(s))
+        one["camera"] = {"projection": "matrix", "matrix": m.tolist()}
+        assert np.array_equal(f, renderer.render(one))
+        orbit = renderer.render(scene("raycast-gpu", mode="xray", camera={"azimuth_deg": a, "elevation_deg": e, "distance_mm": 500}))
+        # The float lens vectors differ from the orbit's by a few float roundings (1e-7 relative):
+        # samples move by about 1e-7 of 500 mm, L by far less than 1e-4 of its largest value.
+        assert orbit[..., 0].max() > 0.1
+        assert np.abs(f - orbit).max() <= 1e-4 * orbit[..., 0].max()
+    rows = "name,matrix\n" + "".join(f"m{i}," + " ".join(repr(x) for x in m.ravel()) + "\n" for i, m in enumerate(P))
+    (tmp_path / "poses.csv").write_text(rows)
+    (tmp_path / "s.json").write_text(json.dumps(s))
+    subprocess.run([BIN, "render", str(tmp_path / "s.json"), "--poses", str(tmp_path / "poses.csv"), "--out-dir", str(tmp_path / "seq")],
+                   check=True, capture_output=True)
+    for i in range(3):
+        assert np.array_equal(frames[i], slicecast.read_exr(str(tmp_path / "seq" / f"m{i}.exr")))
+
+
+def test_batches_render_the_frames_of_single_poses(renderer):
+    poses = [{"azimuth_deg": a} for a in range(0, 350, 50)]  # 7: a batch of 4 and one of 3
+    one = renderer.render_poses(scene("raycast-gpu", mode="xray"), poses)
+    four = renderer.render_poses(scene("raycast-gpu", mode="xray", render={"batch": 4}), poses)
+    assert np.array_equal(one, four)
+    assert not np.array_equal(four[0], four[1])
+
+
 def test_every_dtype_renders_the_same_values(renderer):
     values = blobs()
     s = scene("raycast-cpu", phantom=False, transfer_function={"points": [[0, 0, 0, 0, 0], [200, 1, 0.8, 0.6, 0.5]]})
@@ -181,7 +230,8 @@ def test_patient_frame_from_origin_and_direction(renderer):
     (lambda r: r.render({"volume": PHANTOM}, volume=slicecast.Volume(np.zeros((2, 2, 2)))), "volume.phantom"),
     (lambda r: r.render_poses({"volume": PHANTOM}, [{"azimuth": 3}]), "poses: pose 0: azimuth: unknown key"),
     (lambda r: r.render_poses({"volume": PHANTOM}, []), "no poses"),
-    (lambda r: r.render_poses({"volume": PHANTOM}, np.zeros((2, 3))), "needs named fields"),
+    (lambda r: r.render_poses({"volume": PHANTOM}, np.zeros((2, 3))), "shape (N, 3, 4)"),
+    (lambda r: r.render_poses({"volume": PHANTOM}, np.zeros((2, 3, 4))), "poses: pose 0: camera.matrix: its left 3 x 3 block is singular"),
 ])
 def test_bad_input_raises_value_error_with_the_line(renderer, call, message):
     with pytest.raises(ValueError) as e:

@@ -7,6 +7,7 @@
 #include "cpu/reference/raycast.h"
 #include "renderer/render.h"
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -49,6 +50,9 @@ TEST_F(Conformance, WrongImagesFail) {
         if (c.name.find("inside") != std::string::npos || !c.data_file.empty()) continue;
         Scene turned = c.scene;
         turned.camera.azimuth_deg += 0.25;
+        turned.camera.primary_deg += 0.25;  // a detector's
+        // A matrix camera's world turned about z: P [Rz | 0] = [M Rz | p].
+        turned.camera.matrix_m = turned.camera.matrix_m * glm::dmat3(glm::rotate(glm::dmat4(1.0), glm::radians(0.25), glm::dvec3(0, 0, 1)));
         EXPECT_GT(run_conformance_case(ctx, c, "", &turned).failing_pixels, 0) << c.name << " turned";
         if (c.scene.render.jitter || c.scene.render.method != "raycast-gpu") continue;  // slicing takes no jitter
         Scene shifted = c.scene;

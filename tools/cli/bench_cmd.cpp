@@ -66,6 +66,7 @@ int cmd_bench(const std::vector<std::string>& args) {
         v->scene = load_scene(a.scene, overrides);
         for (const std::string& e : extra) v->label += (v->label.empty() ? "" : " ") + e;
         if (v->label.empty()) v->label = v->scene.render.method;
+        if (a.views > 0) v->views = turned_views(v->scene, a.views);
         variants.push_back(std::move(v));
     }
     std::vector<Variant*> list;
@@ -75,9 +76,9 @@ int cmd_bench(const std::vector<std::string>& args) {
     std::printf("scene       %s (%s, %s, %s-classification, step %g)\n", a.scene.c_str(), mode_name(s0.render.mode),
                 filter_name(s0.render.filter), s0.render.pre_classification ? "pre" : "post", s0.render.step);
     std::printf("device      %s\n", device_name(variants[0]->r).c_str());
-    std::printf("volume      %dx%dx%d, image %dx%d; %d frames each after 2 warm-up%s\n", variants[0]->vol.dims.x,
+    std::printf("volume      %dx%dx%d, image %dx%d; %d %s each after 2 warm-up%s\n", variants[0]->vol.dims.x,
                 variants[0]->vol.dims.y, variants[0]->vol.dims.z, s0.output.width, s0.output.height, a.frames,
-                variants.size() > 1 ? ", interleaved" : "");
+                a.views > 0 ? ("units of " + std::to_string(a.views) + " views").c_str() : "frames", variants.size() > 1 ? ", interleaved" : "");
     std::printf("%-44s %9s %9s %9s %9s %9s %10s %9s %8s %9s %7s\n", "variant", "first ms", "median", "min", "max", "slices",
                 "M work/f", "M skip/f", "M/s", "MiB", "ratio");
     double base = median_of(variants[0]->ms);
@@ -89,6 +90,9 @@ int cmd_bench(const std::vector<std::string>& args) {
         std::printf("%-44s %9.1f %9.1f %9.1f %9.1f %9zu %10.2f %9.2f %8.1f %9.1f %7.3f\n", v->label.c_str(), v->first_ms, med, *lo, *hi,
                     v->stats.slices, v->stats.samples / 1e6, v->stats.skipped / 1e6, v->stats.samples / 1e3 / med,
                     v->stats.memory_bytes / 1048576.0, med / base);
+        if (a.views > 0)
+            std::printf("%-44s %.2f views/s median (%.2f to %.2f), %d per dispatch\n", "", 1000.0 * a.views / med, 1000.0 * a.views / *hi,
+                        1000.0 * a.views / *lo, batch_size(v->r));
     }
     for (auto& v : variants)
         if (uint64_t stacks = v->r.method.rfind("slices-oa2d", 0) == 0 ? slicing_stack_memory(v->r.slicing) : 0)

@@ -22,6 +22,7 @@ struct SceneArgs : SequenceRequest {
     int frames = 10;
     bool preview = true;
     std::vector<std::string> vary;  // bench: key=v1,v2,... (several: every combination)
+    int views = 0;  // bench --views N: each measured unit renders N views (tools/runs/measure.h)
 };
 SceneArgs parse_scene_args(const std::string& command, const std::vector<std::string>& args);
 

@@ -16,7 +16,7 @@ static const char* kUsage =
     "  info FILE                      dimensions, spacing, voxel type, value range, memory\n"
     "  diff A.exr B.exr [--max-abs X] [--rmse X] [--over X]\n"
     "  devices                        list Vulkan devices\n"
-    "  bench SCENE.json [--frames N] [--set ...] [--vary key=v1,v2,...] [--device N]\n"
+    "  bench SCENE.json [--frames N] [--views N] [--set ...] [--vary key=v1,v2,...] [--device N]\n"
     "  bench --sweep SWEEP.json -o results.json [--device N]\n"
     "  conformance [--device N] [--size N] [--data DIR] [--only TEXT]  the GPU paths against raycast-cpu, every mode\n"
     "  fli build SCENE_OR_VOLUME -o DB [--block c] [--overlap o] [--theta N] [--phi N] [--threshold t]\n"

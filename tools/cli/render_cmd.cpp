@@ -27,6 +27,7 @@ SceneArgs parse_scene_args(const std::string& command, const std::vector<std::st
         else if (x == "--device") a.device = integer(0);
         else if (x == "--frames" && command == "bench") a.frames = integer(1);
         else if (x == "--vary" && command == "bench") a.vary.push_back(value());
+        else if (x == "--views" && command == "bench") a.views = integer(1);
         else if (x == "--no-preview") a.preview = false;
         else if (x == "--orbit" && command == "render") a.orbit = integer(1);
         else if (x == "--orbit-axis" && command == "render") a.orbit_axis = value();

@@ -12,15 +12,43 @@ double median_of(std::vector<double> v) {
     return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
+std::vector<Scene> turned_views(const Scene& s, int n) {
+    std::vector<Scene> out;
+    for (int i = 0; i < n; ++i) {
+        Scene v = s;
+        v.camera.azimuth_deg += 360.0 * i / n;
+        v.camera.primary_deg += 360.0 * i / n;
+        out.push_back(v);
+    }
+    return out;
+}
+
+// One measured unit: a frame, or (bench --views) every view, timed around render_frames.
+static double render_unit(Variant* v) {
+    if (v->views.empty()) {
+        v->last = render_frame(v->r, v->scene, v->vol, &v->stats);
+        return v->stats.milliseconds;
+    }
+    auto t0 = std::chrono::steady_clock::now();
+    std::vector<FrameStats> fs;
+    std::vector<Image> images = render_frames(v->r, v->views, v->vol, &fs);
+    double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    v->stats = fs.back();
+    v->stats.samples = v->stats.skipped = 0;
+    for (const FrameStats& f : fs) v->stats.samples += f.samples, v->stats.skipped += f.skipped;
+    v->last = std::move(images.back());
+    return ms;
+}
+
 MeasureResult measure(std::vector<Variant*>& variants, int frames, int device) {
     // First frame: volume upload, pipeline creation, lazy shader compilation, and the frame itself.
     for (Variant* v : variants) {
         if (voxel_count(v->vol) == 0) v->vol = load_scene_volume(v->scene.volume);
         auto t0 = std::chrono::steady_clock::now();
         init_renderer(v->r, v->scene, v->vol, device);
-        render_frame(v->r, v->scene, v->vol, &v->stats);
+        render_unit(v);
         v->first_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-        for (int i = 0; i < 2; ++i) render_frame(v->r, v->scene, v->vol, &v->stats);  // warm-up
+        for (int i = 0; i < 2; ++i) render_unit(v);  // warm-up
     }
     MeasureResult out;
     for (int attempt = 1; attempt <= 3; ++attempt) {
@@ -28,8 +56,7 @@ MeasureResult measure(std::vector<Variant*>& variants, int frames, int device) {
         LoadSample before = sample_machine_load();
         for (int i = 0; i < frames; ++i)
             for (Variant* v : variants) {
-                v->last = render_frame(v->r, v->scene, v->vol, &v->stats);
-                v->ms.push_back(v->stats.milliseconds);
+                v->ms.push_back(render_unit(v));
             }
         out.other_cores = other_process_cores(before, sample_machine_load());
         if (out.other_cores <= kDisturbedCores) break;

@@ -19,7 +19,14 @@ struct Variant {
     std::vector<double> ms;
     FrameStats stats;
     Image last;  // the last frame rendered
+    // bench --views: the scenes of the views each measured unit renders, in batches of
+    // render.batch (render_frames); empty: a unit is one frame of `scene`.
+    std::vector<Scene> views;
 };
+
+// N views of `s` turned 360/N degrees apart about z: the orbit's azimuth or the detector's primary
+// angle (a matrix camera is left as it is: every view the same).
+std::vector<Scene> turned_views(const Scene& s, int n);
 
 struct MeasureResult {
     double other_cores = 0;              // of the run kept

@@ -106,58 +106,86 @@ int run_sequence(const SequenceRequest& a) {
         manifest["frames"].push_back(writing_entry);
     };
     auto last_frame = start;
+    // One frame rendered: hand it to the writer, list it, report progress.
+    auto emit = [&](const Pose& p, const Scene& s, std::shared_ptr<Image> img, const FrameStats& stats) {
+        std::string file = (fs::path(dir) / (p.name + ".exr")).string();
+        ImageAttributes attrs = frame_attributes(s, device_name(r), stats.milliseconds);
+        attrs.compression = a.compression.empty() ? "rle" : a.compression;
+        finish_write();
+        auto now = std::chrono::steady_clock::now();
+        double ms = std::chrono::duration<double, std::milli>(now - last_frame).count();
+        last_frame = now;
+        writing_entry = {{"name", p.name}, {"file", p.name + ".exr"}, {"pose", p.values}, {"method", s.render.method},
+                         {"mode", mode_name(s.render.mode)}, {"render_ms", stats.milliseconds}, {"frame_ms", ms}};
+        if (!a.dry_run)
+            writing = std::async(std::launch::async, [img, file, attrs, png = a.png, &writing_entry] {
+                lower_priority();
+                writing_entry["checksum"] = pixel_checksum(*img);
+                write_exr(*img, file, attrs);
+                if (png) write_png_preview(*img, fs::path(file).replace_extension(".png").string());
+            });
+        // The manifest is rewritten at most once a second (and at every stop): rewriting a
+        // long one after every frame costs more than the frame's own writing. A frame on disk
+        // that a crash kept out of the manifest is simply rendered again on resume.
+        if (!a.dry_run && now - last_manifest > std::chrono::seconds(1)) {
+            write_manifest(manifest, manifest_path);
+            last_manifest = std::chrono::steady_clock::now();
+        }
+        // A frame's interval is its rendering plus any wait for the previous frame's write; the
+        // first has no write before it, so the steady state starts with the second.
+        if (rendered > 0) frame_ms.push_back(ms);
+        render_ms.push_back(stats.milliseconds);
+        ++rendered;
+        double elapsed = std::chrono::duration<double>(now - start).count();
+        double fps = rendered / elapsed;
+        std::fprintf(stderr, "\r%zu/%zu frames (%zu kept), %.2f frames/s, %.0f s left ", rendered + skipped, total, skipped, fps,
+                     double(total - rendered - skipped) / fps);
+    };
     try {
+        // Poses still to render are gathered into batches of up to batch_size(r) (render.batch,
+        // raycast-gpu) that share a projection; each batch is one dispatch and one read-back.
+        std::vector<size_t> pending;
+        auto flush = [&] {
+            if (pending.empty()) return;
+            std::vector<Scene> scenes;
+            for (size_t i : pending) scenes.push_back(parse_scene(base, a.scene, poses[i].sets));
+            if (scenes[0].camera.perspective != scene.camera.perspective) {  // slicing pipelines depend on the projection
+                init_renderer(r, scenes[0], vol, a.device);  // the device is kept
+                scene = scenes[0];
+            }
+            std::vector<FrameStats> stats;
+            std::vector<Image> images = render_frames(r, scenes, vol, &stats);
+            const size_t listed = frame_ms.size();
+            for (size_t k = 0; k < images.size(); ++k)
+                emit(poses[pending[k]], scenes[k], std::make_shared<Image>(std::move(images[k])), stats[k]);
+            // The first frame of a batch waited for the whole batch, the others only for writes:
+            // each is given an even share of the batch's interval.
+            if (frame_ms.size() > listed + 1) {
+                double sum = 0;
+                for (size_t k = listed; k < frame_ms.size(); ++k) sum += frame_ms[k];
+                for (size_t k = listed; k < frame_ms.size(); ++k) frame_ms[k] = sum / double(frame_ms.size() - listed);
+            }
+            pending.clear();
+        };
         for (size_t i = 0; i < poses.size() && !g_stop; ++i) {
             if (int(i % size_t(a.shards)) != a.shard) continue;
             const Pose& p = poses[i];
             std::string file = (fs::path(dir) / (p.name + ".exr")).string();
             auto it = done.find(p.name);
             if (it != done.end() && fs::exists(file) && it->second["checksum"].get<uint32_t>() == pixel_checksum(read_exr(file))) {
+                flush();  // the manifest keeps pose order
                 finish_write();
                 manifest["frames"].push_back(it->second);
                 ++skipped;
                 last_frame = std::chrono::steady_clock::now();
                 continue;
             }
-            Scene s = parse_scene(base, a.scene, p.sets);
-            if (s.camera.perspective != scene.camera.perspective) {  // slicing pipelines depend on the projection
-                init_renderer(r, s, vol, a.device);  // the device is kept
-                scene = s;
-            }
-            FrameStats stats;
-            auto img = std::make_shared<Image>(render_frame(r, s, vol, &stats));
-            ImageAttributes attrs = frame_attributes(s, device_name(r), stats.milliseconds);
-            attrs.compression = a.compression.empty() ? "rle" : a.compression;
-            finish_write();
-            auto now = std::chrono::steady_clock::now();
-            double ms = std::chrono::duration<double, std::milli>(now - last_frame).count();
-            last_frame = now;
-            writing_entry = {{"name", p.name}, {"file", p.name + ".exr"}, {"pose", p.values}, {"method", s.render.method},
-                             {"mode", mode_name(s.render.mode)}, {"render_ms", stats.milliseconds}, {"frame_ms", ms}};
-            if (!a.dry_run)
-                writing = std::async(std::launch::async, [img, file, attrs, png = a.png, &writing_entry] {
-                    lower_priority();
-                    writing_entry["checksum"] = pixel_checksum(*img);
-                    write_exr(*img, file, attrs);
-                    if (png) write_png_preview(*img, fs::path(file).replace_extension(".png").string());
-                });
-            // The manifest is rewritten at most once a second (and at every stop): rewriting a
-            // long one after every frame costs more than the frame's own writing. A frame on disk
-            // that a crash kept out of the manifest is simply rendered again on resume.
-            if (!a.dry_run && now - last_manifest > std::chrono::seconds(1)) {
-                write_manifest(manifest, manifest_path);
-                last_manifest = std::chrono::steady_clock::now();
-            }
-            // A frame's interval is its rendering plus any wait for the previous frame's write; the
-            // first has no write before it, so the steady state starts with the second.
-            if (rendered > 0) frame_ms.push_back(ms);
-            render_ms.push_back(stats.milliseconds);
-            ++rendered;
-            double elapsed = std::chrono::duration<double>(now - start).count();
-            double fps = rendered / elapsed;
-            std::fprintf(stderr, "\r%zu/%zu frames (%zu kept), %.2f frames/s, %.0f s left ", rendered + skipped, total, skipped, fps,
-                         double(total - rendered - skipped) / fps);
+            const bool perspective = parse_scene(base, a.scene, p.sets).camera.perspective;
+            if (!pending.empty() && perspective != parse_scene(base, a.scene, poses[pending[0]].sets).camera.perspective) flush();
+            pending.push_back(i);
+            if (pending.size() >= size_t(batch_size(r))) flush();
         }
+        if (!g_stop) flush();
         finish_write();
     } catch (const UserError&) {
         if (rendered) std::fprintf(stderr, "\n");  // end the progress line before the error

@@ -70,12 +70,12 @@ void check_pose_list(const std::vector<Pose>& poses, const std::string& where) {
 
 }  // namespace
 
-std::vector<Pose> orbit_poses(int frames, double from_deg, double to_deg) {
+std::vector<Pose> orbit_poses(int frames, double from_deg, double to_deg, const std::string& key) {
     if (frames < 1) fail("--orbit", "needs at least 1 frame");
     std::vector<Pose> out;
     for (int i = 0; i < frames; ++i) {
         double az = from_deg + (to_deg - from_deg) * i / frames;
-        out.push_back({frame_name(size_t(i)), {"camera.azimuth_deg=" + nlohmann::json(az).dump()}, {{"azimuth_deg", az}}});
+        out.push_back({frame_name(size_t(i)), {"camera." + key + "=" + nlohmann::json(az).dump()}, {{key, az}}});
     }
     return out;
 }

@@ -13,9 +13,9 @@ struct Pose {
     nlohmann::json values;           // the pose's keys and values, for the manifest
 };
 
-// N frames of a camera orbit about +z: azimuth from `from_deg` toward `to_deg`, the end excluded
-// (so 0..360 does not repeat its first frame).
-std::vector<Pose> orbit_poses(int frames, double from_deg, double to_deg);
+// N frames of a camera orbit about +z: `key` (the orbit's azimuth_deg, a C-arm's primary_deg) from
+// `from_deg` toward `to_deg`, the end excluded (so 0..360 does not repeat its first frame).
+std::vector<Pose> orbit_poses(int frames, double from_deg, double to_deg, const std::string& key = "azimuth_deg");
 
 // CSV: a header row of keys, then one row per pose. JSON: an array of objects. Keys: every
 // camera key of the scene (vectors as numbers separated by spaces in CSV, arrays in JSON) and "name"; a

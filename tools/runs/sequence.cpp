@@ -52,7 +52,11 @@ int run_sequence(const SequenceRequest& a) {
         throw UserError("--orbit-axis: only z; the camera keeps +z up (docs/CONVENTIONS.md), so it cannot orbit another axis");
     json base = parse_json(read_file(a.scene, a.scene), a.scene);
     Scene scene = load_scene(a.scene, a.overrides);
-    std::vector<Pose> poses = a.orbit > 0 ? orbit_poses(a.orbit, a.from_deg, a.to_deg) : read_poses(a.poses, base);
+    if (a.orbit > 0 && scene.camera.geometry == Geometry::Matrix)
+        throw UserError("--orbit: a matrix camera has no orbit (give --poses with a matrix per row)");
+    // A C-arm orbits by its primary angle, about z as the orbit camera does.
+    const std::string orbit_key = scene.camera.geometry == Geometry::Detector ? "primary_deg" : "azimuth_deg";
+    std::vector<Pose> poses = a.orbit > 0 ? orbit_poses(a.orbit, a.from_deg, a.to_deg, orbit_key) : read_poses(a.poses, base);
     // Every pose is checked with the scene's overrides before any frame is rendered.
     for (Pose& p : poses) {
         std::vector<std::string> sets = a.overrides;

@@ -95,7 +95,7 @@ std::string occupancy_key(const Scene& s) {
         std::snprintf(buf, sizeof buf, " %a %a", p.value, p.rgba.a);
         key += buf;
     }
-    std::snprintf(buf, sizeof buf, " %a %a", s.xray.mu_scale, s.xray.mu_offset);
+    std::snprintf(buf, sizeof buf, " %a %a %a %a", s.xray.mu_scale, s.xray.mu_offset, s.xray.knee, s.xray.mu_scale_above);
     return key + buf;
 }
 

@@ -58,7 +58,10 @@ struct Field {
     }
 };
 
-inline double mu_of(const XrayMapping& x, double value) { return std::max(0.0, x.mu_scale * value + x.mu_offset); }
+inline double mu_of(const XrayMapping& x, double value) {
+    if (value > x.knee) return std::max(0.0, x.mu_scale * x.knee + x.mu_offset + x.mu_scale_above * (value - x.knee));
+    return std::max(0.0, x.mu_scale * value + x.mu_offset);
+}
 
 // Head-light Blinn-Phong: light and eye along -dir, so the half vector is -dir too. Two-sided.
 inline glm::dvec3 shade(glm::dvec3 colour, glm::dvec3 gradient, glm::dvec3 dir) {

@@ -1,4 +1,5 @@
 #include "cpu/scene.h"
+#include "cpu/attenuation.h"
 #include <cstdio>
 #include "cpu/error.h"
 #include "cpu/formats/loaders.h"
@@ -379,9 +380,22 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
         s.tf.points = {{0.0, glm::dvec4(0.0)}};  // X-ray images do not classify
     }
     Section x = root.sub("xray");
-    x.only({"mu_scale", "mu_offset"});
-    s.xray.mu_scale = x.number("mu_scale", s.xray.mu_scale);
-    s.xray.mu_offset = x.number("mu_offset", s.xray.mu_offset);
+    x.only({"mu_scale", "mu_offset", "model", "energy_kev", "ct_energy_kev"});
+    const std::string model = x.choice("model", "linear", {"linear", "water", "water-bone"});
+    if (model == "linear") {
+        for (const char* k : {"energy_kev", "ct_energy_kev"})
+            if (x.has(k)) throw UserError(x.where(k) + ": belongs to xray.model water or water-bone");
+        s.xray.mu_scale = x.number("mu_scale", s.xray.mu_scale);
+        s.xray.mu_offset = x.number("mu_offset", s.xray.mu_offset);
+    } else {
+        // The models read the volume's values as Hounsfield units (docs/CONVENTIONS.md, "X-ray models").
+        for (const char* k : {"mu_scale", "mu_offset"})
+            if (x.has(k)) throw UserError(x.where(k) + ": xray.model " + model + " sets mu from Hounsfield units; give one or the other");
+        if (model == "water" && x.has("ct_energy_kev")) throw UserError(x.where("ct_energy_kev") + ": belongs to xray.model water-bone");
+        const double kev = x.number("energy_kev", 60), ct_kev = x.number("ct_energy_kev", 70);
+        water_mass_attenuation(ct_kev, x.where("ct_energy_kev"));  // each energy checked under its own name
+        s.xray = xray_model(model, kev, ct_kev, x.where("energy_kev"));
+    }
     s.camera = parse_camera(root.sub("camera"));
     s.camera.patient_frame = s.volume.patient_frame;
     if (s.volume.patient_frame && s.render.method == "fli")

@@ -3,6 +3,7 @@
 // one output. Plain data; parse_scene() fills it from JSON with every key checked.
 #include "cpu/transfer.h"
 #include <glm/glm.hpp>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -21,9 +22,14 @@ struct VolumeSpec {
     bool cells_domain = false;  // volume.domain "voxel-cells" (cpu/field.h, domain_half_extent)
 };
 
+// mu = max(0, mu_scale value + mu_offset) up to `knee`, beyond it growing by mu_scale_above per
+// unit (cpu/field.h, mu_of); xray.model fills it from Hounsfield units (cpu/attenuation.h).
 struct XrayMapping {
     double mu_scale = 0.01;  // 1/mm per unit of value
     double mu_offset = 0.0;  // 1/mm
+    double knee = HUGE_VAL;  // the value where the slope changes; none by default
+    double mu_scale_above = 0.01;  // 1/mm per unit beyond the knee (the models keep it >= 0)
+    bool operator==(const XrayMapping&) const = default;
 };
 
 // camera.projection "detector" and "matrix" (docs/CONVENTIONS.md, "Projection geometry"): a point

@@ -2,12 +2,13 @@
 // and formulas as cpu/reference/exact.cpp, in float. Reads `frame`, `volume_tex` and
 // `classified_tex` (raycast.comp).
 
-// mu at voxel i: the classified texel (pre), or the mapped value.
-float voxel_mu(ivec3 i, ivec3 n, bool pre) {
+// At voxel i: mu, the classified texel (pre); else the value, mapped to mu or not.
+float voxel_value(ivec3 i, ivec3 n, bool pre) {
     i = clamp(i, ivec3(0), n - 1);
     if (pre) return texelFetch(classified_tex, i, 0).r;
-    return frame.mu_scale * (texelFetch(volume_tex, i, 0).r * frame.value_scale + frame.value_offset) + frame.mu_offset;
+    return texelFetch(volume_tex, i, 0).r * frame.value_scale + frame.value_offset;
 }
+float voxel_mu(ivec3 i, ivec3 n, bool pre) { return pre ? voxel_value(i, n, true) : mu_of(voxel_value(i, n, false)); }
 
 // ∫_0^3 max(0, c0 + c1 x + c2 x² + c3 x³) dx (cpu/reference/exact.cpp, positive_integral).
 float cubic(vec4 c, float x) { return ((c.w * x + c.z) * x + c.y) * x + c.x; }
@@ -85,13 +86,17 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells) {
                 float mu = voxel_mu(ivec3(floor(mid + 0.5)), n, pre);
                 sum += max(mu, 0.0) * (tb - t);
             } else {
+                // The cubic of the interpolated value (post) or mu (pre), as cpu/reference/exact.cpp:
+                // mu(f) = max(0, a f + b) + (a' - a) max(0, f - knee), each term a clipped cubic.
                 ivec3 i0 = clamp(ivec3(floor(mid)), ivec3(0), max(n - 2, ivec3(0)));
+                const float a = pre ? 1.0 : frame.mu_scale, b = pre ? 0.0 : frame.mu_offset;
                 float m[8];
-                float lo = 3.0e38, hi = -3.0e38;
+                float lo = 3.0e38, hi = -3.0e38, vlo = 3.0e38, vhi = -3.0e38;
                 for (int k = 0; k < 8; ++k) {
-                    m[k] = voxel_mu(i0 + ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1), n, pre);
-                    lo = min(lo, m[k]);
-                    hi = max(hi, m[k]);
+                    m[k] = voxel_value(i0 + ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1), n, pre);
+                    float mu = a * m[k] + b;
+                    lo = min(lo, mu), hi = max(hi, mu);
+                    vlo = min(vlo, m[k]), vhi = max(vhi, m[k]);
                 }
                 if (hi > 0.0) {
                     float h = tb - t;
@@ -102,7 +107,13 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells) {
                     float y3 = trilinear8(m, clamp(base + along, 0.0, 1.0));
                     float d1 = y1 - y0, d2 = y2 - 2.0 * y1 + y0, d3 = y3 - 3.0 * y2 + 3.0 * y1 - y0;
                     vec4 c = vec4(y0, d1 - d2 / 2.0 + d3 / 3.0, d2 / 2.0 - d3 / 2.0, d3 / 6.0);
-                    sum += h / 3.0 * (lo >= 0.0 ? 3.0 * c.x + 4.5 * c.y + 9.0 * c.z + 20.25 * c.w : positive_integral(c));
+                    vec4 cm = a * c + vec4(b, 0.0, 0.0, 0.0);
+                    float part = lo >= 0.0 ? 3.0 * cm.x + 4.5 * cm.y + 9.0 * cm.z + 20.25 * cm.w : positive_integral(cm);
+                    if (!pre && vhi > frame.mu_knee) {
+                        vec4 ck = c - vec4(frame.mu_knee, 0.0, 0.0, 0.0);
+                        part += (frame.mu_scale_above - a) * (vlo >= frame.mu_knee ? 3.0 * ck.x + 4.5 * ck.y + 9.0 * ck.z + 20.25 * ck.w : positive_integral(ck));
+                    }
+                    sum += h / 3.0 * part;
                 }
             }
         }

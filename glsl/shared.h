@@ -71,11 +71,11 @@ struct FrameParams {
     vec3 tex_offset; float tf_inv_range;             // 1 / (value of the last entry - tf_lo)
     vec3 tex_voxel;  float tf_size;                  // one voxel in texture coordinates (1/n); entries in the table
     vec3 spacing;    float isovalue;                 // voxel spacing (mm)
-    vec3 iso_colour; float mu_scale;                 // the table's colour at the isovalue; mu = max(0, mu_scale * value + mu_offset)
+    vec3 iso_colour; float mu_scale;                 // the table's colour at the isovalue; mu = max(0, mu_scale * value + mu_offset) up to the knee
     ivec2 image;     float mu_offset;  uint seed;    // image width and height; the jitter seed
     ivec3 bricks;    int brick_size;                 // empty-space skipping: bricks per axis, voxels along a brick's edge
     float value_scale; float value_offset;           // value = texel * value_scale + value_offset (renderer/volume_textures.h)
-    int unused0;     int unused1;
+    float mu_knee;   float mu_scale_above;            // X-ray: beyond value mu_knee, mu grows by mu_scale_above per unit (3e38: no knee)
 };
 
 // One frame's camera in a batch (raycast.comp): FrameParams' eye, forward, right, up and lens,

@@ -160,6 +160,15 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
         add("raycast-gpu", "xray/post detector (" + std::string(v.name) + ")", j);
         cases.back().data_file = data_path(data_dir, v.file);
     }
+    // xray.model water-bone on the CT in Hounsfield units: the sampled sum through mu's knee at 0 HU.
+    for (const char* cls : {"post", "pre"}) {
+        j = ct(kCtVolumes[0], data_dir);
+        j["xray"] = {{"model", "water-bone"}, {"energy_kev", 40}, {"ct_energy_kev", 70}};
+        j["render"]["mode"] = "xray";
+        j["render"]["classification"] = cls;
+        add("raycast-gpu", std::string("xray/") + cls + " water-bone (lung1)", j);
+        cases.back().data_file = data_path(data_dir, kCtVolumes[0].file);
+    }
     return cases;
 }
 

@@ -2,6 +2,7 @@
 #include "cpu/empty_space.h"
 #include "cpu/field.h"
 #include "cpu/transfer.h"
+#include <cmath>
 
 namespace sc {
 
@@ -35,6 +36,9 @@ shader::FrameParams frame_params(const Scene& s, const Volume& vol, const Camera
     p.iso_colour = glm::vec3(classify(s.tf, s.render.isovalue, Classified::Iso, 1.0));
     p.mu_scale = float(s.xray.mu_scale);
     p.mu_offset = float(s.xray.mu_offset);
+    const bool knee = std::isfinite(s.xray.knee);
+    p.mu_knee = knee ? float(s.xray.knee) : 3.0e38f;
+    p.mu_scale_above = float(knee ? s.xray.mu_scale_above : s.xray.mu_scale);
     p.image = glm::ivec2(s.output.width, s.output.height);
     p.seed = s.render.seed;
     p.value_scale = float(stored.scale);

@@ -1,4 +1,5 @@
 #include "cpu/fli/file.h"
+#include <cmath>
 #include "cpu/checksum.h"
 #include "cpu/error.h"
 #include "cpu/io.h"
@@ -26,7 +27,8 @@ nlohmann::json header_of(const FliDatabase& db) {
             {"threshold", p.threshold}, {"layout", layout_name(p.layout)}, {"filter", filter_name(p.filter)},
             {"directions", p.directions == FliDirections::Octahedral ? "octahedral" : "theta-phi"}, {"dims", {db.dims.x, db.dims.y, db.dims.z}},
             {"spacing", {db.spacing.x, db.spacing.y, db.spacing.z}}, {"mu_scale", db.xray.mu_scale},
-            {"mu_offset", db.xray.mu_offset}, {"volume_crc32", db.volume_crc},
+            {"mu_offset", db.xray.mu_offset}, {"mu_knee", std::isfinite(db.xray.knee) ? nlohmann::json(db.xray.knee) : nlohmann::json()},
+            {"mu_scale_above", db.xray.mu_scale_above}, {"volume_crc32", db.volume_crc},
             {"blocks", {db.grid.blocks.x, db.grid.blocks.y, db.grid.blocks.z}}, {"stored_blocks", db.stored_blocks},
             {"quantize", p.quantize}};
 }
@@ -77,7 +79,9 @@ FliDatabase read_fli(const std::string& path) {
         p.filter = filter == "tricubic" ? Filter::Tricubic : Filter::Trilinear;
         db.dims = {h.at("dims")[0], h.at("dims")[1], h.at("dims")[2]};
         db.spacing = {h.at("spacing")[0], h.at("spacing")[1], h.at("spacing")[2]};
-        db.xray = {h.at("mu_scale"), h.at("mu_offset")};
+        db.xray.mu_scale = h.at("mu_scale"), db.xray.mu_offset = h.at("mu_offset");
+        // Databases from before xray.model have no knee (null: none).
+        if (h.contains("mu_knee") && !h["mu_knee"].is_null()) db.xray.knee = h["mu_knee"], db.xray.mu_scale_above = h.at("mu_scale_above");
         db.volume_crc = h.at("volume_crc32");
         db.stored_blocks = h.at("stored_blocks");
         p.quantize = h.value("quantize", 0);
@@ -125,7 +129,8 @@ FliDatabase read_fli(const std::string& path) {
 void check_fli_matches(const FliDatabase& db, const Volume& vol, const XrayMapping& xray, const std::string& where) {
     if (db.dims != vol.dims || db.volume_crc != volume_checksum(vol))
         fail(where, "the database was built from another volume (checksum differs); rebuild it with slicecast fli build");
-    if (db.xray.mu_scale != xray.mu_scale || db.xray.mu_offset != xray.mu_offset)
+    if (db.xray.mu_scale != xray.mu_scale || db.xray.mu_offset != xray.mu_offset || db.xray.knee != xray.knee ||
+        (std::isfinite(xray.knee) && db.xray.mu_scale_above != xray.mu_scale_above))
         fail(where, "the database was built for another X-ray mapping (mu_scale " + std::to_string(db.xray.mu_scale) +
                         ", mu_offset " + std::to_string(db.xray.mu_offset) + "); rebuild it or set xray to match");
 }

@@ -13,6 +13,7 @@ Image shepp_logan_xray_image(const Scene& s) {
         fail(s.path, "render.method: analytic images exist for the shepp-logan phantom only");
     if (s.render.mode != Mode::Xray) fail(s.path, "render.mode: analytic images are X-ray images (mode xray)");
     if (s.xray.mu_offset < 0) fail(s.path, "xray.mu_offset: must be >= 0 for the analytic image (mu would clip at 0)");
+    if (std::isfinite(s.xray.knee)) fail(s.path, "xray.model: the analytic image takes a linear mapping (a knee bends the phantom's sums)");
     Volume shape;  // only the geometry: voxel centres span the extent
     shape.dims = s.volume.size;
     shape.spacing = glm::dvec3(s.volume.extent_mm) / glm::dvec3(s.volume.size - 1);

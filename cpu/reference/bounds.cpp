@@ -162,7 +162,9 @@ PixelBound bound_xray(const Walk& w, SampleRange range) {
     double L = 0, dL = 0;
     for (long long i = range.first; i <= range.last; ++i) {
         Sample x = w.at(i);
-        double e = pre ? w.rgba_error(x) : std::abs(k.s.xray.mu_scale) * x.eps_v;
+        // The mapping's steepest slope (beyond a knee it may be steeper).
+        const double slope = std::max(std::abs(k.s.xray.mu_scale), std::isfinite(k.s.xray.knee) ? std::abs(k.s.xray.mu_scale_above) : 0.0);
+        double e = pre ? w.rgba_error(x) : slope * x.eps_v;
         double mu = pre ? k.field.mu_pre(x.c) : mu_of(k.s.xray, x.v);
         L += mu * k.delta;
         dL += (e + 2 * kUlp * mu) * k.delta + 2 * kUlp * L;

@@ -99,36 +99,47 @@ double trilinear_exact_integral(const Volume& vol, const XrayMapping& x, const R
     uint64_t n = 0;
     const glm::dvec3 p0 = world_to_index(vol, ray.origin), q = ray.dir / vol.spacing;
     auto fetch = [&](int i, int j, int k) { return pre ? mu_of(x, voxel(vol, i, j, k)) : voxel(vol, i, j, k); };
-    auto g = [&](double t) {
-        double f = sample_trilinear<double>(fetch, vol.dims, glm::clamp(p0 + t * q, glm::dvec3(0), glm::dvec3(vol.dims - 1)));
-        return pre ? f : x.mu_scale * f + x.mu_offset;
-    };
+    // Post-classified, the interpolated value f; pre-classified, the interpolated mu.
+    auto g = [&](double t) { return sample_trilinear<double>(fetch, vol.dims, glm::clamp(p0 + t * q, glm::dvec3(0), glm::dvec3(vol.dims - 1))); };
+    // With a knee (xray.model water-bone), mu(f) = max(0, a f + b) + (a' - a) max(0, f - knee):
+    // the models keep a f + b >= 0 at the knee and a' >= 0, so above it the first term is the
+    // line and the second turns it to slope a'. Each term is a clipped cubic in the cell.
+    const bool knee = !pre && std::isfinite(x.knee);
     traverse(vol, ray, half, perspective, 0.0, [&](double ta, double tb) {
         const double h = tb - ta;
         // The trilinear interpolant is a weighted mean of the cell's eight corners, so where mu is
         // positive at all of them it is positive throughout (no roots to find), and where it is
-        // zero or negative at all of them it adds nothing.
-        bool positive = pre, none = false;
+        // zero or negative at all of them it adds nothing; likewise f against the knee.
+        bool positive = pre, none = false, above = false, below = true;
         if (!pre) {
             glm::ivec3 i0 = glm::clamp(glm::ivec3(glm::floor(p0 + 0.5 * (ta + tb) * q)), glm::ivec3(0), glm::max(vol.dims - 2, glm::ivec3(0)));
-            double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+            double lo = std::numeric_limits<double>::infinity(), hi = -lo, vlo = lo, vhi = hi;
             for (int c = 0; c < 8; ++c) {
                 glm::ivec3 i = glm::min(i0 + glm::ivec3(c & 1, (c >> 1) & 1, (c >> 2) & 1), vol.dims - 1);
-                double m = x.mu_scale * voxel(vol, i.x, i.y, i.z) + x.mu_offset;
-                lo = std::min(lo, m), hi = std::max(hi, m);
+                double v = voxel(vol, i.x, i.y, i.z), m = x.mu_scale * v + x.mu_offset;
+                lo = std::min(lo, m), hi = std::max(hi, m), vlo = std::min(vlo, v), vhi = std::max(vhi, v);
             }
             positive = lo >= 0, none = hi <= 0;
+            above = knee && vlo >= x.knee, below = !knee || vhi <= x.knee;
         }
         ++n;
-        if (none) return;
+        if (none) return;  // f below the point where a f + b = 0, hence below the knee too
         // Inside one cell the trilinear interpolant along the ray is a cubic: four values at
         // x = 0, 1, 2, 3 (t = ta + x h / 3) fix it; Newton's forward differences give its
         // coefficients in x.
         double y0 = g(ta), y1 = g(ta + h / 3), y2 = g(ta + 2 * h / 3), y3 = g(tb);
         double d1 = y1 - y0, d2 = y2 - 2 * y1 + y0, d3 = y3 - 3 * y2 + 3 * y1 - y0;
         double c3 = d3 / 6, c2 = d2 / 2 - d3 / 2, c1 = d1 - d2 / 2 + d3 / 3, c0 = y0;
+        // ∫_0^3 of a cubic, whole (no root inside) or clipped at 0.
+        auto whole = [](double e0, double e1, double e2, double e3) { return ((e3 * 81 / 4 + e2 * 9) + e1 * 9 / 2) + e0 * 3; };
+        const double a = pre ? 1.0 : x.mu_scale, b = pre ? 0.0 : x.mu_offset;
+        double part = positive ? whole(a * c0 + b, a * c1, a * c2, a * c3) : positive_integral(a * c0 + b, a * c1, a * c2, a * c3);
+        if (!below) {
+            const double k = x.mu_scale_above - x.mu_scale;
+            part += k * (above ? whole(c0 - x.knee, c1, c2, c3) : positive_integral(c0 - x.knee, c1, c2, c3));
+        }
         // dt = h dx / 3.
-        sum += h / 3 * (positive ? (((c3 * 81 / 4 + c2 * 9) + c1 * 9 / 2) + c0 * 3) : positive_integral(c0, c1, c2, c3));
+        sum += h / 3 * part;
     });
     if (cells) *cells += n;
     return sum;

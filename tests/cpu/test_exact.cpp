@@ -97,6 +97,40 @@ TEST(ExactIntegrals, TrilinearExactSplitsCellsWhereMuReachesZero) {
     }
 }
 
+// A knee (xray.model water-bone): mu = max(0, value - 4.5) up to value 6.5, slope 3 beyond, for
+// value = i; in closed form the clamped line plus 2 times the part of value - 6.5 above zero.
+TEST(ExactIntegrals, TrilinearExactBendsAtTheKnee) {
+    Volume v = field_volume({10, 4, 4}, glm::dvec3(1.0), [](int i, int, int) { return double(i); });
+    XrayMapping x{1.0, -4.5};
+    x.knee = 6.5;
+    x.mu_scale_above = 3.0;
+    EXPECT_EQ(mu_of(x, 8.0), 2.0 + 3.0 * 1.5);
+    int crossing = 0;
+    for (auto [ray, perspective] : rays(v)) {
+        Interval iv = ray_path(ray, half_extent(v), perspective);
+        if (iv.empty()) continue;
+        const double b = ray.dir.x / v.spacing.x;
+        // ∫ max(0, a + b t) dt over the path, a the value less `at` at t = 0.
+        auto clipped = [&](double at) {
+            const double a = world_to_index(v, ray.origin).x - at;
+            auto F = [&](double t) { return a * t + 0.5 * b * t * t; };
+            double lo = iv.t0, hi = iv.t1, root = b != 0 ? -a / b : iv.t0;
+            if (b > 0) lo = std::max(lo, root);
+            if (b < 0) hi = std::min(hi, root);
+            if (b == 0 && a <= 0) hi = lo;
+            return hi > lo ? F(hi) - F(lo) : 0.0;
+        };
+        const double want = clipped(4.5) + 2.0 * clipped(6.5);
+        crossing += clipped(6.5) > 0;
+        EXPECT_NEAR(trilinear_exact_integral(v, x, ray, half_extent(v), perspective, false), want, 1e-10 * std::max(1.0, want));
+    }
+    EXPECT_GE(crossing, 5);  // rays that reach past the knee (8 of the 70 here)
+    // Siddon along the row of centres j = k = 1: each voxel's bent mu over its cell, half a cell at the ends.
+    double want = 0;
+    for (int i = 0; i < 10; ++i) want += (i <= 4 ? 0.0 : i <= 6 ? i - 4.5 : 2.0 + 3.0 * (i - 6.5)) * (i == 0 || i == 9 ? 0.5 : 1.0);
+    EXPECT_NEAR(siddon_integral(v, x, Ray{{-100, -0.5, -0.5}, {1, 0, 0}}, half_extent(v), false), want, 1e-12 * want);
+}
+
 // Siddon along a row of voxel centres: each voxel's value over its cell, the two end voxels over
 // half a cell (the box ends at their centres).
 TEST(ExactIntegrals, SiddonAlongARowIsTheSumOverCells) {

@@ -95,6 +95,18 @@ TEST(Fli, FileRoundTripAndBothLayoutsRenderAlike) {
     EXPECT_EQ(back.means, pf.means);
     EXPECT_EQ(back.slot, pf.slot);
     EXPECT_NO_THROW(check_fli_matches(back, vol, xray, "db"));
+    // A mapping with a knee (xray.model water-bone) is stored with the database and checked.
+    XrayMapping bent = xray;
+    bent.knee = 0.5, bent.mu_scale_above = 0.03;
+    FliDatabase kneed = build_fli(vol, bent, p, nullptr, nullptr);
+    write_fli(kneed, path.string());
+    FliDatabase kneed_back = read_fli(path.string());
+    EXPECT_EQ(kneed_back.xray, bent);
+    EXPECT_NE(kneed.values, pf.values);
+    EXPECT_NO_THROW(check_fli_matches(kneed_back, vol, bent, "db"));
+    EXPECT_THROW(check_fli_matches(kneed_back, vol, xray, "db"), UserError);
+    EXPECT_THROW(check_fli_matches(back, vol, bent, "db"), UserError);
+    write_fli(pf, path.string());
     Scene s = fli_scene(path.string(), true, "bilinear", "trilinear");
     Image a = render_fli(s, df), b = render_fli(s, back);
     EXPECT_EQ(diff_images(a, b).max_abs, 0.0) << "the layout changes where entries sit, not their values";

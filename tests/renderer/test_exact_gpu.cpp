@@ -95,3 +95,15 @@ TEST_F(ExactGpu, CtMatchesTheReference) {
                                  {"output", {{"width", 48}, {"height", 40}}}},
                            "lidc2");
 }
+
+// xray.model water-bone on real CT in HU (lung1): mu bends at 0 HU, so trilinear-exact meets
+// cells across the knee as well as across mu = 0 (air at -1000 HU).
+TEST_F(ExactGpu, WaterBoneModelOnCtMatchesTheReference) {
+    const std::string path = SLICECAST_SOURCE_DIR "/../shared/data/ct-lung1-hu/lung1_image.nrrd";
+    if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
+    expect_gpu_matches_cpu(ctx, {{"volume", {{"file", path}}},
+                                 {"xray", {{"model", "water-bone"}, {"energy_kev", 40}, {"ct_energy_kev", 70}}},
+                                 {"camera", {{"azimuth_deg", 20}, {"elevation_deg", 15}}},
+                                 {"output", {{"width", 40}, {"height", 32}}}},
+                           "lung1 water-bone");
+}

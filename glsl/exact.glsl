@@ -2,12 +2,14 @@
 // and formulas as cpu/reference/exact.cpp, in float. Reads `frame`, `volume_tex` and
 // `classified_tex` (raycast.comp).
 
-// At voxel i: mu, the classified texel (pre); else the value, mapped to mu or not.
-float voxel_value(ivec3 i, ivec3 n, bool pre) {
+// At voxel i: mu, the classified texel (pre); else the value, or (`line`) mu_scale value + mu_offset unclamped.
+float voxel_value(ivec3 i, ivec3 n, bool pre, bool line) {
     i = clamp(i, ivec3(0), n - 1);
     if (pre) return texelFetch(classified_tex, i, 0).r;
-    return texelFetch(volume_tex, i, 0).r * frame.value_scale + frame.value_offset;
+    float v = texelFetch(volume_tex, i, 0).r * frame.value_scale + frame.value_offset;
+    return line ? frame.mu_scale * v + frame.mu_offset : v;
 }
+float voxel_value(ivec3 i, ivec3 n, bool pre) { return voxel_value(i, n, pre, false); }
 float voxel_mu(ivec3 i, ivec3 n, bool pre) { return pre ? voxel_value(i, n, true) : mu_of(voxel_value(i, n, false)); }
 
 // ∫_0^3 max(0, c0 + c1 x + c2 x² + c3 x³) dx (cpu/reference/exact.cpp, positive_integral).
@@ -51,6 +53,18 @@ float positive_integral(vec4 c) {
     return sum;
 }
 
+// ∫_0^3 max(0, cubic) from its values y at x = 0, 1, 2, 3 and coefficients c: its Bernstein
+// coefficients on [0, 3] bound it (the convex hull property), so where they share a sign the
+// integral is 0 or the whole cubic's, with no roots to find (the same value as positive_integral
+// to rounding; cpu/reference/exact.cpp always takes the roots).
+float clipped_integral(vec4 y, vec4 c) {
+    float b1 = (-5.0 * y.x + 18.0 * y.y - 9.0 * y.z + 2.0 * y.w) / 6.0, b2 = (2.0 * y.x - 9.0 * y.y + 18.0 * y.z - 5.0 * y.w) / 6.0;
+    float lo = min(min(y.x, y.w), min(b1, b2)), hi = max(max(y.x, y.w), max(b1, b2));
+    if (hi <= 0.0) return 0.0;
+    if (lo >= 0.0) return 3.0 * c.x + 4.5 * c.y + 9.0 * c.z + 20.25 * c.w;
+    return positive_integral(c);
+}
+
 // The trilinear interpolant of the eight corners m (x fastest) at w in [0, 1]^3.
 float trilinear8(float m[8], vec3 w) {
     float x00 = mix(m[0], m[1], w.x), x10 = mix(m[2], m[3], w.x), x01 = mix(m[4], m[5], w.x), x11 = mix(m[6], m[7], w.x);
@@ -88,12 +102,14 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells) {
             } else {
                 // The cubic of the interpolated value (post) or mu (pre), as cpu/reference/exact.cpp:
                 // mu(f) = max(0, a f + b) + (a' - a) max(0, f - knee), each term a clipped cubic.
+                // Without a knee (a specialisation constant) the corners are mu itself, a = 1, b = 0.
                 ivec3 i0 = clamp(ivec3(floor(mid)), ivec3(0), max(n - 2, ivec3(0)));
-                const float a = pre ? 1.0 : frame.mu_scale, b = pre ? 0.0 : frame.mu_offset;
+                const bool bent = !pre && (kFlags & kFlagKnee) != 0;
+                const float a = bent ? frame.mu_scale : 1.0, b = bent ? frame.mu_offset : 0.0;
                 float m[8];
                 float lo = 3.0e38, hi = -3.0e38, vlo = 3.0e38, vhi = -3.0e38;
                 for (int k = 0; k < 8; ++k) {
-                    m[k] = voxel_value(i0 + ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1), n, pre);
+                    m[k] = voxel_value(i0 + ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1), n, pre, !bent);
                     float mu = a * m[k] + b;
                     lo = min(lo, mu), hi = max(hi, mu);
                     vlo = min(vlo, m[k]), vhi = max(vhi, m[k]);
@@ -107,11 +123,13 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells) {
                     float y3 = trilinear8(m, clamp(base + along, 0.0, 1.0));
                     float d1 = y1 - y0, d2 = y2 - 2.0 * y1 + y0, d3 = y3 - 3.0 * y2 + 3.0 * y1 - y0;
                     vec4 c = vec4(y0, d1 - d2 / 2.0 + d3 / 3.0, d2 / 2.0 - d3 / 2.0, d3 / 6.0);
+                    vec4 y = vec4(y0, y1, y2, y3);
                     vec4 cm = a * c + vec4(b, 0.0, 0.0, 0.0);
-                    float part = lo >= 0.0 ? 3.0 * cm.x + 4.5 * cm.y + 9.0 * cm.z + 20.25 * cm.w : positive_integral(cm);
-                    if (!pre && vhi > frame.mu_knee) {
+                    float part = lo >= 0.0 ? 3.0 * cm.x + 4.5 * cm.y + 9.0 * cm.z + 20.25 * cm.w : clipped_integral(a * y + b, cm);
+                    if (bent && vhi > frame.mu_knee) {
                         vec4 ck = c - vec4(frame.mu_knee, 0.0, 0.0, 0.0);
-                        part += (frame.mu_scale_above - a) * (vlo >= frame.mu_knee ? 3.0 * ck.x + 4.5 * ck.y + 9.0 * ck.z + 20.25 * ck.w : positive_integral(ck));
+                        part += (frame.mu_scale_above - a) * (vlo >= frame.mu_knee ? 3.0 * ck.x + 4.5 * ck.y + 9.0 * ck.z + 20.25 * ck.w
+                                                                                   : clipped_integral(y - frame.mu_knee, ck));
                     }
                     sum += h / 3.0 * part;
                 }

@@ -13,7 +13,7 @@ vec3 sample_texcoord(vec3 world) {
 
 // mu of a scalar sample under the X-ray mapping (cpu/field.h, mu_of).
 float mu_of(float value) {
-    if (value > frame.mu_knee) return max(0.0, frame.mu_scale * frame.mu_knee + frame.mu_offset + frame.mu_scale_above * (value - frame.mu_knee));
+    if ((kFlags & kFlagKnee) != 0 && value > frame.mu_knee) return max(0.0, frame.mu_scale * frame.mu_knee + frame.mu_offset + frame.mu_scale_above * (value - frame.mu_knee));
     return max(0.0, frame.mu_scale * value + frame.mu_offset);
 }
 

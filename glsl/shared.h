@@ -54,6 +54,7 @@ SC_CONST kFlagVolumeWords16 = 1024;  // with it: the texels are 16-bit UNORM, tw
 SC_CONST kFlagNearest = 2048;  // with it: nearest instead of trilinear (the sampler's filter otherwise)
 SC_CONST kFlagSiddon = 4096;          // X-ray: render.integration siddon (glsl/exact.glsl)
 SC_CONST kFlagTrilinearExact = 8192;  // X-ray: render.integration trilinear-exact
+SC_CONST kFlagKnee = 16384;           // X-ray: the mapping bends at frame.mu_knee (xray.model water-bone)
 
 SC_CONST kWorkgroupSize = 8;
 

@@ -63,7 +63,8 @@ int flag_constants(const Scene& s) {
            (s.render.table_buffer ? shader::kFlagTableBuffer : 0) | (s.render.volume_buffer ? shader::kFlagVolumeBuffer : 0) |
            (s.render.filter == Filter::Nearest ? shader::kFlagNearest : 0) |
            (s.render.integration == Integration::Siddon ? shader::kFlagSiddon : 0) |
-           (s.render.integration == Integration::TrilinearExact ? shader::kFlagTrilinearExact : 0);
+           (s.render.integration == Integration::TrilinearExact ? shader::kFlagTrilinearExact : 0) |
+           (s.render.mode == Mode::Xray && std::isfinite(s.xray.knee) ? shader::kFlagKnee : 0);
 }
 
 }  // namespace sc

@@ -74,7 +74,7 @@ long long sample_after_cube(const Occupancy& o, const Volume& vol, const Ray& ra
     return (long long)std::floor(iv.t1 / delta - offset) + 1;
 }
 
-Box occupied_box(const Occupancy& o, const Volume& vol) {
+Box occupied_box(const Occupancy& o, const Volume& vol, glm::dvec3 domain_half) {
     glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
     for (size_t b = 0; b < o.distance.size(); ++b)
         if (o.distance[b] < 0) {
@@ -85,6 +85,11 @@ Box occupied_box(const Occupancy& o, const Volume& vol) {
     glm::dvec3 centre = (glm::dvec3(vol.dims) - 1.0) * 0.5, top = glm::dvec3(vol.dims - 1);
     glm::dvec3 a = (glm::clamp(glm::dvec3(lo * o.size), glm::dvec3(0), top) - centre) * vol.spacing;
     glm::dvec3 z = (glm::clamp(glm::dvec3((hi + 1) * o.size), glm::dvec3(0), top) - centre) * vol.spacing;
+    // Bricks on the volume's faces reach the domain's faces (half a voxel further in voxel-cells).
+    for (int k = 0; k < 3; ++k) {
+        if (lo[k] == 0) a[k] = -domain_half[k];
+        if (hi[k] == o.bricks[k] - 1) z[k] = domain_half[k];
+    }
     return {(a + z) * 0.5, (z - a) * 0.5};
 }
 

@@ -52,9 +52,9 @@ struct Box {
     glm::dvec3 centre{0}, half{0};
     bool empty() const { return half.x < 0; }
 };
-// The smallest box, within the volume's, that holds every brick that may contribute (the
-// bricks' index regions); empty (half < 0) where none may.
-Box occupied_box(const Occupancy& o, const Volume& vol);
+// The smallest box, within the domain (domain_half: cpu/field.h, domain_half_extent), that holds
+// every brick that may contribute (the bricks' index regions); empty (half < 0) where none may.
+Box occupied_box(const Occupancy& o, const Volume& vol, glm::dvec3 domain_half);
 
 // Everything of a scene that occupancy() reads: equal keys, equal occupancy.
 std::string occupancy_key(const Scene& scene);

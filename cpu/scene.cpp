@@ -416,8 +416,11 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
         s.render.method != "fli" && s.render.method != "analytic")
         throw UserError(root.sub("camera").where("projection") + ": " + (s.camera.geometry == Geometry::Detector ? "detector" : "matrix") +
                         ": the ray casters, fli and analytic only so far (texture slicing builds its geometry for the orbit camera)");
-    if (s.volume.cells_domain && s.render.method != "raycast-cpu" && s.render.method != "raycast-gpu")
-        throw UserError(root.sub("volume").where("domain") + ": voxel-cells: raycast-cpu and raycast-gpu only so far");
+    // The paths that take the ray caster's samples follow its domain; the object-aligned stacks
+    // (one slice per voxel layer) and fli databases (built over the centres' box) do not yet.
+    if (s.volume.cells_domain && s.render.method != "raycast-cpu" && s.render.method != "raycast-gpu" && s.render.method != "slices-va3d" &&
+        s.render.method != "slices-va3d-clip" && s.render.method != "shells")
+        throw UserError(root.sub("volume").where("domain") + ": voxel-cells: the ray casters, slices-va3d, slices-va3d-clip and shells only so far");
     return s;
 }
 

@@ -160,6 +160,17 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
         add("raycast-gpu", "xray/post detector (" + std::string(v.name) + ")", j);
         cases.back().data_file = data_path(data_dir, v.file);
     }
+    // volume.domain voxel-cells on CT cut by the box (the phantoms vanish at the faces, where the
+    // half voxel past the centres would not show): every path that samples where the ray caster does.
+    for (const char* method : {"raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells"})
+        for (const char* mode : {"composite", "xray"}) {
+            j = ct(kCtVolumes[1], data_dir);
+            j["volume"]["domain"] = "voxel-cells";
+            j["render"]["mode"] = mode;
+            if (std::string(method).rfind("slices-va3d", 0) == 0) j["camera"]["projection"] = "orthographic";
+            add(method, std::string(mode) + "/post voxel-cells (lidc2)", j);
+            cases.back().data_file = data_path(data_dir, kCtVolumes[1].file);
+        }
     // xray.model water-bone on the CT in Hounsfield units: the sampled sum through mu's knee at 0 HU.
     for (const char* cls : {"post", "pre"}) {
         j = ct(kCtVolumes[0], data_dir);

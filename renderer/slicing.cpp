@@ -299,7 +299,7 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
     const Box* region = nullptr;
     if (!gpu.bricks.range.empty()) {
         std::string key = occupancy_key(scene);
-        if (key != gpu.region_key) gpu.region = occupied_box(occupancy(gpu.bricks, scene), vol), gpu.region_key = key;
+        if (key != gpu.region_key) gpu.region = occupied_box(occupancy(gpu.bricks, scene), vol, domain_half_extent(scene, vol)), gpu.region_key = key;
         region = &gpu.region;
     }
     SliceMesh mesh = build_slice_mesh(gpu.geometry, scene, vol, f, region);

@@ -266,8 +266,9 @@ PixelBound bound_iso(const Walk& w, SampleRange range) {
 PixelBound bound_pixel(const BoundContext& k, const Ray& ray, double offset) {
     const Volume& vol = k.field.vol;
     // An eye inside the box starts its ray at exactly t = 0 on both sides: no ambiguity there.
-    bool starts_at_eye = k.s.camera.perspective && ray_box(ray, half_extent(vol)).t0 < 0;
-    Interval iv = ray_path(ray, half_extent(vol), k.s.camera.perspective);
+    const glm::dvec3 domain = domain_half_extent(k.s, vol);  // volume.domain
+    bool starts_at_eye = k.s.camera.perspective && ray_box(ray, domain).t0 < 0;
+    Interval iv = ray_path(ray, domain, k.s.camera.perspective);
     if (iv.empty()) return {};
     Walk w{k, ray, offset, glm::length(ray.origin), std::min({vol.spacing.x, vol.spacing.y, vol.spacing.z})};
     // t/delta within rounding of an integer: the GPU may take one sample more or fewer. Its t0 is
@@ -276,7 +277,7 @@ PixelBound bound_pixel(const BoundContext& k, const Ray& ray, double offset) {
     double t_err = 8 * kUlp * (w.origin_len + std::abs(iv.t1)) / k.delta;
     double ends[2] = {iv.t0 / k.delta - offset, iv.t1 / k.delta - offset};
     for (int e = starts_at_eye ? 1 : 0; e < 2; ++e) flagged |= std::abs(ends[e] - std::round(ends[e])) <= t_err;
-    SampleRange range = ray_samples(ray, half_extent(vol), k.delta, offset, k.s.camera.perspective);
+    SampleRange range = ray_samples(ray, domain, k.delta, offset, k.s.camera.perspective);
     PixelBound out;
     switch (k.s.render.mode) {
         case Mode::Composite: out = bound_composite(w, range); break;

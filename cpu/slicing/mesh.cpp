@@ -17,8 +17,7 @@ SliceGeometry slice_geometry(const std::string& m) {
 
 glm::dvec3 texcoord_of(const Volume& vol, glm::dvec3 p) { return (world_to_index(vol, p) + 0.5) / glm::dvec3(vol.dims); }
 
-double coverage_margin(const CameraFrame& f, const Volume& vol, bool object_aligned) {
-    glm::dvec3 half = half_extent(vol);
+double coverage_margin(const CameraFrame& f, glm::dvec3 half, bool object_aligned) {
     double pixel;
     if (f.perspective) {
         double far = 0;
@@ -45,10 +44,10 @@ SliceVertex slice_vertex(glm::dvec3 p, double w, glm::dvec3 attr, double attr_w)
 
 SliceMesh build_slice_mesh(SliceGeometry g, const Scene& s, const Volume& vol, const CameraFrame& f, const Box* region) {
     SliceMesh m;
-    const Box box = region ? *region : Box{glm::dvec3(0), half_extent(vol)};
+    const Box box = region ? *region : Box{glm::dvec3(0), domain_half_extent(s, vol)};
     double delta = sample_distance(s, vol);
     m.spacing_mm = delta;
-    m.reach_mm = coverage_margin(f, vol, g == SliceGeometry::Oa2d || g == SliceGeometry::Oa2dTrilinear);
+    m.reach_mm = coverage_margin(f, domain_half_extent(s, vol), g == SliceGeometry::Oa2d || g == SliceGeometry::Oa2dTrilinear);
     switch (g) {
         case SliceGeometry::Va3d:
             if (!box.empty()) build_view_aligned(m, s, vol, f, delta, box);

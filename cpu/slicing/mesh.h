@@ -47,7 +47,7 @@ constexpr double kShellCellPixels = 16;
 // face the view at no less than 1/sqrt(3). Every pixel whose sample lies in the box is then
 // covered wherever the rasteriser snaps an edge, and the fragment decides with the ray
 // caster's closed-box test instead (glsl/slice_sample.glsl, takes_sample).
-double coverage_margin(const CameraFrame& f, const Volume& vol, bool object_aligned);
+double coverage_margin(const CameraFrame& f, glm::dvec3 half_extent, bool object_aligned);
 
 SliceGeometry slice_geometry(const std::string& method);
 // render.slices (object-aligned trilinear) 0: one slice per voxel layer. `region`, when given, is

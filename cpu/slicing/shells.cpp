@@ -1,5 +1,6 @@
 // shells: spheres around the eye, the perspective ray caster's sample surfaces.
 #include "cpu/slicing/mesh.h"
+#include "cpu/field.h"
 #include "cpu/error.h"
 #include <algorithm>
 #include <cmath>
@@ -48,9 +49,10 @@ std::vector<glm::dvec3> shell_directions(const CameraFrame& f, int columns, int 
 // covers, drawn once per radius (instance), far to near. Fragments outside the box are discarded.
 void build_shells(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta) {
     if (!f.perspective) throw UserError(s.path + ": render.method: shells need a perspective camera");
-    auto radii = shell_radii(f.eye, half_extent(vol), delta);
+    const glm::dvec3 domain = domain_half_extent(s, vol);  // volume.domain: the box the shells cover
+    auto radii = shell_radii(f.eye, domain, delta);
     check_slice_count(radii.size(), s);
-    ScreenRect rect = box_screen_rect(f, half_extent(vol));
+    ScreenRect rect = box_screen_rect(f, domain);
     double pixel = 2.0 / f.height;  // image-plane units per pixel
     int cols = std::clamp(int(std::ceil((rect.x1 - rect.x0) / pixel / kShellCellPixels)), 1, 256) + 1;
     int rows = std::clamp(int(std::ceil((rect.y1 - rect.y0) / pixel / kShellCellPixels)), 1, 256) + 1;
@@ -61,7 +63,7 @@ void build_shells(SliceMesh& m, const Scene& s, const Volume& vol, const CameraF
     // Per radius, only the cells whose patch of the sphere can meet the box grown by the
     // coverage margin: the patch lies in the ball around its centre point through its farthest
     // corner (a small convex spherical quad is farthest from its centre at a corner).
-    glm::dvec3 half = half_extent(vol) + m.reach_mm;
+    glm::dvec3 half = domain + m.reach_mm;
     for (size_t k = 0; k < radii.size(); ++k) {
         DrawRange draw{uint32_t(m.indices.size()), 0, uint32_t(k)};
         for (int j = 0; j + 1 < rows; ++j)

@@ -61,6 +61,21 @@ TEST_F(Conformance, WrongImagesFail) {
     }
 }
 
+// The voxel-cells cases see the half voxel past the centres: the same path rendering the
+// voxel-centres box must fail against the reference in voxel-cells.
+TEST_F(Conformance, VoxelCellsAreNotVoxelCentres) {
+    int compared = 0;
+    for (const ConformanceCase& c : conformance_cases(48, kData)) {
+        if (!c.scene.volume.cells_domain) continue;
+        if (!std::filesystem::exists(c.data_file)) GTEST_SKIP() << c.data_file << " is absent";
+        Scene centres = c.scene;
+        centres.volume.cells_domain = false;
+        EXPECT_GT(run_conformance_case(ctx, c, "", &centres).failing_pixels, 0) << c.name;
+        ++compared;
+    }
+    EXPECT_EQ(compared, 8);
+}
+
 // The signed-bias check can fail where the per-pixel bound cannot: every pixel of a GPU image moved
 // the same way by a third of its own bound stays within that bound (on the cases whose worst
 // pixel uses less than two thirds of it), yet its mean error is a systematic one.

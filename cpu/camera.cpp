@@ -96,6 +96,11 @@ CameraFrame make_frame(const Camera& cam, const Volume& vol, int width, int heig
             p = P[3];
         }
         CameraFrame f = matrix_frame(M, p, width, height);
+        // Finite inputs can still overflow (a spacing of 1e300 mm): no ray then, and no render.
+        for (const glm::dvec3& v : {f.eye, f.lens_centre, f.lens_x, f.lens_y, f.forward, f.right})
+            if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
+                fail("camera.projection", std::string(cam.geometry == Geometry::Detector ? "detector" : "matrix") +
+                                              ": the geometry overflows double precision (no finite source or rays)");
         return cam.patient_frame ? to_centred(f, vol) : f;
     }
     CameraFrame f;

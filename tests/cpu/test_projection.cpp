@@ -216,6 +216,15 @@ TEST(Projection, BadGeometryIsRefusedWithOneLine) {
     inf["camera"]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, std::nan("")};
     EXPECT_EQ(refusal(inf), "s.json: camera.matrix: must be finite");
 
+    // Finite numbers whose rays overflow are refused when the camera is set up, not rendered.
+    const Scene huge = parse_scene(j, "s.json", {"camera.detector.spacing_mm=[1e300,1e300]", "camera.source_to_detector_mm=1e-300"});
+    try {
+        make_frame(huge.camera, load_scene_volume(huge.volume), 8, 8);
+        ADD_FAILURE() << "an overflowing geometry made a frame";
+    } catch (const UserError& e) {
+        EXPECT_TRUE(starts(e.what(), "camera.projection: detector: the geometry overflows")) << e.what();
+    }
+
     // A pose file row of the wrong length is named by its row and field.
     const std::string csv = testing::TempDir() + "projection_poses.csv";
     std::ofstream(csv) << "name,matrix\na,1 0 0 0 0 1 0 0 0 0 1 100\nb,1 0 0 0 0 1 0 0 0 0 1\n";

@@ -27,7 +27,11 @@ Pose make_pose(const nlohmann::json& values, size_t index, const std::string& wh
     Pose p;
     p.values = values;
     p.name = frame_name(index);
-    if (values.contains("matrix")) p.sets = {"camera={}", "camera.projection=\"matrix\""};
+    const Scene base = parse_scene(base_json, where);
+    // The matrix keeps the scene's image size (which a detector's pixels may have set).
+    if (values.contains("matrix"))
+        p.sets = {"camera={}", "camera.projection=\"matrix\"", "output.width=" + std::to_string(base.output.width),
+                  "output.height=" + std::to_string(base.output.height)};
     for (auto& [k, v] : values.items()) {
         if (k == "name") {
             if (!v.is_string() || v.get<std::string>().empty() || v.get<std::string>().find('/') != std::string::npos)
@@ -39,7 +43,7 @@ Pose make_pose(const nlohmann::json& values, size_t index, const std::string& wh
         p.sets.push_back("camera." + k + "=" + v.dump());
     }
     // The scene's own parser checks types and ranges, naming `where` and the key.
-    const Scene posed = parse_scene(base_json, where, p.sets), base = parse_scene(base_json, where);
+    const Scene posed = parse_scene(base_json, where, p.sets);
     // One image size for the whole sequence (the renderer's images are made once).
     if (posed.output.width != base.output.width || posed.output.height != base.output.height)
         fail(where, "camera.detector.pixels: " + std::to_string(posed.output.width) + " x " + std::to_string(posed.output.height) +

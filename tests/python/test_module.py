@@ -133,6 +133,12 @@ def test_projection_matrices_are_poses(renderer, tmp_path):
                    check=True, capture_output=True)
     for i in range(3):
         assert np.array_equal(frames[i], slicecast.read_exr(str(tmp_path / "seq" / f"m{i}.exr")))
+    # From a C-arm scene, whose detector's pixels set the image size, matrices keep that size.
+    carm = scene("raycast-gpu", mode="xray", size=(40, 32), camera={
+        "projection": "detector", "source_to_detector_mm": 750, "source_to_isocenter_mm": 500,
+        "detector": {"pixels": [40, 32], "spacing_mm": [8, 8]}})
+    del carm["output"]
+    assert np.array_equal(renderer.render_poses(carm, P), frames)
 
 
 def test_batches_render_the_frames_of_single_poses(renderer):

@@ -23,11 +23,10 @@ std::string frame_name(size_t i) {
 
 // A pose's values turned into overrides, then checked by parsing the scene with them. A pose that
 // gives `matrix` is the whole camera (docs/SEQUENCES.md): the scene's camera is replaced.
-Pose make_pose(const nlohmann::json& values, size_t index, const std::string& where, const nlohmann::json& base_json) {
+Pose make_pose(const nlohmann::json& values, size_t index, const std::string& where, const nlohmann::json& base_json, const Scene& base) {
     Pose p;
     p.values = values;
     p.name = frame_name(index);
-    const Scene base = parse_scene(base_json, where);
     // The matrix keeps the scene's image size (which a detector's pixels may have set).
     if (values.contains("matrix"))
         p.sets = {"camera={}", "camera.projection=\"matrix\"", "output.width=" + std::to_string(base.output.width),
@@ -97,6 +96,7 @@ std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base
         std::string line;
         if (!std::getline(in, line)) fail(path, "empty: expected a header row of keys");
         std::vector<std::string> keys = split_csv(line);
+        const Scene base_scene = parse_scene(base, path);  // once: every row is checked against it
         for (const std::string& k : keys)
             if (k != "name" && !kCameraKeys.count(k)) fail(path + ": row 1", k + ": unknown key (camera keys and name)");
         size_t row = 1;
@@ -135,7 +135,7 @@ std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base
                     values[k] = v;
                 }
             }
-            out.push_back(make_pose(values, out.size(), where, base));
+            out.push_back(make_pose(values, out.size(), where, base, base_scene));
         }
     }
     check_pose_list(out, path);
@@ -144,11 +144,12 @@ std::vector<Pose> read_poses(const std::string& path, const nlohmann::json& base
 
 std::vector<Pose> poses_from_json(const nlohmann::json& j, const std::string& where, const nlohmann::json& base) {
     if (!j.is_array()) fail(where, "must be a JSON array of pose objects");
+    const Scene base_scene = parse_scene(base, where);  // once: every pose is checked against it
     std::vector<Pose> out;
     for (size_t i = 0; i < j.size(); ++i) {
         std::string at = where + ": pose " + std::to_string(i);
         if (!j[i].is_object()) fail(at, "must be an object");
-        out.push_back(make_pose(j[i], i, at, base));
+        out.push_back(make_pose(j[i], i, at, base, base_scene));
     }
     check_pose_list(out, where);
     return out;

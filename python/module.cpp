@@ -321,9 +321,8 @@ py::array_t<float> render_poses(PyRenderer& pr, const py::object& scene, const p
         while (i + n < scenes.size() && n < size_t(batch_size(pr.r)) && scenes[i + n].camera.perspective == scenes[i].camera.perspective) ++n;
         {
             py::gil_scoped_release unlocked;
-            const std::vector<Scene> part(scenes.begin() + std::ptrdiff_t(i), scenes.begin() + std::ptrdiff_t(i + n));
             std::vector<FrameStats> stats;
-            std::vector<Image> images = render_frames(pr.r, part, *vol, &stats);
+            std::vector<Image> images = render_frames(pr.r, std::span<const Scene>(scenes).subspan(i, n), *vol, &stats);
             for (size_t k = 0; k < n; ++k) std::memcpy(out.mutable_data() + (i + k) * per, images[k].pixels.data(), per * sizeof(float));
             pr.last = stats.back();
         }

@@ -177,15 +177,16 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     write_descriptors(ctx, gpu);
 }
 
-// Renders scenes[0..n) (n <= gpu.batch), which differ only in their cameras, in one dispatch.
-static std::vector<Image> render_batch(Context& ctx, RaycastGpu& gpu, const Scene* const* scenes, size_t n, const Volume& vol,
-                                       std::vector<GpuFrameStats>* stats) {
-    const Scene& scene = *scenes[0];
+// Scenes that differ only in their cameras (at most gpu.batch) in one dispatch.
+std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, std::span<const Scene> scenes, const Volume& vol,
+                                            std::vector<GpuFrameStats>* stats) {
+    const size_t n = scenes.size();
     if (n < 1 || n > size_t(gpu.batch)) throw UserError("raycast-gpu: a batch of " + std::to_string(n) + " frames, at most " + std::to_string(gpu.batch));
+    const Scene& scene = scenes[0];
     shader::FrameParams params = make_params(gpu, scene, vol);
     auto* cameras = static_cast<shader::CameraParams*>(gpu.cameras.data);
     for (size_t f = 0; f < n; ++f) {
-        const Scene& s = *scenes[f];
+        const Scene& s = scenes[f];
         if (s.output.width != gpu.width || s.output.height != gpu.height || mode_constant(s.render.mode) != gpu.mode ||
             flag_constants(s) != gpu.flags)
             throw UserError("raycast-gpu: the image size, mode or flags changed since init");
@@ -237,18 +238,10 @@ static std::vector<Image> render_batch(Context& ctx, RaycastGpu& gpu, const Scen
 }
 
 Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const Volume& vol, GpuFrameStats* stats) {
-    const Scene* one = &scene;
     std::vector<GpuFrameStats> s;
-    std::vector<Image> images = render_batch(ctx, gpu, &one, 1, vol, stats ? &s : nullptr);
+    std::vector<Image> images = render_raycast_gpu_batch(ctx, gpu, std::span<const Scene>(&scene, 1), vol, stats ? &s : nullptr);
     if (stats) *stats = s[0];
     return std::move(images[0]);
-}
-
-std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, const std::vector<Scene>& scenes, const Volume& vol,
-                                            std::vector<GpuFrameStats>* stats) {
-    std::vector<const Scene*> list;
-    for (const Scene& s : scenes) list.push_back(&s);
-    return render_batch(ctx, gpu, list.data(), list.size(), vol, stats);
 }
 
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {

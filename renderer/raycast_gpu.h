@@ -7,6 +7,7 @@
 #include "cpu/volume.h"
 #include "renderer/volume_textures.h"
 #include <map>
+#include <span>
 #include <vector>
 
 namespace sc {
@@ -49,7 +50,7 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
 // Up to gpu.batch scenes that differ only in their cameras, in one dispatch and one read-back;
 // each image equals the one render_raycast_gpu gives (tests/renderer/test_batches.cpp). `stats`
 // gets one entry per frame, the batch's time shared out evenly.
-std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, const std::vector<Scene>& scenes, const Volume& vol,
+std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, std::span<const Scene> scenes, const Volume& vol,
                                             std::vector<GpuFrameStats>* stats = nullptr);
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu);
 // Bytes of device memory the path holds.

@@ -46,7 +46,7 @@ void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int devic
 
 int batch_size(const Renderer& r) { return r.method == "raycast-gpu" ? r.gpu.batch : 1; }
 
-std::vector<Image> render_frames(Renderer& r, const std::vector<Scene>& scenes, const Volume& vol, std::vector<FrameStats>* stats) {
+std::vector<Image> render_frames(Renderer& r, std::span<const Scene> scenes, const Volume& vol, std::vector<FrameStats>* stats) {
     std::vector<Image> images;
     if (stats) stats->clear();
     const size_t batch = size_t(batch_size(r));
@@ -59,8 +59,7 @@ std::vector<Image> render_frames(Renderer& r, const std::vector<Scene>& scenes, 
             continue;
         }
         std::vector<GpuFrameStats> g;
-        const std::vector<Scene> part(scenes.begin() + std::ptrdiff_t(first), scenes.begin() + std::ptrdiff_t(first + n));
-        for (Image& img : render_raycast_gpu_batch(r.ctx, r.gpu, part, vol, &g)) images.push_back(std::move(img));
+        for (Image& img : render_raycast_gpu_batch(r.ctx, r.gpu, scenes.subspan(first, n), vol, &g)) images.push_back(std::move(img));
         if (stats)
             for (const GpuFrameStats& f : g) stats->push_back({f.samples, f.milliseconds, raycast_gpu_memory(r.gpu), 0, 0, f.skipped});
     }

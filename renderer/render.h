@@ -39,7 +39,7 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
 // Several frames whose scenes differ only in their cameras (poses of one scene): raycast-gpu in
 // batches of up to render.batch per dispatch and read-back, the other methods one by one. The
 // images equal render_frame's; `stats` gets one entry per frame.
-std::vector<Image> render_frames(Renderer& r, const std::vector<Scene>& scenes, const Volume& vol, std::vector<FrameStats>* stats = nullptr);
+std::vector<Image> render_frames(Renderer& r, std::span<const Scene> scenes, const Volume& vol, std::vector<FrameStats>* stats = nullptr);
 // How many frames render_frames hands one dispatch (1 but for raycast-gpu).
 int batch_size(const Renderer& r);
 void destroy_renderer(Renderer& r);

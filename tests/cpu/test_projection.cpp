@@ -188,7 +188,11 @@ TEST(Projection, ASourceInsideTheVolumeRendersFromTheSource) {
     double worst = 0, total = 0;
     for (size_t p = 0; p < a.pixels.size(); p += 2) worst = std::max(worst, double(std::abs(a.pixels[p] - b.pixels[p]))), total += a.pixels[p];
     EXPECT_GT(total, 0.0);
-    EXPECT_LT(worst, 1e-6);  // as the first test's bound: N delta G (T angle + origin) is below 1e-9 here
+    // The first test's bound: N samples of weight delta, G per mm, each moved by T angle + origin
+    // (T under 60 mm plus the box's half diagonal), 1e-12 for the sums' rounding.
+    const double T = 60 + 0.5 * std::sqrt(3.0) * 256, spacing = 256.0 / 32, delta = 0.5 * spacing;
+    const double G = std::sqrt(3.0) * so.xray.mu_scale * 2.0 / spacing, N = std::ceil(std::sqrt(3.0) * 256 / delta) + 1;
+    EXPECT_LE(worst, N * delta * G * (T * angle + origin) + 1e-12);
 }
 
 TEST(Projection, BadGeometryIsRefusedWithOneLine) {

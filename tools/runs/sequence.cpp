@@ -149,10 +149,9 @@ int run_sequence(const SequenceRequest& a) {
         // Poses still to render are gathered into batches of up to batch_size(r) (render.batch,
         // raycast-gpu) that share a projection; each batch is one dispatch and one read-back.
         std::vector<size_t> pending;
+        std::vector<Scene> scenes;  // pending's scenes, each pose parsed once
         auto flush = [&] {
             if (pending.empty()) return;
-            std::vector<Scene> scenes;
-            for (size_t i : pending) scenes.push_back(parse_scene(base, a.scene, poses[i].sets));
             if (scenes[0].camera.perspective != scene.camera.perspective) {  // slicing pipelines depend on the projection
                 init_renderer(r, scenes[0], vol, a.device);  // the device is kept
                 scene = scenes[0];
@@ -170,6 +169,7 @@ int run_sequence(const SequenceRequest& a) {
                 for (size_t k = listed; k < frame_ms.size(); ++k) frame_ms[k] = sum / double(frame_ms.size() - listed);
             }
             pending.clear();
+            scenes.clear();
         };
         for (size_t i = 0; i < poses.size() && !g_stop; ++i) {
             if (int(i % size_t(a.shards)) != a.shard) continue;
@@ -184,9 +184,10 @@ int run_sequence(const SequenceRequest& a) {
                 last_frame = std::chrono::steady_clock::now();
                 continue;
             }
-            const bool perspective = parse_scene(base, a.scene, p.sets).camera.perspective;
-            if (!pending.empty() && perspective != parse_scene(base, a.scene, poses[pending[0]].sets).camera.perspective) flush();
+            Scene posed = parse_scene(base, a.scene, p.sets);
+            if (!pending.empty() && posed.camera.perspective != scenes[0].camera.perspective) flush();
             pending.push_back(i);
+            scenes.push_back(std::move(posed));
             if (pending.size() >= size_t(batch_size(r))) flush();
         }
         if (!g_stop) flush();

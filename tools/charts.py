@@ -1,6 +1,8 @@
 #!/usr/bin/python3
 """Charts and docs/RESULTS.md from a results.json of `slicecast bench --sweep` (docs/RESULTS.md
-is written by this script; do not edit it by hand). Usage: tools/charts.py OUT_DIR DOC.md RESULTS.json..."""
+is written by this script; do not edit it by hand). Usage:
+tools/charts.py OUT_DIR DOC.md RESULTS.json... [--peers PEERS.json...]: a peer's points (tools/peers/vtk
+--sweep-points) join their scene's chart and tables, compared with the same reference images."""
 import json
 import os
 import sys
@@ -132,7 +134,9 @@ def speed_accuracy_chart(scene, points, out_dir):
         by_method[series_label(p)].append(p)
     for method, ps in sorted(by_method.items()):
         ps.sort(key=lambda q: q["median_ms"])
-        ax.plot([q["median_ms"] for q in ps], [max(q["rmse"], 1e-9) for q in ps], "o-", label=method)
+        peer = ps[0].get("peer", False)
+        ax.plot([q["median_ms"] for q in ps], [max(q["rmse"], 1e-9) for q in ps], "s:" if peer else "o-",
+                label=method + (" (peer)" if peer else ""), ms=7 if peer else 6, mfc="none" if peer else None)
     front = pareto(points)
     ax.plot([q["median_ms"] for q in front], [max(q["rmse"], 1e-9) for q in front], "k--", lw=1, label="Pareto front")
     ax.set_xscale("log")
@@ -243,20 +247,23 @@ def picks_section(scenes):
     return lines + [""]
 
 
-def main(out_dir, doc_path, *results_paths):
+def main(out_dir, doc_path, *paths):
+    results_paths = paths[:paths.index("--peers")] if "--peers" in paths else paths
+    peer_paths = paths[len(results_paths) + 1:]
     results = {"sweep": ", ".join(results_paths), "frames": None, "points": [], "skipped": []}
     for path in results_paths:
         r = json.load(open(path))
         results["frames"] = r["frames"] if results["frames"] in (None, r["frames"]) else f"{results['frames']} or {r['frames']}"
         results["points"] += r["points"]
         results["skipped"] += r["skipped"]
+    peer_points = [p for path in peer_paths for p in json.load(open(path))["points"]]
     os.makedirs(out_dir, exist_ok=True)
     # tools/results writes out/results-NAME.json for sweeps/NAME.json
     sweeps = [os.path.join("sweeps", os.path.basename(p)[len("results-"):]) if os.path.basename(p).startswith("results-") else p
               for p in results_paths]
     command = "tools/results " + " ".join(sweeps)
     scenes = defaultdict(list)
-    for p in results["points"]:
+    for p in results["points"] + peer_points:
         scenes[p["scene"]].append(p)
     rel = os.path.relpath(out_dir, os.path.dirname(doc_path))
     lines = [
@@ -276,7 +283,18 @@ def main(out_dir, doc_path, *results_paths):
         "time (databases are cached in `out/cache` too, with their build time).",
         "",
     ]
-    devices = sorted({p["device"] for p in results["points"]})
+    if peer_points:
+        peer_scenes = sorted({p["scene"] for p in peer_points})
+        lines += [
+            f"Peers on the charts ({', '.join(peer_scenes)}): VTK's FixedPoint (CPU, 2 threads) and GPU (OpenGL on",
+            "llvmpipe) mappers, set up by `tools/peers/vtk --sweep-points` from what `slicecast info` says the",
+            "scene resolves to (docs/PEERS.md), run right after the sweep at each step its raycast-gpu points",
+            "tried, timed as the sweep times, and compared with the very reference image the sweep used: "
+            f"{', '.join(peer_paths)}. Their",
+            "images are 8-bit; VTK's early termination cannot be turned off. They are marked (peer).",
+            "",
+        ]
+    devices = sorted({p["device"] for p in results["points"] + peer_points})
     lines += [f"Devices: {', '.join(devices)}. Disturbed points: {sum(p['disturbed'] for p in results['points'])}; "
               f"skipped points: {len(results['skipped'])}.", ""]
     skipped = defaultdict(int)
@@ -325,9 +343,14 @@ def main(out_dir, doc_path, *results_paths):
                   "", "| method | ms (min–max) | RMSE | max abs | PSNR | SSIM | M work/s | MiB | build s |", "|---|---|---|---|---|---|---|---|---|"]
         for p in sorted(points, key=lambda q: (q["method"], q["median_ms"])):
             db = p.get("fli")
-            extra = f"{db['bytes'] / 2**20:.2f} | {db['build_s']:.1f}" if db else f"{p['memory_bytes'] / 2**20:.1f} | —"
-            lines.append(f"| {label(p)} | {p['median_ms']:.1f} ({p['min_ms']:.1f}–{p['max_ms']:.1f}) | {p['rmse']:.3g} | "
-                         f"{p['max_abs']:.3g} | {p['psnr']:.1f} | {p['ssim']:.4f} | {p['work_per_s'] / 1e6:.1f} | {extra} |")
+            if p.get("peer"):  # a peer's work and memory are not measured in the sweep's terms
+                work, extra = "—", "— | —"
+            else:
+                work = f"{p['work_per_s'] / 1e6:.1f}"
+                extra = f"{db['bytes'] / 2**20:.2f} | {db['build_s']:.1f}" if db else f"{p['memory_bytes'] / 2**20:.1f} | —"
+            name = label(p) + (" (peer)" if p.get("peer") else "")
+            lines.append(f"| {name} | {p['median_ms']:.1f} ({p['min_ms']:.1f}–{p['max_ms']:.1f}) | {p['rmse']:.3g} | "
+                         f"{p['max_abs']:.3g} | {p['psnr']:.1f} | {p['ssim']:.4f} | {work} | {extra} |")
         lines.append("")
     with open(doc_path, "w") as f:
         f.write("\n".join(lines))

@@ -80,6 +80,8 @@ expect_error "corrupt gzip" "gz.nrrd" "$bin" info gz.nrrd
 head -c 200 /dev/zero > short.nii
 expect_error "truncated nifti header" "short.nii" "$bin" info short.nii
 expect_error "diff of missing files" "a.exr" "$bin" diff a.exr b.exr
+expect_error "info: unknown key in a scene" "render.stepp: unknown key" "$bin" info good.json --set render.stepp=1
+expect_error "info: --set on a volume file" "--set: only for a scene" "$bin" info trunc.nrrd --set render.step=1
 
 # Numbers on the command line, and sweep files without their fields: one line, exit 1.
 expect_error "conformance size not a number" "--size: 'x' is not an integer" "$bin" conformance --size x

@@ -44,4 +44,31 @@ json.dump(r, open("bad.json", "w"))'
 /usr/bin/python3 "$src/tools/charts.py" charts BAD.md bad.json >/dev/null 2>&1
 check "a grown error is listed as an anomaly, and only it" '[ $(grep -c "^| exact | raycast-cpu (step 1) | step 2 \|^| cpu-ref | raycast-cpu (step 1) | step 2 " BAD.md) -eq 2 ] && ! grep -q "^None\.$" BAD.md && grep -q "^None\.$" RESULTS.md'
 check "an anomaly without a documented cause is marked so" 'grep -q "not explained" BAD.md && grep -q "2 anomalies, 2 not explained" BAD.md'
+# What the peers build on (tools/peers/vtk --sweep-points): each point names its scene, assignments
+# and the reference image it was compared with; `slicecast info` resolves that scene; a peer's
+# points go on the chart and into the table.
+py='import json, os
+r = json.load(open("results.json"))
+for q in r["points"]:
+    assert os.path.isfile(q["reference_file"]), q["reference_file"]
+    assert os.path.isfile(q["scene_file"]) and any(o.startswith("render.method=") for o in q["overrides"])'
+check "every point names its scene, assignments and reference image" 'python3 -c "$py"'
+"$bin" info s.json --set render.mode=composite --set render.step=0.25 > info.json 2>info-err.txt; rc=$?
+py='import json
+i = json.load(open("info.json"))
+assert i["render"]["mode"] == "composite" and i["render"]["step"] == 0.25
+assert abs(i["render"]["step_mm"] - 0.25 * min(i["volume"]["spacing_mm"])) < 1e-12
+assert i["transfer_function"]["points"][0][0] == 0 and len(i["transfer_function"]["points"]) == 9  # the phantom preset
+assert i["volume"]["origin_mm"] == [-0.5 * (n - 1) * s for n, s in zip(i["volume"]["dims"], i["volume"]["spacing_mm"])]
+c = i["camera"]
+assert sum(x * y for x, y in zip(c["forward"], c["right"])) ** 2 < 1e-24 and c["perspective"] == ("fov_deg" in c)'
+check "info resolves a scene: preset, sample distance in mm, voxel 0, camera frame (rc $rc)" '[ $rc -eq 0 ] && [ ! -s info-err.txt ] && python3 -c "$py"'
+py='import json
+r = json.load(open("results.json"))
+q = [p for p in r["points"] if p["scene"] == "cpu-ref"][0]
+peer = dict(q, method="VTK FixedPoint", peer=True, median_ms=q["median_ms"] / 2, rmse=q["rmse"] * 3)
+json.dump({"points": [peer]}, open("peer.json", "w"))'
+python3 -c "$py"
+/usr/bin/python3 "$src/tools/charts.py" charts PEER.md results.json --peers peer.json >/dev/null 2>&1; rc=$?
+check "a peer's point joins its scene's table, marked (peer) (rc $rc)" '[ $rc -eq 0 ] && grep -q "^| VTK FixedPoint (step [0-9.]*) (peer) |" PEER.md && grep -q "Peers on the charts (cpu-ref)" PEER.md'
 exit $failures

@@ -1,6 +1,10 @@
 // slicecast info, diff and devices.
+#include "cpu/camera.h"
 #include "cpu/error.h"
+#include "cpu/field.h"
 #include "cpu/image.h"
+#include "cpu/metrics.h"
+#include "cpu/scene.h"
 #include "cpu/formats/loaders.h"
 #include "cpu/io.h"
 #include "renderer/context.h"
@@ -8,15 +12,61 @@
 #include "tools/cli/commands.h"
 #include <cmath>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 
 namespace sc {
 
+namespace {
+
+nlohmann::json vec(glm::dvec3 v) { return {v.x, v.y, v.z}; }
+
+// What a scene resolves to, as the renderers see it: the transfer function with presets expanded,
+// the camera frame in the render frame (the box axis-aligned and centred on the origin, voxel
+// (0, 0, 0) at origin_mm), the sample distance in mm. For the peers (tools/peers), which must set
+// up the same work without re-deriving slicecast's defaults.
+int scene_info(const std::string& path, const std::vector<std::string>& overrides) {
+    Scene s = load_scene(path, overrides);
+    Volume v = load_scene_volume(s.volume);
+    CameraFrame f = make_frame(s.camera, v, s.output.width, s.output.height);
+    nlohmann::json tf = nlohmann::json::array();
+    for (const TfPoint& p : s.tf.points) tf.push_back({p.value, p.rgba.r, p.rgba.g, p.rgba.b, p.rgba.a});
+    nlohmann::json cam = {{"perspective", f.perspective}, {"eye_mm", vec(f.eye)}, {"forward", vec(f.forward)},
+                          {"right", vec(f.right)}, {"up", vec(f.up)}};
+    if (s.camera.geometry == Geometry::Orbit && f.perspective) cam["fov_deg"] = 2.0 * std::atan(f.tan_half_fov) * 180.0 / M_PI;
+    if (!f.perspective) cam["half_height_mm"] = f.half_height_mm;
+    nlohmann::json out = {
+        {"scene", path},
+        {"volume", {{"file", s.volume.file}, {"dims", {v.dims.x, v.dims.y, v.dims.z}}, {"spacing_mm", vec(v.spacing)},
+                    {"origin_mm", vec(-half_extent(v))}, {"voxel_type", v.voxel_type},
+                    {"domain", s.volume.cells_domain ? "voxel-cells" : "voxel-centres"}}},
+        {"transfer_function", {{"points", tf}, {"opacity_unit_mm", s.tf.opacity_unit_mm}}},
+        {"camera", cam},
+        {"render", {{"method", s.render.method}, {"mode", mode_name(s.render.mode)}, {"step", s.render.step},
+                    {"step_mm", sample_distance(s, v)}, {"filter", filter_name(s.render.filter)},
+                    {"classification", s.render.pre_classification ? "pre" : "post"},
+                    {"early_termination", s.render.early_termination}}},
+        {"output", {{"width", s.output.width}, {"height", s.output.height}}}};
+    std::printf("%s\n", out.dump(1).c_str());
+    return 0;
+}
+
+}  // namespace
+
 int cmd_info(const std::vector<std::string>& args) {
-    if (args.size() != 1) throw UserError("usage: slicecast info FILE");
-    Volume v = load_volume(args[0]);
+    std::vector<std::string> files, overrides;
+    for (size_t i = 0; i < args.size(); ++i) {
+        if (args[i] == "--set" && i + 1 < args.size()) overrides.push_back(args[++i]);
+        else if (!args[i].empty() && args[i][0] == '-') throw UserError(args[i] + ": unknown option or missing value");
+        else files.push_back(args[i]);
+    }
+    if (files.size() != 1) throw UserError("usage: slicecast info FILE | SCENE.json [--set key.path=value ...]");
+    const std::string& file = files[0];
+    if (file.size() > 5 && file.compare(file.size() - 5, 5, ".json") == 0) return scene_info(file, overrides);
+    if (!overrides.empty()) throw UserError("--set: only for a scene (SCENE.json)");
+    Volume v = load_volume(file);
     ValueRange r = value_range(v);
     size_t n = voxel_count(v);
-    std::printf("file        %s\n", args[0].c_str());
+    std::printf("file        %s\n", file.c_str());
     std::printf("dimensions  %d x %d x %d (%zu voxels)\n", v.dims.x, v.dims.y, v.dims.z, n);
     std::printf("spacing     %g x %g x %g mm\n", v.spacing.x, v.spacing.y, v.spacing.z);
     glm::dvec3 e = 2.0 * half_extent(v);
@@ -67,6 +117,8 @@ int cmd_diff(const std::vector<std::string>& args) {
     DiffResult d = diff_images(a, b, over);
     std::printf("rmse     %.6g\nmax abs  %.6g at pixel (%d, %d) channel %s\npsnr     %.2f dB\n", d.rmse, d.max_abs, d.worst_x,
                 d.worst_y, a.channels[size_t(d.worst_channel)].c_str(), d.psnr);
+    // The sweep's SSIM (cpu/metrics.h), so that a peer's image compared here sits on its charts.
+    std::printf("ssim     %.6f\n", ssim(luminance(a), luminance(b), a.width, a.height));
     if (std::isfinite(over)) std::printf("over %g  %zu of %d pixels\n", over, d.over, a.width * a.height);
     bool ok = d.max_abs <= max_abs && d.rmse <= rmse;
     if (!ok) std::printf("FAIL: beyond tolerance (max abs %g, rmse %g)\n", max_abs, rmse);

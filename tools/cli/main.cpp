@@ -14,6 +14,7 @@ static const char* kUsage =
     "         [--out-dir DIR] [--png] [--shard i/n] [--set ...]  frame sequences with a manifest\n"
     "         (render: --compression none|zip|zips|piz|rle, the EXR compression, default zip)\n"
     "  info FILE                      dimensions, spacing, voxel type, value range, memory\n"
+    "  info SCENE.json [--set ...]    what the scene resolves to, as JSON (for the peers)\n"
     "  diff A.exr B.exr [--max-abs X] [--rmse X] [--over X]\n"
     "  devices                        list Vulkan devices\n"
     "  bench SCENE.json [--frames N] [--views N] [--set ...] [--vary key=v1,v2,...] [--device N]\n"

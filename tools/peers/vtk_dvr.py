@@ -83,43 +83,39 @@ def write_synthetic(folder):
     return path
 
 
-def camera_frame(scene, dims, spacing):
-    """slicecast's orthographic camera (cpu/camera.cpp, make_frame)."""
-    half = [0.5 * (n - 1) * s for n, s in zip(dims, spacing)]
-    diameter = 2 * math.sqrt(sum(h * h for h in half))
-    cam = scene.get("camera", {})
-    az, el = math.radians(cam.get("azimuth_deg", 0)), math.radians(cam.get("elevation_deg", 0))
-    offset = np.array([math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)])
-    distance = cam.get("distance_mm", 2 * diameter)
-    target = np.array(cam.get("target_mm", [0, 0, 0]), dtype=float)
-    forward = -offset
-    right = np.cross(forward, [0, 0, 1]); right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    return target + distance * offset, target, up, 0.5 * cam.get("height_mm", diameter)
+def resolved(scene_path, overrides=()):
+    """What the scene resolves to, from slicecast itself (`slicecast info SCENE.json`): presets
+    expanded, the camera frame, the sample distance in mm, voxel (0, 0, 0)'s position."""
+    cmd = [SLICECAST, "info", scene_path]
+    for o in overrides:
+        cmd += ["--set", o]
+    return json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
 
 
 class VtkRenderer:
-    def __init__(self, scene, mapper_kind, vol, spacing):
+    """One of VTK's mappers set up for a resolved slicecast scene (composite or MIP)."""
+
+    def __init__(self, info, mapper_kind, vol):
         nz, ny, nx = vol.shape
         img = vtk.vtkImageData()
         img.SetDimensions(nx, ny, nz)
-        img.SetSpacing(*spacing)
-        img.SetOrigin(*[-0.5 * (n - 1) * s for n, s in zip((nx, ny, nz), spacing)])
+        img.SetSpacing(*info["volume"]["spacing_mm"])
+        img.SetOrigin(*info["volume"]["origin_mm"])
         arr = numpy_support.numpy_to_vtk(np.ascontiguousarray(vol).ravel(), deep=True)
         img.GetPointData().SetScalars(arr)
         self.image = img
-        tf = scene["transfer_function"]["points"]
+        tf = info["transfer_function"]
         colour, opacity = vtk.vtkColorTransferFunction(), vtk.vtkPiecewiseFunction()
-        for v, r, g, b, a in tf:
+        for v, r, g, b, a in tf["points"]:
             colour.AddRGBPoint(v, r, g, b)
             opacity.AddPoint(v, a)
         prop = vtk.vtkVolumeProperty()
         prop.SetColor(colour)
         prop.SetScalarOpacity(opacity)
-        prop.SetScalarOpacityUnitDistance(scene["transfer_function"].get("opacity_unit_mm", 1.0))
+        prop.SetScalarOpacityUnitDistance(tf["opacity_unit_mm"])
         prop.SetInterpolationTypeToLinear()
         prop.ShadeOff()
-        step = scene["render"].get("step", 0.5) * min(spacing)
+        render = info["render"]
         if mapper_kind == "fixedpoint":
             m = vtk.vtkFixedPointVolumeRayCastMapper()
             m.SetNumberOfThreads(2)
@@ -127,8 +123,12 @@ class VtkRenderer:
             m = vtk.vtkOpenGLGPUVolumeRayCastMapper()
             m.SetUseJittering(0)
             m.LockSampleDistanceToInputSpacingOff()
+        if render["mode"] == "mip":
+            m.SetBlendModeToMaximumIntensity()
+        elif render["mode"] != "composite":
+            raise ValueError(f"VTK peer: mode {render['mode']} has no VTK counterpart here")
         m.SetInputData(img)
-        m.SetSampleDistance(step)
+        m.SetSampleDistance(render["step_mm"])
         m.AutoAdjustSampleDistancesOff()
         if hasattr(m, "SetImageSampleDistance"):
             m.SetImageSampleDistance(1.0)
@@ -140,18 +140,26 @@ class VtkRenderer:
         self.ren = vtk.vtkRenderer()
         self.ren.AddVolume(volume)
         self.ren.SetBackground(0, 0, 0)
-        w, h = scene["output"]["width"], scene["output"]["height"]
+        self.ren.SetBackgroundAlpha(0)
+        w, h = info["output"]["width"], info["output"]["height"]
         self.win = vtk.vtkRenderWindow()
         self.win.SetOffScreenRendering(1)
+        self.win.SetAlphaBitPlanes(1)
         self.win.SetSize(w, h)
         self.win.AddRenderer(self.ren)
-        eye, target, up, half_height = camera_frame(scene, (nx, ny, nz), spacing)
-        c = self.ren.GetActiveCamera()
-        c.ParallelProjectionOn()
+        cam, c = info["camera"], self.ren.GetActiveCamera()
+        eye = np.array(cam["eye_mm"])
         c.SetPosition(*eye)
-        c.SetFocalPoint(*target)
-        c.SetViewUp(*up)
-        c.SetParallelScale(half_height)
+        c.SetFocalPoint(*(eye + np.array(cam["forward"])))
+        c.SetViewUp(*cam["up"])
+        if cam["perspective"]:
+            if "fov_deg" not in cam:
+                raise ValueError("VTK peer: only the orbit camera's perspective (a vertical field of view) maps to VTK")
+            c.ParallelProjectionOff()
+            c.SetViewAngle(cam["fov_deg"])  # vertical, as slicecast's
+        else:
+            c.ParallelProjectionOn()
+            c.SetParallelScale(cam["half_height_mm"])
         self.ren.ResetCameraClippingRange()
         self.flip = 1
 
@@ -165,16 +173,26 @@ class VtkRenderer:
         self.win.WaitForCompletion()
         return (time.perf_counter() - t0) * 1e3
 
-    def rgb(self):
+    def rgba(self):
+        """The frame as premultiplied RGBA in [0, 1], rows from the top (slicecast's output)."""
         grab = vtk.vtkWindowToImageFilter()
         grab.SetInput(self.win)
-        grab.SetInputBufferTypeToRGB()
+        grab.SetInputBufferTypeToRGBA()
         grab.ReadFrontBufferOff()
         grab.Update()
         out = grab.GetOutput()
         w, h, _ = out.GetDimensions()
-        a = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, 3)
+        a = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, 4)
         return a[::-1].astype(np.float64) / 255.0  # VTK's rows start at the bottom
+
+    def rgb(self):
+        return self.rgba()[..., :3]
+
+
+def write_exr_rgba(path, rgba):
+    px = np.ascontiguousarray(rgba.astype(np.float32))
+    OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
+                 {"R": px[..., 0].copy(), "G": px[..., 1].copy(), "B": px[..., 2].copy(), "A": px[..., 3].copy()}).write(path)
 
 
 def exr_rgb(path):
@@ -201,8 +219,65 @@ def median(v):
     return v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
 
 
+def diff(image, reference):
+    """`slicecast diff`'s figures: the sweep's RMSE, max abs, PSNR and SSIM (cpu/metrics.h)."""
+    out = subprocess.run([SLICECAST, "diff", image, reference], capture_output=True, text=True).stdout
+    get = lambda key: float(re.search(rf"^{key}\s+(\S+)", out, re.M).group(1))
+    return {"rmse": get("rmse"), "max_abs": get("max abs"), "psnr": get("psnr"), "ssim": get("ssim")}
+
+
+PEER_LABELS = {"fixedpoint": "VTK FixedPoint", "gpu": "VTK GPU mapper"}
+
+
+def sweep_points(results_path, out_path, scene_names):
+    """VTK's points for the sweep's charts (tools/results): for each named scene of the sweep's
+    results, each step its raycast-gpu points tried, both mappers timed as the sweep times (2
+    warm-up frames, the median of the sweep's frame count) and compared with the very reference
+    image the sweep compared slicecast with. Scenes VTK cannot render here are reported and left."""
+    with open(results_path) as f:
+        results = json.load(f)
+    frames = results["frames"]
+    os.makedirs(os.path.join(ROOT, "out", "peers"), exist_ok=True)
+    points = []
+    for name in scene_names:
+        ours = [p for p in results["points"] if p["scene"] == name and p["method"] == "raycast-gpu"
+                and set(p["params"]) == {"render.step"}]
+        if not ours:
+            print(f"{name}: no raycast-gpu points in {results_path}; skipped")
+            continue
+        volumes = {}
+        for p in sorted(ours, key=lambda q: -q["params"]["render.step"]):
+            info = resolved(p["scene_file"], p["overrides"])
+            vol_path = info["volume"]["file"]
+            if not vol_path.endswith((".nrrd", ".nhdr")):
+                print(f"{name}: {vol_path}: only NRRD volumes are read by this tool; skipped")
+                break
+            if vol_path not in volumes:
+                volumes[vol_path] = read_nrrd(vol_path)[0]
+            for kind in ("fixedpoint", "gpu"):
+                r = VtkRenderer(info, kind, volumes[vol_path])
+                r.frame()  # the first frame (set-up, shader compilation), apart as in the sweep
+                r.frame(), r.frame()  # the sweep's 2 warm-up frames
+                ms = [r.frame() for _ in range(frames)]
+                exr = os.path.join(ROOT, "out", "peers", f"sweep-{name.replace(' ', '-')}-{kind}-step{p['params']['render.step']}.exr")
+                write_exr_rgba(exr, r.rgba())
+                e = diff(exr, p["reference_file"])
+                points.append({"scene": name, "method": PEER_LABELS[kind], "params": p["params"], "peer": True,
+                               "device": "VTK " + vtk.vtkVersion.GetVTKVersion() + (" (CPU, 2 threads)" if kind == "fixedpoint" else " (llvmpipe)"),
+                               "median_ms": median(ms), "min_ms": min(ms), "max_ms": max(ms), **e,
+                               "raycast_gpu_ms": p["median_ms"], "raycast_gpu_rmse": p["rmse"]})
+                print(f"{name} / {PEER_LABELS[kind]} step {p['params']['render.step']}: {median(ms):.1f} ms, RMSE {e['rmse']:.3g}"
+                      f" (raycast-gpu {p['median_ms']:.1f} ms, {p['rmse']:.3g})")
+                del r
+    with open(out_path, "w") as f:
+        json.dump({"results": results_path, "frames": frames, "points": points}, f, indent=1)
+
+
 def main():
     args = sys.argv[1:]
+    if args[:1] == ["--sweep-points"]:
+        # tools/peers/vtk --sweep-points RESULTS.json OUT.json SCENE_NAME...
+        return sweep_points(args[1], args[2], args[3:])
     rounds, frames = 3, 5
     if "--rounds" in args:
         i = args.index("--rounds"); rounds = int(args[i + 1]); del args[i:i + 2]
@@ -221,8 +296,9 @@ def main():
         if not os.path.exists(vol_path):
             print(f"{scene_path}: skipped, {vol_path} is absent")
             continue
-        vol, spacing = read_nrrd(vol_path)
-        peers = {k: VtkRenderer(scene, k, vol, spacing) for k in ("fixedpoint", "gpu")}
+        vol, _ = read_nrrd(vol_path)
+        info = resolved(scene_path)
+        peers = {k: VtkRenderer(info, k, vol) for k in ("fixedpoint", "gpu")}
         for p in peers.values():
             p.frame(), p.frame()  # first frames: set-up and shader compilation
         times = {k: [] for k in list(peers) + methods}
@@ -252,7 +328,7 @@ def main():
         rmse = lambda a, b: math.sqrt(np.mean((a - b) ** 2))
         for k in list(peers) + methods:
             label = {"fixedpoint": "VTK FixedPoint (CPU, 2 thr)", "gpu": "VTK GPU mapper (llvmpipe)"}.get(k, "slicecast " + k)
-            img = peers[k].rgb() if k in peers else images[k]
+            img = np.clip(peers[k].rgb(), 0, 1) if k in peers else images[k]
             vs_gpu = "" if k == "raycast-gpu" else f"{rmse(img, ref):.4f}"
             rs = "/".join(f"{t:.0f}" for t in times[k])
             print(f"{label:28s} {median(times[k]):10.1f} {rs:>24s} {median(times[k]) / base:14.2f} {vs_gpu:>20s}"

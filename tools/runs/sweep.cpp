@@ -112,8 +112,9 @@ std::vector<std::string> probe_overrides(const Point& p) {
 
 // The converged reference of a point: the exact image (analytic) or the CPU reference in double
 // precision at one eighth of the finest step the scene's points try, same filter, no early
-// termination, no jitter. Cached under out/cache by a hash of the scene file and assignments.
-Image reference_image(const Point& p, double finest_step, const std::string& cache_dir) {
+// termination, no jitter. Cached under out/cache by a hash of the scene file and assignments;
+// `path` gets the cached file, which the peers' points are compared with (tools/peers/vtk).
+Image reference_image(const Point& p, double finest_step, const std::string& cache_dir, std::string& path) {
     std::vector<std::string> o = p.reference_overrides;
     if (p.reference_kind == "analytic") {
         o.push_back("render={\"method\":\"analytic\",\"mode\":\"xray\"}");
@@ -129,7 +130,7 @@ Image reference_image(const Point& p, double finest_step, const std::string& cac
     text << f.rdbuf();
     std::string key = text.str();
     for (const std::string& x : o) key += "\n" + x;
-    std::string path = cache_dir + "/ref-" + fnv1a(key) + ".exr";
+    path = cache_dir + "/ref-" + fnv1a(key) + ".exr";
     if (std::filesystem::exists(path)) return read_exr(path);
     Scene s = load_scene(p.scene_path, o);
     Renderer r;
@@ -222,7 +223,8 @@ int run_sweep(const std::string& sweep_path, const std::string& out_path, int de
             }
             v.scene = load_scene(p.scene_path, overrides);
             MeasureResult m = measure(list, frames, device);
-            Image ref = reference_image(p, finest[p.scene_name], cache);
+            std::string ref_path;
+            Image ref = reference_image(p, finest[p.scene_name], cache, ref_path);
             ErrorMetrics e = compare_images(v.last, ref);
             auto [lo, hi] = std::minmax_element(v.ms.begin(), v.ms.end());
             double med = median_of(v.ms);
@@ -233,7 +235,8 @@ int run_sweep(const std::string& sweep_path, const std::string& out_path, int de
                                          {"disturbed", m.other_cores > 0.25}, {"work", v.stats.samples},
                                          {"work_per_s", double(v.stats.samples) / (med / 1e3)}, {"memory_bytes", v.stats.memory_bytes},
                                          {"reference", p.reference_kind}, {"rmse", e.rmse}, {"max_abs", e.max_abs},
-                                         {"psnr", e.psnr}, {"ssim", e.ssim}});
+                                         {"psnr", e.psnr}, {"ssim", e.ssim}, {"scene_file", p.scene_path},
+                                         {"overrides", overrides}, {"reference_file", ref_path}});
             if (p.method == "fli") results["points"].back()["fli"] = {{"build_s", build_s}, {"bytes", db_bytes}, {"build", p.build}};
         } catch (const UserError& e) {
             std::printf("  skipped: %s\n", e.what());

@@ -123,12 +123,21 @@ CameraFrame make_frame(const Camera& cam, const Volume& vol, int width, int heig
     return cam.patient_frame ? to_centred(f, vol) : f;
 }
 
+glm::dmat3 to_lens(const CameraFrame& f) {
+    // Columns lens_centre, lens lens_x, lens lens_y take (s, s x, s y) to p - eye; its inverse back.
+    return glm::inverse(glm::dmat3(f.lens_centre, f.lens * f.lens_x, f.lens * f.lens_y));
+}
+
+LensCoords lens_coords(const CameraFrame& f, glm::dvec3 p) {
+    const glm::dvec3 q = to_lens(f) * (p - f.eye);
+    return {q.y / q.x, q.z / q.x, q.x};
+}
+
 Ray pixel_ray(const CameraFrame& f, int u, int v) {
     double aspect = double(f.width) / f.height;
     double x = (2.0 * (u + 0.5) / f.width - 1.0) * aspect, y = 1.0 - 2.0 * (v + 0.5) / f.height;
     if (f.perspective) {
-        glm::dvec3 d = f.lens_centre + f.lens * (x * f.lens_x + y * f.lens_y);
-        return {f.eye, glm::normalize(d)};
+        return {f.eye, glm::normalize(lens_direction(f, x, y))};
     }
     glm::dvec3 p = f.eye + f.half_height_mm * (x * f.right + y * f.up);
     return {p - glm::dot(p, f.forward) * f.forward, f.forward};

@@ -31,6 +31,19 @@ CarmFrame carm_frame(const Camera& cam, const Volume& vol);
 // P of the detector camera as rows of 4, u and v with the top-left pixel's centre at (1/2, 1/2).
 glm::dmat4x3 detector_matrix(const Camera& cam, const Volume& vol);
 
+// A perspective frame's pinhole, inverted: a point p seen from the eye lies on the ray of image
+// coordinates (x, y) at depth s, p - eye = s (lens_centre + lens (x lens_x + y lens_y)); s > 0 in
+// front. The rows of to_lens map p - eye to (s, s x, s y): what the slicing paths project with.
+struct LensCoords {
+    double x, y, s;
+};
+glm::dmat3 to_lens(const CameraFrame& f);  // columns: the rows above (glm is column-major)
+LensCoords lens_coords(const CameraFrame& f, glm::dvec3 p);
+// The direction (not normalised) of image coordinates (x, y).
+inline glm::dvec3 lens_direction(const CameraFrame& f, double x, double y) {
+    return f.lens_centre + f.lens * (x * f.lens_x + y * f.lens_y);
+}
+
 struct Ray {
     glm::dvec3 origin, dir;  // unit dir; sample k lies at origin + k*delta*dir
 };

@@ -412,10 +412,12 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
         s.output.width = px.x;
         s.output.height = px.y;
     }
+    // A detector or a matrix is a pinhole: the shells (spheres round it) sample each ray where the
+    // ray caster does; the planar stacks are built for the orbit camera's planes only so far.
     if (s.camera.geometry != Geometry::Orbit && s.render.method != "raycast-cpu" && s.render.method != "raycast-gpu" &&
-        s.render.method != "fli" && s.render.method != "analytic")
+        s.render.method != "fli" && s.render.method != "analytic" && s.render.method != "shells")
         throw UserError(root.sub("camera").where("projection") + ": " + (s.camera.geometry == Geometry::Detector ? "detector" : "matrix") +
-                        ": the ray casters, fli and analytic only so far (texture slicing builds its geometry for the orbit camera)");
+                        ": the ray casters, shells, fli and analytic only so far (the planar slice stacks are built for the orbit camera)");
     // The paths that take the ray caster's samples follow its domain; the object-aligned stacks
     // (one slice per voxel layer) and fli databases (built over the centres' box) do not yet.
     if (s.volume.cells_domain && s.render.method != "raycast-cpu" && s.render.method != "raycast-gpu" && s.render.method != "slices-va3d" &&

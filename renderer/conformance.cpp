@@ -110,12 +110,14 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
     const json carm = {{"projection", "detector"}, {"source_to_detector_mm", 1000}, {"source_to_isocenter_mm", 700},
                        {"detector", {{"pixels", {n, n}}, {"spacing_mm", {700.0 / n, 640.0 / n}}, {"offset_mm", {40, -25}}}},
                        {"primary_deg", 35}, {"secondary_deg", 20}};
-    for (const char* mode : {"composite", "xray"}) {
-        j = shepp_logan();
-        j["camera"] = carm;
-        j["render"]["mode"] = mode;
-        add("raycast-gpu", std::string(mode) + "/post detector", j);
-    }
+    // Shells too: spheres round any pinhole sample its rays where the ray caster does.
+    for (const char* method : {"raycast-gpu", "shells"})
+        for (const char* mode : {"composite", "xray"}) {
+            j = shepp_logan();
+            j["camera"] = carm;
+            j["render"]["mode"] = mode;
+            add(method, std::string(mode) + "/post detector", j);
+        }
     {
         Camera cam = parse_scene({{"volume", {{"phantom", "shepp-logan"}}}, {"camera", carm}}, "conformance").camera;
         cam.primary_deg = -50, cam.secondary_deg = -10;
@@ -127,6 +129,7 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
         j["camera"] = {{"projection", "matrix"}, {"matrix", rows}};
         j["render"]["mode"] = "xray";
         add("raycast-gpu", "xray/post matrix with skew", j);
+        add("shells", "xray/post matrix with skew", j);
     }
     // Views along an axis and exactly through a corner of the box, where slice polygons degenerate.
     // Step 0.4: 31.5 / 0.4 is no integer, so the box faces are not sample planes (with step 0.5
@@ -157,8 +160,10 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
         j = ct(v, data_dir);
         j["camera"] = carm;
         j["render"]["mode"] = "xray";
-        add("raycast-gpu", "xray/post detector (" + std::string(v.name) + ")", j);
-        cases.back().data_file = data_path(data_dir, v.file);
+        for (const char* method : {"raycast-gpu", "shells"}) {
+            add(method, "xray/post detector (" + std::string(v.name) + ")", j);
+            cases.back().data_file = data_path(data_dir, v.file);
+        }
     }
     // volume.domain voxel-cells on CT cut by the box (the phantoms vanish at the faces, where the
     // half voxel past the centres would not show): every path that samples where the ray caster does.

@@ -195,9 +195,13 @@ static glm::mat4 view_projection(const CameraFrame& f) {
     glm::dmat4 rows(0.0);  // rows[i] is row i
     auto set_row = [&](int i, glm::dvec3 axis, double scale) { rows[i] = glm::dvec4(axis * scale, -glm::dot(axis, f.eye) * scale); };
     if (f.perspective) {
-        set_row(0, f.right, 1 / (f.tan_half_fov * aspect));
-        set_row(1, f.up, -1 / f.tan_half_fov);
-        set_row(3, f.forward, 1);
+        // Any pinhole (orbit, detector, matrix): clip x w = s x / aspect, y w = -s y, w = s, with
+        // (s, s x, s y) = to_lens (p - eye) (cpu/camera.h).
+        const glm::dmat3 L = to_lens(f);
+        auto lens_row = [&](int i) { return glm::dvec3(L[0][i], L[1][i], L[2][i]); };
+        set_row(0, lens_row(1), 1 / aspect);
+        set_row(1, lens_row(2), -1);
+        set_row(3, lens_row(0), 1);
     } else {
         set_row(0, f.right, 1 / (f.half_height_mm * aspect));
         set_row(1, f.up, -1 / f.half_height_mm);

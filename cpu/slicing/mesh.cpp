@@ -20,12 +20,11 @@ glm::dvec3 texcoord_of(const Volume& vol, glm::dvec3 p) { return (world_to_index
 double coverage_margin(const CameraFrame& f, glm::dvec3 half, bool object_aligned) {
     double pixel;
     if (f.perspective) {
+        // Adjacent pixels' rays at depth s lie s lens |lens_x| 2 / H apart (and likewise along y).
         double far = 0;
-        for (int c = 0; c < 8; ++c) {
-            glm::dvec3 corner((c & 1 ? 1 : -1) * half.x, (c & 2 ? 1 : -1) * half.y, (c & 4 ? 1 : -1) * half.z);
-            far = std::max(far, glm::dot(corner - f.eye, f.forward));
-        }
-        pixel = 2 * far * f.tan_half_fov / f.height;
+        for (int c = 0; c < 8; ++c)
+            far = std::max(far, lens_coords(f, glm::dvec3((c & 1 ? 1 : -1) * half.x, (c & 2 ? 1 : -1) * half.y, (c & 4 ? 1 : -1) * half.z)).s);
+        pixel = 2 * far * f.lens * std::max(glm::length(f.lens_x), glm::length(f.lens_y)) / f.height;
     } else {
         pixel = 2 * f.half_height_mm / f.height;
     }

@@ -26,11 +26,9 @@ ScreenRect box_screen_rect(const CameraFrame& f, glm::dvec3 half) {
     if (inside) return full;
     ScreenRect r{INFINITY, -INFINITY, INFINITY, -INFINITY};
     for (int c = 0; c < 8; ++c) {
-        glm::dvec3 v = glm::dvec3((c & 1 ? 1 : -1) * half.x, (c & 2 ? 1 : -1) * half.y, (c & 4 ? 1 : -1) * half.z) - f.eye;
-        double z = glm::dot(v, f.forward);
-        if (z <= 0) return full;  // a corner behind the eye: its projection is unbounded
-        double x = glm::dot(v, f.right) / (z * f.tan_half_fov), y = glm::dot(v, f.up) / (z * f.tan_half_fov);
-        r = {std::min(r.x0, x), std::max(r.x1, x), std::min(r.y0, y), std::max(r.y1, y)};
+        const LensCoords q = lens_coords(f, glm::dvec3((c & 1 ? 1 : -1) * half.x, (c & 2 ? 1 : -1) * half.y, (c & 4 ? 1 : -1) * half.z));
+        if (q.s <= 0) return full;  // a corner behind the eye: its projection is unbounded
+        r = {std::min(r.x0, q.x), std::max(r.x1, q.x), std::min(r.y0, q.y), std::max(r.y1, q.y)};
     }
     return {std::max(r.x0 - px, full.x0), std::min(r.x1 + px, full.x1), std::max(r.y0 - py, full.y0), std::min(r.y1 + py, full.y1)};
 }
@@ -40,7 +38,7 @@ std::vector<glm::dvec3> shell_directions(const CameraFrame& f, int columns, int 
     for (int j = 0; j < rows; ++j)
         for (int i = 0; i < columns; ++i) {
             double x = rect.x0 + (rect.x1 - rect.x0) * i / (columns - 1), y = rect.y1 - (rect.y1 - rect.y0) * j / (rows - 1);
-            dirs.push_back(f.forward + f.tan_half_fov * (x * f.right + y * f.up));
+            dirs.push_back(lens_direction(f, x, y));
         }
     return dirs;
 }

@@ -171,6 +171,36 @@ TEST(Projection, APointProjectsToThePixelPSays) {
 
 // A source inside the volume is allowed: rays start at the source, as the orbit camera's do when
 // it is inside; the detector then sees the same image as that orbit camera.
+// The slicing paths project with lens_coords (cpu/camera.h): a point on a pixel's ray has that
+// pixel centre's image coordinates, whatever the pinhole (orbit, C-arm with an offset principal
+// point and non-square pixels, a skewed matrix), and its depth s grows along the ray.
+TEST(Projection, LensCoordinatesInvertThePixelRays) {
+    json carm = phantom_xray(24, 16);
+    carm["camera"] = {{"projection", "detector"}, {"source_to_detector_mm", 1200}, {"source_to_isocenter_mm", 1000},
+                      {"detector", {{"pixels", {24, 16}}, {"spacing_mm", {2, 3}}, {"offset_mm", {10, -7}}}},
+                      {"primary_deg", 30}, {"secondary_deg", -15}};
+    json skew = phantom_xray(24, 16);
+    skew["camera"] = {{"projection", "matrix"}, {"matrix", {{900, 90, 12, 3000}, {5, -880, 8, 2500}, {0.01, 0.02, 1, 1000}}}};
+    json orbit = phantom_xray(24, 16);
+    orbit["camera"] = {{"projection", "perspective"}, {"fov_deg", 40}, {"distance_mm", 800}, {"azimuth_deg", 20}, {"elevation_deg", 10}};
+    for (const json& j : {carm, skew, orbit}) {
+        const Scene s = parse_scene(j, "s.json");
+        const CameraFrame f = make_frame(s.camera, Volume{}, 24, 16);
+        for (int v : {0, 7, 15})
+            for (int u : {0, 11, 23}) {
+                const Ray r = pixel_ray(f, u, v);
+                const double x = (2.0 * (u + 0.5) / 24 - 1) * 1.5, y = 1 - 2.0 * (v + 0.5) / 16;
+                const LensCoords a = lens_coords(f, r.origin + 300.0 * r.dir), b = lens_coords(f, r.origin + 900.0 * r.dir);
+                // Double rounding through a 3 x 3 inverse of entries up to ~1e3: far below 1e-9.
+                EXPECT_NEAR(a.x, x, 1e-9);
+                EXPECT_NEAR(a.y, y, 1e-9);
+                EXPECT_NEAR(b.x, x, 1e-9);
+                EXPECT_GT(a.s, 0);
+                EXPECT_NEAR(b.s / a.s, 3.0, 1e-9);
+            }
+    }
+}
+
 TEST(Projection, ASourceInsideTheVolumeRendersFromTheSource) {
     const int W = 24, H = 24;
     json orbit = phantom_xray(W, H);
@@ -209,6 +239,7 @@ TEST(Projection, BadGeometryIsRefusedWithOneLine) {
     EXPECT_TRUE(starts(refusal(j, {"camera.pose=[[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"}), "s.json: camera.pose: must be rigid"));
     EXPECT_TRUE(starts(refusal(j, {"output.width=16"}), "s.json: output.width: differs from camera.detector.pixels"));
     EXPECT_TRUE(starts(refusal(j, {"render.method=slices-va3d"}), "s.json: camera.projection: detector:"));
+    EXPECT_EQ(refusal(j, {"render.method=shells"}), "(accepted)");  // spheres round the source
     json m = phantom_xray(8, 8);
     m["camera"] = {{"projection", "matrix"}, {"matrix", {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 100}}}};
     EXPECT_EQ(refusal(m), "(accepted)");

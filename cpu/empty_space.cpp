@@ -1,4 +1,5 @@
 #include "cpu/empty_space.h"
+#include "cpu/preintegration.h"
 #include "cpu/field.h"
 #include "cpu/geometry.h"
 #include "cpu/parallel.h"
@@ -94,7 +95,8 @@ Box occupied_box(const Occupancy& o, const Volume& vol, glm::dvec3 domain_half) 
 }
 
 std::string occupancy_key(const Scene& s) {
-    std::string key = std::to_string(int(s.render.mode)) + (s.render.skip_empty ? "s" : "-") + std::to_string(int(s.render.filter));
+    std::string key = std::to_string(int(s.render.mode)) + (s.render.skip_empty ? "s" : "-") + (s.render.pre_integrated ? "p" : "-") +
+                      std::to_string(int(s.render.filter));
     char buf[64];
     for (const TfPoint& p : s.tf.points) {
         std::snprintf(buf, sizeof buf, " %a %a", p.value, p.rgba.a);
@@ -145,7 +147,14 @@ Occupancy occupancy(const BrickRanges& ranges, const Scene& s) {
     std::vector<uint8_t> empty(ranges.range.size(), 0), occupied(ranges.range.size(), 1);
     if (skips_empty_space(s)) {
         double entry = 0;  // one entry of the table the GPU interpolates, in value units
-        if (s.render.mode == Mode::Composite) {
+        if (s.render.mode == Mode::Composite && s.render.pre_integrated) {
+            // The 2D table spans the volume's values too (preint_table); an entry (i, j) is 0
+            // exactly where the opacity is 0 between its nodes, so a lookup within one node
+            // spacing of a range where it is 0 everywhere is 0 (cpu/preintegration.h).
+            double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
+            for (const glm::vec2& r : ranges.range) lo = std::min(lo, double(r.x)), hi = std::max(hi, double(r.y));
+            entry = (hi > lo ? hi - lo : 1.0) / (kPreintTableSize - 1);
+        } else if (s.render.mode == Mode::Composite) {
             double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
             entry = (hi > lo ? hi - lo : 1.0) / (kTransferTableSize - 1);
         }

@@ -291,7 +291,14 @@ RenderSettings parse_render(const Section& r) {
     if (out.step < 1e-3 || out.step > 1e3) throw UserError(r.where("step") + ": must lie in [0.001, 1000] voxels");
     std::string filter = r.choice("filter", "trilinear", {"nearest", "trilinear", "tricubic"});
     out.filter = filter == "nearest" ? Filter::Nearest : filter == "trilinear" ? Filter::Trilinear : Filter::Tricubic;
-    out.pre_classification = r.choice("classification", "post", {"post", "pre"}) == "pre";
+    const std::string classification = r.choice("classification", "post", {"post", "pre", "pre-integrated"});
+    out.pre_classification = classification == "pre";
+    out.pre_integrated = classification == "pre-integrated";
+    if (out.pre_integrated && out.mode != Mode::Composite && out.mode != Mode::Xray)
+        throw UserError(r.where("classification") + ": pre-integrated: modes composite and xray (a maximum or an iso crossing "
+                        "of a linear segment lies at a sample already)");
+    if (out.pre_integrated && out.method != "raycast-cpu" && out.method != "raycast-gpu")
+        throw UserError(r.where("classification") + ": pre-integrated: raycast-cpu and raycast-gpu only so far");
     out.isovalue = r.number("isovalue", out.isovalue);
     out.early_termination = r.boolean("early_termination", out.early_termination);
     out.jitter = r.boolean("jitter", out.jitter);
@@ -326,6 +333,7 @@ RenderSettings parse_render(const Section& r) {
         if (out.method != "raycast-cpu" && out.method != "raycast-gpu")
             throw UserError(r.where("integration") + ": " + integration + ": raycast-cpu and raycast-gpu only so far (the other methods take the sampled sum)");
         if (r.has("filter")) throw UserError(r.where("filter") + ": " + integration + " fixes the field it integrates (siddon nearest, trilinear-exact trilinear)");
+        if (out.pre_integrated) throw UserError(r.where("classification") + ": pre-integrated belongs to the sampled sum, not to " + integration);
     }
     if (r.has("slices") && out.method != "slices-oa2d-trilinear")
         throw UserError(r.where("slices") + ": only slices-oa2d-trilinear takes a slice count (the others follow render.step)");

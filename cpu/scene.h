@@ -90,6 +90,9 @@ struct RenderSettings {
     double step = 0.5;  // voxels of the finest axis
     Filter filter = Filter::Trilinear;
     bool pre_classification = false;
+    // render.classification "pre-integrated" (cpu/preintegration.h): each pair of consecutive
+    // samples is a segment whose integral is looked up (composite) or computed exactly (xray).
+    bool pre_integrated = false;
     double isovalue = 0.5;
     bool early_termination = true;
     bool jitter = false;

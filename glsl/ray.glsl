@@ -45,9 +45,15 @@ vec2 ray_box(Ray r, vec3 half_extent) {
 // The indices k of the samples t_k = (k + offset) * delta that lie in the closed box: x first,
 // y last (y < x: none). Perspective takes only samples strictly in front of the eye
 // (cpu/geometry.h, ray_path and ray_samples).
-vec2 sample_range(Ray r, float offset) {
+// The part of the ray inside the box, in front of the eye under perspective (cpu/geometry.h, ray_path).
+vec2 ray_span(Ray r) {
     vec2 span = ray_box(r, frame.box_half);
     if (perspective()) span.x = max(span.x, 0.0);
+    return span;
+}
+
+vec2 sample_range(Ray r, float offset) {
+    vec2 span = ray_span(r);
     float first = ceil(span.x / frame.delta - offset), last = floor(span.y / frame.delta - offset);
     if (perspective()) first = max(first, offset > 0.0 ? 0.0 : 1.0);
     // A miss takes no sample; "last = first - 1" would not do it where first is past 2^24.

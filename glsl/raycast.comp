@@ -26,6 +26,7 @@ layout(std430, binding = kBindingCameras) readonly buffer Cameras { CameraParams
 #include "ray.glsl"
 #include "frame.glsl"
 #include "classify.glsl"
+#include "preintegration.glsl"
 
 // Explicit level 0: compute shaders have no derivatives, and lavapipe would otherwise
 // work out a level of detail per fetch.
@@ -85,6 +86,10 @@ void main() {
 
     vec4 result = vec4(0.0);
     float best = -1.0 / 0.0, prev = 0.0;
+    const bool pre_int = (flags & kFlagPreIntegrated) != 0;
+    bool has_prev = false;  // pre-integration: `prev` holds sample k - 1's value (as in cpu/reference/raycast.cpp)
+    float prev_k = 0.0;     // and the sample it came from
+    const vec2 span = pre_int ? ray_span(ray) : vec2(0.0);
     vec3 best_tc = vec3(0.0);
     uint taken = 0u, skipped = 0u;
     float check = first;  // skipping: the next sample whose brick is looked up
@@ -102,7 +107,22 @@ void main() {
             if (distance > 0) {
                 // Every sample to the cube's exit adds nothing; the next keeps its position k.
                 float next = min(max(k + 1.0, exit_k), last + 1.0);
-                skipped += uint(next - k);
+                if (pre_int) {
+                    // The segment into the empty cube may add; the one out of it starts at sample
+                    // next - 1 when the ray resumes; those between add nothing (the CPU's reasoning).
+                    float v = scalar_at(tc);
+                    ++taken;
+                    if (has_prev) {
+                        result += (1.0 - result.a) * preint_segment(prev, v);
+                        if (mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;
+                    }
+                    prev = v;
+                    prev_k = k;
+                    has_prev = next == k + 1.0;
+                    skipped += uint(next - k - 1.0);
+                } else {
+                    skipped += uint(next - k);
+                }
                 k = next - 1.0;
                 continue;
             }
@@ -113,6 +133,29 @@ void main() {
         ++taken;
         if ((flags & kFlagFetchOnly) != 0) {
             result.x += scalar_at(tc);  // the roofline: the fetch alone, kept live by the sum
+            continue;
+        }
+        if (pre_int) {
+            float v = scalar_at(tc);
+            if (!has_prev) {
+                if (k > first) {
+                    prev = scalar_at(tc_origin + (k - 1.0 + offset) * delta * tc_dir);  // resuming after skipped samples
+                    ++taken;
+                } else {
+                    // The ray's first sample: the piece before it, then it opens the first segment.
+                    result += end_piece(v, t - span.x);
+                    prev = v;
+                    prev_k = k;
+                    has_prev = true;
+                    if (mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;
+                    continue;
+                }
+            }
+            result += (1.0 - result.a) * preint_segment(prev, v);  // X-ray's segments carry no opacity: a plain sum
+            prev = v;
+            prev_k = k;
+            has_prev = true;
+            if (mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;
             continue;
         }
         if (mode == kModeComposite) {
@@ -138,6 +181,11 @@ void main() {
             prev = v;
         }
     }
+    // The piece after the last sample, where the ray took it (an early stop leaves it out: the
+    // loop breaks before k reaches last, or at last with the opacity already past the threshold).
+    if (pre_int && has_prev && prev_k == last && !(mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 &&
+                                                   result.a >= frame.early_termination_alpha))
+        result += (1.0 - result.a) * end_piece(prev, span.y - (last + offset) * delta);
     if (mode == kModeXray) result.y = exp(-result.x);
     if (mode == kModeMip && taken > 0u && (flags & kFlagFetchOnly) == 0) result = pre ? fetch_classified(best_tc) : classify(best);
     pixels[index] = result;

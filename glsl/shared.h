@@ -55,6 +55,7 @@ SC_CONST kFlagNearest = 2048;  // with it: nearest instead of trilinear (the sam
 SC_CONST kFlagSiddon = 4096;          // X-ray: render.integration siddon (glsl/exact.glsl)
 SC_CONST kFlagTrilinearExact = 8192;  // X-ray: render.integration trilinear-exact
 SC_CONST kFlagKnee = 16384;           // X-ray: the mapping bends at frame.mu_knee (xray.model water-bone)
+SC_CONST kFlagPreIntegrated = 32768;  // render.classification pre-integrated (cpu/preintegration.h)
 
 SC_CONST kWorkgroupSize = 8;
 

@@ -185,6 +185,28 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
         add("raycast-gpu", std::string("xray/") + cls + " water-bone (lung1)", j);
         cases.back().data_file = data_path(data_dir, kCtVolumes[0].file);
     }
+    // Pre-integrated classification (cpu/preintegration.h): the same table on both sides, the
+    // composite with and without early termination, X-ray through mu's clamp and knee; the
+    // phantom and CT cut by the box, empty bricks skipped (the default).
+    for (const char* mode : {"composite", "xray"}) {
+        j = shepp_logan();
+        j["render"]["mode"] = mode;
+        j["render"]["classification"] = "pre-integrated";
+        add("raycast-gpu", std::string(mode) + "/pre-integrated (shepp-logan)", j);
+        for (const CtVolume& v : kCtVolumes) {
+            j = ct(v, data_dir);
+            j["render"]["mode"] = mode;
+            j["render"]["classification"] = "pre-integrated";
+            if (std::string(mode) == "xray" && std::string(v.name) == "lung1") j["xray"] = {{"model", "water-bone"}};  // HU
+            add("raycast-gpu", std::string(mode) + "/pre-integrated (" + v.name + ")", j);
+            cases.back().data_file = data_path(data_dir, v.file);
+        }
+    }
+    j = ct(kCtVolumes[1], data_dir);
+    j["render"]["classification"] = "pre-integrated";
+    j["render"]["early_termination"] = true;
+    add("raycast-gpu", "composite/pre-integrated early-termination (lidc2)", j);
+    cases.back().data_file = data_path(data_dir, kCtVolumes[1].file);
     return cases;
 }
 

@@ -64,7 +64,8 @@ int flag_constants(const Scene& s) {
            (s.render.filter == Filter::Nearest ? shader::kFlagNearest : 0) |
            (s.render.integration == Integration::Siddon ? shader::kFlagSiddon : 0) |
            (s.render.integration == Integration::TrilinearExact ? shader::kFlagTrilinearExact : 0) |
-           (s.render.mode == Mode::Xray && std::isfinite(s.xray.knee) ? shader::kFlagKnee : 0);
+           (s.render.mode == Mode::Xray && std::isfinite(s.xray.knee) ? shader::kFlagKnee : 0) |
+           (s.render.pre_integrated ? shader::kFlagPreIntegrated : 0);
 }
 
 }  // namespace sc

@@ -36,6 +36,12 @@ struct RaycastGpu {
     int pipeline_flags = 0;       // the flags constant the pipelines were built with
     int frames_on_pipelines = 0;  // lavapipe: frames since the pipelines were built (raycast_gpu.cpp)
     int pipeline_builds = 0;      // rebuilds so far, for the tests
+    // Pre-integrated composite: `table` holds the 2D table (cpu/preintegration.h) instead of the
+    // 1D one, FrameParams' tf_* describe it.
+    double preint_lo = 0, preint_hi = 1;
+    int preint_n = 0;
+    double preint_build_ms = 0;
+    uint64_t preint_bytes = 0;
 };
 
 struct GpuFrameStats {

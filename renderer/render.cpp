@@ -19,6 +19,8 @@ static void release_method(Renderer& r) {
     r.slicing = {};
     r.fli = {};
     r.cpu_bricks = {};
+    r.cpu_preint = {};
+    r.preint_build_ms = 0, r.preint_bytes = 0;
     r.method.clear();
 }
 
@@ -28,6 +30,10 @@ void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int devic
     if (r.method == "raycast-cpu") {
         // The bricks' ranges once per volume, as raycast-gpu keeps them, not once per frame.
         if (skips_empty_space(scene)) r.cpu_bricks = brick_ranges(vol, scene.render.skip_brick);
+        if (scene.render.pre_integrated && scene.render.mode == Mode::Composite) {
+            r.cpu_preint = preint_table(scene, vol);
+            r.preint_build_ms = r.cpu_preint.build_ms, r.preint_bytes = r.cpu_preint.entries.size() * sizeof(glm::vec4);
+        }
         return;
     }
     if (r.method == "analytic") return;
@@ -40,8 +46,12 @@ void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int devic
         create_context(r.ctx, device_index);
         r.has_context = true;
     }
-    if (r.method == "raycast-gpu") init_raycast_gpu(r.ctx, r.gpu, scene, vol);
-    else init_slicing(r.ctx, r.slicing, scene, vol);
+    if (r.method == "raycast-gpu") {
+        init_raycast_gpu(r.ctx, r.gpu, scene, vol);
+        r.preint_build_ms = r.gpu.preint_build_ms, r.preint_bytes = r.gpu.preint_bytes;
+    } else {
+        init_slicing(r.ctx, r.slicing, scene, vol);
+    }
 }
 
 int batch_size(const Renderer& r) { return r.method == "raycast-gpu" ? r.gpu.batch : 1; }
@@ -94,11 +104,12 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
         return img;
     }
     RaycastStats rs;
-    Image img = raycast_cpu(scene, vol, &rs, r.cpu_bricks.range.empty() ? nullptr : &r.cpu_bricks);
+    Image img = raycast_cpu(scene, vol, &rs, r.cpu_bricks.range.empty() ? nullptr : &r.cpu_bricks,
+                            r.cpu_preint.entries.empty() ? nullptr : &r.cpu_preint);
     auto end = std::chrono::steady_clock::now();
     // The stored voxels and, pre-classified, the classified table (cpu/field.h).
     const bool xray = scene.render.mode == Mode::Xray;
-    uint64_t memory = stored_bytes(vol) + (scene.render.pre_classification ? classified_entries(vol) * (xray ? 4 : 16) : 0);
+    uint64_t memory = stored_bytes(vol) + (scene.render.pre_classification ? classified_entries(vol) * (xray ? 4 : 16) : 0) + r.preint_bytes;
     if (stats) *stats = {rs.samples, std::chrono::duration<double, std::milli>(end - start).count(), memory, 0, 0, rs.skipped};
     return img;
 }
@@ -137,7 +148,7 @@ ImageAttributes frame_attributes(const Scene& s, const std::string& device, doub
     a.strings["slicecast:method"] = s.render.method;
     a.strings["slicecast:mode"] = mode_name(s.render.mode);
     a.strings["slicecast:filter"] = filter_name(s.render.filter);
-    a.strings["slicecast:classification"] = s.render.pre_classification ? "pre" : "post";
+    a.strings["slicecast:classification"] = s.render.pre_integrated ? "pre-integrated" : s.render.pre_classification ? "pre" : "post";
     a.strings["slicecast:device"] = device;
     a.floats["slicecast:step"] = float(s.render.step);
     a.floats["slicecast:render_ms"] = float(milliseconds);

@@ -3,6 +3,7 @@
 #include "cpu/empty_space.h"
 #include "cpu/fli/fli.h"
 #include "cpu/image.h"
+#include "cpu/preintegration.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"
 #include "renderer/raycast_gpu.h"
@@ -20,6 +21,9 @@ struct Renderer {
     SlicingGpu slicing;
     FliDatabase fli;  // method fli: read once at init
     BrickRanges cpu_bricks;  // raycast-cpu with empty-space skipping: the bricks' ranges, once per volume
+    PreintTable cpu_preint;  // raycast-cpu, pre-integrated composite: the table, once per set-up
+    double preint_build_ms = 0;   // the pre-integration table's build at init (either ray caster)
+    uint64_t preint_bytes = 0;    // and its size
 };
 
 struct FrameStats {

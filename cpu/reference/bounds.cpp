@@ -18,6 +18,7 @@
 #include "cpu/field.h"
 #include "cpu/geometry.h"
 #include "cpu/parallel.h"
+#include "cpu/preintegration.h"
 #include <algorithm>
 #include <cmath>
 
@@ -34,6 +35,7 @@ struct BoundContext {
     bool classified_half;
     TfTable table;
     std::vector<double> table_step;  // per table cell: max over channels of |entry_{i+1} - entry_i|
+    PreintTable preint;              // pre-integrated composite: the table both sides read
 };
 
 // Range of the 8 cell corners around c, of the scalar volume.
@@ -91,6 +93,37 @@ double classified_error(const BoundContext& k, double v, double eps_v) {
     return step / cell * eps_v + table_err + k.w_quant * step + 2 * kUlp;
 }
 
+// Pre-integrated composite: the GPU reads the same float table with float weights, so its
+// segment errs by the table's slopes times the errors of its two values (the bilinear
+// interpolant's partial derivative in a cell is at most the larger entry difference along that
+// axis over the cell's two edges, per table cell), the float weights (the coordinate x in
+// [0, n - 1] rounds at 4 ulps of n) and the three mixes.
+double preint_error(const BoundContext& k, double vf, double ef, double vb, double eb) {
+    const PreintTable& t = k.preint;
+    const double cell = (t.hi - t.lo) / (t.n - 1);
+    auto cell_of = [&](double v) { return std::clamp(int(std::floor((v - t.lo) / cell)), 0, t.n - 2); };
+    auto e = [&](int i, int j) { return glm::dvec4(t.entries[size_t(i) * size_t(t.n) + size_t(j)]); };
+    auto diff = [](glm::dvec4 a, glm::dvec4 b) { glm::dvec4 d = glm::abs(a - b); return std::max({d.x, d.y, d.z, d.w}); };
+    double sf = 0, sb = 0;
+    for (int i = cell_of(vf - ef); i <= cell_of(vf + ef); ++i)
+        for (int j = cell_of(vb - eb); j <= cell_of(vb + eb); ++j) {
+            sf = std::max({sf, diff(e(i + 1, j), e(i, j)), diff(e(i + 1, j + 1), e(i, j + 1))});
+            sb = std::max({sb, diff(e(i, j + 1), e(i, j)), diff(e(i + 1, j + 1), e(i + 1, j))});
+        }
+    return sf * ef / cell + sb * eb / cell + 4 * kUlp * t.n * (sf + sb) + 6 * kUlp;
+}
+
+// An end piece (cpu/preintegration.h) from a diagonal entry that errs by e and a length that
+// errs by dl: the piece grows with the entry's colour, its opacity and the length (its colour per
+// opacity a / d.a grows with d.a for lengths up to delta), so its extremes lie at the two corners.
+double end_piece_error(const glm::dvec4& d, double e, double length, double dl, double delta) {
+    const glm::dvec4 mid = end_piece_from(d, length, delta);
+    const glm::dvec4 lo = end_piece_from(glm::clamp(d - e, 0.0, 1.0), std::max(length - dl, 0.0), delta);
+    const glm::dvec4 hi = end_piece_from(glm::clamp(d + e, 0.0, 1.0), std::min(length + dl, delta), delta);
+    const glm::dvec4 spread = glm::max(glm::abs(mid - lo), glm::abs(hi - mid));
+    return std::max({spread.x, spread.y, spread.z, spread.w}) + 8 * kUlp;
+}
+
 struct PixelBound {
     glm::dvec4 bound{0};
     bool flagged = false;
@@ -136,20 +169,54 @@ struct Walk {
 PixelBound bound_composite(const Walk& w, SampleRange range) {
     const BoundContext& k = w.k;
     const bool pre = k.s.render.pre_classification, et = k.s.render.early_termination;
+    const bool pre_int = k.s.render.pre_integrated;
     glm::dvec4 acc{0};
     double dC = 0, dA = 0, et_slack = 0;
-    for (long long i = range.first; i <= range.last; ++i) {
-        Sample x = w.at(i);
-        glm::dvec4 smp = pre ? k.field.rgba(x.c) : classify(k.s.tf, x.v, Classified::Composite, k.delta);
-        double e = pre ? w.rgba_error(x) : classified_error(k, x.v, x.eps_v);
+    Sample last{};
+    // Pre-integration's end pieces: their lengths err by the float error of t and of the box
+    // entry and exit (the t_err of bound_pixel, in mm).
+    const double dl = 8 * kUlp * (w.origin_len + std::abs((double(range.last) + w.offset) * k.delta) + k.delta);
+    auto piece = [&](const Sample& x, double length, glm::dvec4& smp, double& e) {
+        const glm::dvec4 d = preint_lookup(k.preint, x.v, x.v);
+        smp = end_piece_from(d, length, k.delta);
+        e = end_piece_error(d, preint_error(k, x.v, x.eps_v, x.v, x.eps_v), length, dl, k.delta);
+    };
+    auto add = [&](const glm::dvec4& smp, double e) {
         double nA = dA * (1 - smp.a) + (1 - acc.a) * e + dA * e + 2 * kUlp;
         double nC = dC + dA * std::max({smp.r, smp.g, smp.b}) + (1 - acc.a) * e + dA * e + 2 * kUlp;
         acc += (1 - acc.a) * smp;
         dA = nA, dC = nC;
+    };
+    const Interval span = pre_int ? ray_path(w.ray, domain_half_extent(k.s, k.field.vol), k.s.camera.perspective) : Interval{};
+    bool stopped = false;
+    for (long long i = range.first; i <= range.last; ++i) {
+        Sample x = w.at(i);
+        if (pre_int && i == range.first) {
+            glm::dvec4 smp;
+            double e;
+            piece(x, x.t - span.t0, smp, e);  // the piece before the first sample, which opens the first segment
+            add(smp, e);
+            last = x;
+            if (et && std::abs(acc.a - kEarlyTerminationAlpha) <= dA) et_slack = 1 - kEarlyTerminationAlpha + dA;
+            if (et && acc.a >= kEarlyTerminationAlpha) { stopped = true; break; }
+            continue;
+        }
+        glm::dvec4 smp = pre_int ? preint_lookup(k.preint, last.v, x.v)
+                         : pre   ? k.field.rgba(x.c)
+                                 : classify(k.s.tf, x.v, Classified::Composite, k.delta);
+        double e = pre_int ? preint_error(k, last.v, last.eps_v, x.v, x.eps_v) : pre ? w.rgba_error(x) : classified_error(k, x.v, x.eps_v);
+        last = x;
+        add(smp, e);
         // Near the threshold the GPU may stop a sample earlier or go on: what it adds or leaves
         // out is bounded by the transmittance left, at most 1 - threshold + dA.
         if (et && std::abs(acc.a - kEarlyTerminationAlpha) <= dA) et_slack = 1 - kEarlyTerminationAlpha + dA;
-        if (et && acc.a >= kEarlyTerminationAlpha) break;
+        if (et && acc.a >= kEarlyTerminationAlpha) { stopped = true; break; }
+    }
+    if (pre_int && !stopped && range.last >= range.first) {
+        glm::dvec4 smp;
+        double e;
+        piece(last, span.t1 - last.t, smp, e);  // the piece after the last sample
+        add(smp, e);
     }
     return {glm::dvec4(dC, dC, dC, dA) + et_slack, false};
 }
@@ -158,12 +225,35 @@ PixelBound bound_composite(const Walk& w, SampleRange range) {
 // error (pre); the float sum adds 2^-23 of the running total per step.
 PixelBound bound_xray(const Walk& w, SampleRange range) {
     const BoundContext& k = w.k;
-    const bool pre = k.s.render.pre_classification;
+    const bool pre = k.s.render.pre_classification, pre_int = k.s.render.pre_integrated;
     double L = 0, dL = 0;
+    Sample last{};
+    const Interval span = pre_int ? ray_path(w.ray, domain_half_extent(k.s, k.field.vol), k.s.camera.perspective) : Interval{};
     for (long long i = range.first; i <= range.last; ++i) {
         Sample x = w.at(i);
         // The mapping's steepest slope (beyond a knee it may be steeper).
         const double slope = std::max(std::abs(k.s.xray.mu_scale), std::isfinite(k.s.xray.knee) ? std::abs(k.s.xray.mu_scale_above) : 0.0);
+        if (pre_int) {
+            // The end pieces: mu at the sample times a length that errs by dl (as composite's).
+            auto piece = [&](const Sample& y, double length) {
+                const double mu = mu_of(k.s.xray, y.v), dl = 8 * kUlp * (w.origin_len + std::abs(y.t) + k.delta);
+                L += mu * length;
+                dL += slope * y.eps_v * length + (mu + slope * y.eps_v) * dl + 4 * kUlp * mu * length + 2 * kUlp * L;
+            };
+            if (i == range.first) piece(x, x.t - span.t0);
+            if (i == range.last) piece(x, span.t1 - x.t);
+            // The segment's mean mu moves by at most the slope times each end's error (its
+            // derivative in either end is (mu(end) - mean) / (b - a), at most the slope); the
+            // float pieces round at a few ulps of the largest mu they reach.
+            if (i > range.first) {
+                const double mean = mu_segment_mean(k.s.xray, last.v, x.v);
+                const double top = std::max(mu_of(k.s.xray, last.v), mu_of(k.s.xray, x.v)) + slope * (last.eps_v + x.eps_v);
+                L += mean * k.delta;
+                dL += (slope * (last.eps_v + x.eps_v) + 8 * kUlp * top) * k.delta + 2 * kUlp * L;
+            }
+            last = x;
+            continue;
+        }
         double e = pre ? w.rgba_error(x) : slope * x.eps_v;
         double mu = pre ? k.field.mu_pre(x.c) : mu_of(k.s.xray, x.v);
         L += mu * k.delta;
@@ -297,6 +387,7 @@ ConformanceBound conformance_bound(const Scene& s, const Volume& vol, DevicePrec
     BoundContext k{s, field, delta, std::ldexp(1.0, -precision.subtexel_bits), 8 * std::ldexp(precision.texel_full_scale, -24),
                    precision.classified_half && s.render.pre_classification, {}, {}};
     k.table = resample(s.tf, kTransferTableSize, field.kind, delta);
+    if (s.render.pre_integrated && s.render.mode == Mode::Composite) k.preint = preint_table(s, vol);
     for (size_t i = 0; i + 1 < k.table.entries.size(); ++i) {
         glm::dvec4 d = glm::abs(glm::dvec4(k.table.entries[i + 1]) - glm::dvec4(k.table.entries[i]));
         k.table_step.push_back(std::max({d.x, d.y, d.z, d.w}));

@@ -5,6 +5,7 @@
 #include "cpu/field.h"
 #include "cpu/geometry.h"
 #include "cpu/parallel.h"
+#include "cpu/preintegration.h"
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -15,30 +16,78 @@ namespace {
 
 struct PixelResult { glm::dvec4 value{0}; uint64_t samples = 0, skipped = 0; };
 
-// `occ`: the bricks that may contribute, or null where nothing is skipped.
-PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, const Ray& ray, double delta, double offset, glm::dvec3 half) {
+// What the segment between consecutive samples of value a and b adds (cpu/preintegration.h).
+// X-ray's carries no opacity, so compositing it "over" is the plain sum of the integrals.
+glm::dvec4 segment(const Scene& s, const PreintTable* table, double a, double b, double delta) {
+    if (s.render.mode == Mode::Xray) return {mu_segment_mean(s.xray, a, b) * delta, 0, 0, 0};
+    return preint_lookup(*table, a, b);
+}
+
+// `occ`: the bricks that may contribute, or null where nothing is skipped. `preint`: the
+// composite table of pre-integrated classification (X-ray's needs none).
+PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, const PreintTable* preint, const Ray& ray, double delta,
+                  double offset, glm::dvec3 half) {
     PixelResult out;
     SampleRange range = ray_samples(ray, half, delta, offset, s.camera.perspective);
     const Mode mode = s.render.mode;
-    const bool pre = s.render.pre_classification;
+    const bool pre = s.render.pre_classification, pre_int = s.render.pre_integrated;
     double prev = 0, best = -std::numeric_limits<double>::infinity();
+    bool has_prev = false;  // pre-integration: `prev` holds sample k - 1's value
+    long long prev_k = 0;   // and the sample it came from
+    const Interval span = pre_int ? ray_path(ray, half, s.camera.perspective) : Interval{};
     glm::dvec3 best_c{0};
+    auto index_at = [&](long long k) {
+        const double t = (double(k) + offset) * delta;
+        return glm::clamp(world_to_index(field.vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(field.vol.dims - 1));
+    };
     long long check = range.first;  // skipping: the next sample whose brick is looked up
     for (long long k = range.first; k <= range.last; ++k) {
         double t = (double(k) + offset) * delta;
-        glm::dvec3 c = glm::clamp(world_to_index(field.vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(field.vol.dims - 1));
+        glm::dvec3 c = index_at(k);
         if (occ && k >= check) {
             long long exit_k = sample_after_cube(*occ, field.vol, ray, c, delta, offset);
             if (occ->distance[brick_of(*occ, c)] > 0) {
                 // Every sample up to the cube's exit adds nothing; the next one keeps its position.
                 long long next = std::min(std::max(k + 1, exit_k), range.last + 1);
-                out.skipped += uint64_t(next - k);
+                if (pre_int) {
+                    // The segment into the empty cube may still add (its front sample is not
+                    // empty), and the one out of it is taken from sample next - 1 when the ray
+                    // resumes; those between have both ends in empty bricks, whose value ranges
+                    // chain into one interval of opacity 0 (or mu 0): they add nothing.
+                    const double v = field.scalar(c);
+                    ++out.samples;
+                    if (has_prev) {
+                        out.value += (1 - out.value.a) * segment(s, preint, prev, v, delta);
+                        if (mode == Mode::Composite && s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
+                    }
+                    prev = v, prev_k = k, has_prev = next == k + 1;
+                    out.skipped += uint64_t(next - k - 1);
+                } else {
+                    out.skipped += uint64_t(next - k);
+                }
                 k = next - 1;
                 continue;
             }
             check = exit_k;  // the samples before it lie in bricks that may contribute
         }
         ++out.samples;
+        if (pre_int) {
+            const double v = field.scalar(c);
+            if (!has_prev && k > range.first) {
+                prev = field.scalar(index_at(k - 1));  // resuming after skipped samples
+                ++out.samples;
+            } else if (!has_prev) {
+                // The ray's first sample: the piece before it, then it opens the first segment.
+                out.value += end_piece(s, preint, v, t - span.t0, delta);
+                prev = v, prev_k = k, has_prev = true;
+                if (mode == Mode::Composite && s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
+                continue;
+            }
+            out.value += (1 - out.value.a) * segment(s, preint, prev, v, delta);
+            prev = v, prev_k = k, has_prev = true;
+            if (mode == Mode::Composite && s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
+            continue;
+        }
         switch (mode) {
             case Mode::Composite: {
                 glm::dvec4 smp = pre ? field.rgba(c) : classify(s.tf, field.scalar(c), Classified::Composite, delta);
@@ -71,6 +120,9 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
             }
         }
     }
+    // The piece after the last sample, where the ray took it (else it lay in an empty brick: 0).
+    if (pre_int && has_prev && prev_k == range.last)
+        out.value += (1 - out.value.a) * end_piece(s, preint, prev, span.t1 - (double(range.last) + offset) * delta, delta);
     if (mode == Mode::Xray) out.value.y = std::exp(-out.value.x);
     if (mode == Mode::Mip && out.samples > 0)
         out.value = pre ? field.rgba(best_c) : classify(s.tf, best, Classified::Mip, delta);
@@ -79,7 +131,7 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
 
 }  // namespace
 
-Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats, const BrickRanges* bricks) {
+Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats, const BrickRanges* bricks, const PreintTable* table) {
     const int W = s.output.width, H = s.output.height;
     const double delta = sample_distance(s, vol);
     const Field field = make_field(s, vol, delta);
@@ -89,6 +141,11 @@ Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats, const 
     Occupancy occ;
     if (skips_empty_space(s)) occ = occupancy(bricks && bricks->size == s.render.skip_brick ? *bricks : brick_ranges(vol, s.render.skip_brick), s);
     const Occupancy* skip = occ.distance.empty() ? nullptr : &occ;
+    PreintTable own;
+    if (s.render.pre_integrated && s.render.mode == Mode::Composite && !table) {
+        own = preint_table(s, vol);
+        table = &own;
+    }
     std::atomic<uint64_t> samples{0}, skipped{0};
     parallel_for(size_t(H), [&](size_t row) {
         const int v = int(row);
@@ -98,7 +155,7 @@ Image raycast_cpu(const Scene& s, const Volume& vol, RaycastStats* stats, const 
             double offset = s.render.jitter ? jitter_offset(s.render.seed, pixel) : 0.0;
             PixelResult r;
             if (s.render.integration == Integration::Sampled) {
-                r = trace(s, field, skip, pixel_ray(frame, u, v), delta, offset, half);
+                r = trace(s, field, skip, table, pixel_ray(frame, u, v), delta, offset, half);
             } else {
                 const Ray ray = pixel_ray(frame, u, v);
                 r.value.x = s.render.integration == Integration::Siddon

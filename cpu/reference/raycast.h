@@ -3,6 +3,7 @@
 // classification, samples exactly where docs/CONVENTIONS.md puts them. Simple before fast.
 #include "cpu/empty_space.h"
 #include "cpu/image.h"
+#include "cpu/preintegration.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"
 #include <cstdint>
@@ -16,6 +17,9 @@ struct RaycastStats {
 
 // `bricks`: the volume's brick ranges for empty-space skipping (cpu/empty_space.h), kept by a
 // caller that renders many frames; without them, and where the scene skips, they are built here.
-Image raycast_cpu(const Scene& scene, const Volume& vol, RaycastStats* stats = nullptr, const BrickRanges* bricks = nullptr);
+// `preint` likewise: the scene's pre-integration table (cpu/preintegration.h, preint_table), built
+// here where absent.
+Image raycast_cpu(const Scene& scene, const Volume& vol, RaycastStats* stats = nullptr, const BrickRanges* bricks = nullptr,
+                  const PreintTable* preint = nullptr);
 
 }  // namespace sc

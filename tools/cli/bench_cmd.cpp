@@ -74,7 +74,8 @@ int cmd_bench(const std::vector<std::string>& args) {
     double others = measure(list, a.frames, a.device).other_cores;
     const Scene& s0 = variants[0]->scene;
     std::printf("scene       %s (%s, %s, %s-classification, step %g)\n", a.scene.c_str(), mode_name(s0.render.mode),
-                filter_name(s0.render.filter), s0.render.pre_classification ? "pre" : "post", s0.render.step);
+                filter_name(s0.render.filter), s0.render.pre_integrated ? "pre-integrated" : s0.render.pre_classification ? "pre" : "post",
+                s0.render.step);
     std::printf("device      %s\n", device_name(variants[0]->r).c_str());
     std::printf("volume      %dx%dx%d, image %dx%d; %d %s each after 2 warm-up%s\n", variants[0]->vol.dims.x,
                 variants[0]->vol.dims.y, variants[0]->vol.dims.z, s0.output.width, s0.output.height, a.frames,
@@ -94,6 +95,10 @@ int cmd_bench(const std::vector<std::string>& args) {
             std::printf("%-44s %.2f views/s median (%.2f to %.2f), %d per dispatch\n", "", 1000.0 * a.views / med, 1000.0 * a.views / *hi,
                         1000.0 * a.views / *lo, batch_size(v->r));
     }
+    for (auto& v : variants)
+        if (v->r.preint_bytes)
+            std::printf("pre-int     %s: the %d x %d table holds %.1f MiB, built in %.0f ms at set-up\n", v->label.c_str(), kPreintTableSize,
+                        kPreintTableSize, v->r.preint_bytes / 1048576.0, v->r.preint_build_ms);
     for (auto& v : variants)
         if (uint64_t stacks = v->r.method.rfind("slices-oa2d", 0) == 0 ? slicing_stack_memory(v->r.slicing) : 0)
             std::printf("stacks      %s: the three object-aligned copies of the volume hold %.1f MiB\n", v->label.c_str(), stacks / 1048576.0);

@@ -43,7 +43,7 @@ int scene_info(const std::string& path, const std::vector<std::string>& override
         {"camera", cam},
         {"render", {{"method", s.render.method}, {"mode", mode_name(s.render.mode)}, {"step", s.render.step},
                     {"step_mm", sample_distance(s, v)}, {"filter", filter_name(s.render.filter)},
-                    {"classification", s.render.pre_classification ? "pre" : "post"},
+                    {"classification", s.render.pre_integrated ? "pre-integrated" : s.render.pre_classification ? "pre" : "post"},
                     {"early_termination", s.render.early_termination}}},
         {"output", {{"width", s.output.width}, {"height", s.output.height}}}};
     std::printf("%s\n", out.dump(1).c_str());

@@ -1,0 +1,61 @@
+// Pre-integrated classification (cpu/preintegration.h, the same arithmetic in float): the
+// segment between consecutive samples of values `front` and `back`. Composite: the 2D table in
+// the buffer `table`, frame.tf_size entries per axis over [tf_lo, tf_lo + 1 / tf_inv_range],
+// bilinear with float weights. X-ray: delta times the exact mean of mu over the values between.
+
+vec4 preint_lookup(float front, float back) {
+    const float last = frame.tf_size - 1.0;
+    const int n = int(frame.tf_size);
+    float x = clamp((front - frame.tf_lo) * frame.tf_inv_range, 0.0, 1.0) * last;
+    float y = clamp((back - frame.tf_lo) * frame.tf_inv_range, 0.0, 1.0) * last;
+    int i = min(int(x), n - 2), j = min(int(y), n - 2);
+    float wi = x - float(i), wj = y - float(j);
+    vec4 a = mix(table[i * n + j], table[i * n + j + 1], wj);
+    vec4 b = mix(table[(i + 1) * n + j], table[(i + 1) * n + j + 1], wj);
+    return mix(a, b, wi);
+}
+
+// mu is linear between its breakpoints (the knee; where either of its lines crosses 0), so the
+// mean over [a, b] is the sum over the pieces of their length times mu at their middle.
+float mu_segment_mean(float a, float b) {
+    float lo = min(a, b), hi = max(a, b);
+    if (!(hi > lo)) return mu_of(lo);
+    float cuts[3];
+    int n = 0;
+    const bool knee = (kFlags & kFlagKnee) != 0;
+    if (knee && frame.mu_knee > lo && frame.mu_knee < hi) cuts[n++] = frame.mu_knee;
+    if (frame.mu_scale != 0.0) {
+        float z = -frame.mu_offset / frame.mu_scale;
+        if (z > lo && z < hi && (!knee || z < frame.mu_knee)) cuts[n++] = z;
+    }
+    if (knee && frame.mu_scale_above != 0.0) {
+        float z = frame.mu_knee - (frame.mu_scale * frame.mu_knee + frame.mu_offset) / frame.mu_scale_above;
+        if (z > lo && z < hi && z > frame.mu_knee) cuts[n++] = z;
+    }
+    // At most three cuts: sort them by hand.
+    if (n > 1 && cuts[1] < cuts[0]) { float t = cuts[0]; cuts[0] = cuts[1]; cuts[1] = t; }
+    if (n > 2 && cuts[2] < cuts[1]) { float t = cuts[1]; cuts[1] = cuts[2]; cuts[2] = t; }
+    if (n > 1 && cuts[1] < cuts[0]) { float t = cuts[0]; cuts[0] = cuts[1]; cuts[1] = t; }
+    float sum = 0.0, from = lo;
+    for (int c = 0; c <= n; ++c) {
+        float to = c < n ? cuts[c] : hi;
+        sum += (to - from) * mu_of(0.5 * (from + to));
+        from = to;
+    }
+    return sum / (hi - lo);
+}
+
+vec4 preint_segment(float front, float back) {
+    if (kMode == kModeXray) return vec4(mu_segment_mean(front, back) * frame.delta, 0.0, 0.0, 0.0);
+    return preint_lookup(front, back);
+}
+
+// The pieces between the box faces and the first and last samples, at the sample's value as a
+// constant segment of their own length (cpu/reference/raycast.cpp, end_piece).
+vec4 end_piece(float v, float len) {
+    if (kMode == kModeXray) return vec4(mu_of(v) * len, 0.0, 0.0, 0.0);
+    vec4 d = preint_lookup(v, v);
+    if (!(d.a > 0.0)) return vec4(0.0);
+    float a = d.a >= 1.0 ? 1.0 : 1.0 - exp(log(1.0 - d.a) * len / frame.delta);
+    return vec4(d.rgb * (a / d.a), a);
+}

@@ -297,8 +297,10 @@ RenderSettings parse_render(const Section& r) {
     if (out.pre_integrated && out.mode != Mode::Composite && out.mode != Mode::Xray)
         throw UserError(r.where("classification") + ": pre-integrated: modes composite and xray (a maximum or an iso crossing "
                         "of a linear segment lies at a sample already)");
-    if (out.pre_integrated && out.method != "raycast-cpu" && out.method != "raycast-gpu")
-        throw UserError(r.where("classification") + ": pre-integrated: raycast-cpu and raycast-gpu only so far");
+    if (out.pre_integrated && out.method != "raycast-cpu" && out.method != "raycast-gpu" && out.method != "slices-va3d" &&
+        out.method != "slices-va3d-clip" && out.method != "shells")
+        throw UserError(r.where("classification") + ": pre-integrated: the ray casters, slices-va3d, slices-va3d-clip and shells "
+                        "only so far (the object-aligned stacks do not take the ray caster's samples)");
     out.isovalue = r.number("isovalue", out.isovalue);
     out.early_termination = r.boolean("early_termination", out.early_termination);
     out.jitter = r.boolean("jitter", out.jitter);

@@ -16,6 +16,22 @@ void main() {
     if (!takes_sample(world)) discard;
     vec3 dir = ray_dir(world);
     float spacing = sample_spacing(dir);
+    if (kPreIntegrated) {
+        // The segment from the sample before this one to this one (the ray caster's sample k - 1
+        // and k: these paths take its samples); at the ray's first sample the piece from the box
+        // face instead, and at its last the piece to the far face behind the segment
+        // (cpu/reference/raycast.cpp). Composited back to front, each segment lands in order.
+        vec2 range = ranges[int(gl_FragCoord.y) * frame.image.x + int(gl_FragCoord.x)];
+        float v = scalar_at(tc), t = v_k * frame.delta;
+        vec4 c;
+        vec2 span = vec2(0.0);
+        if (v_k == range.x || v_k == range.y) span = ray_span(camera_ray(ivec2(gl_FragCoord.xy)));
+        if (v_k > range.x) c = preint_segment(scalar_at(sample_texcoord(world - frame.delta * dir)), v);
+        else c = end_piece(v, t - span.x);
+        if (v_k == range.y) c += (1.0 - c.a) * end_piece(v, span.y - t);  // X-ray's carry no opacity: a sum
+        out_colour = c;
+        return;
+    }
     if (kMode == kModeComposite) {
         out_colour = correct(kPre ? field_at(tc, true) : classify(scalar_at(tc)), spacing);
     } else if (kMode == kModeXray) {

@@ -8,6 +8,9 @@ layout(binding = kSliceBindingClassifiedStack) uniform sampler2DArray classified
 
 #include "frame.glsl"
 #include "classify.glsl"
+layout(std430, binding = kSliceBindingTable) readonly buffer Table { vec4 table[]; };
+#include "preintegration.glsl"
+#include "ray.glsl"
 
 layout(location = 0) in vec3 v_world;
 layout(location = 1) in vec4 v_attr;
@@ -15,6 +18,7 @@ layout(location = 2) flat in float v_radius;
 layout(location = 3) flat in float v_k;
 
 const bool kPre = (kFlags & kFlagPre) != 0;
+const bool kPreIntegrated = (kFlags & kFlagPreIntegrated) != 0;
 const bool kPerspective = (kFlags & kFlagPerspective) != 0;
 const bool kObjectAligned = kGeometry == kSliceOa2d || kGeometry == kSliceOa2dTrilinear;
 

@@ -188,20 +188,25 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
     // Pre-integrated classification (cpu/preintegration.h): the same table on both sides, the
     // composite with and without early termination, X-ray through mu's clamp and knee; the
     // phantom and CT cut by the box, empty bricks skipped (the default).
-    for (const char* mode : {"composite", "xray"}) {
-        j = shepp_logan();
-        j["render"]["mode"] = mode;
-        j["render"]["classification"] = "pre-integrated";
-        add("raycast-gpu", std::string(mode) + "/pre-integrated (shepp-logan)", j);
-        for (const CtVolume& v : kCtVolumes) {
-            j = ct(v, data_dir);
+    // The slicing paths that take the ray caster's samples too: each fragment its segment.
+    for (const char* method : {"raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells"})
+        for (const char* mode : {"composite", "xray"}) {
+            const bool va3d = std::string(method).rfind("slices-va3d", 0) == 0;
+            j = shepp_logan();
             j["render"]["mode"] = mode;
             j["render"]["classification"] = "pre-integrated";
-            if (std::string(mode) == "xray" && std::string(v.name) == "lung1") j["xray"] = {{"model", "water-bone"}};  // HU
-            add("raycast-gpu", std::string(mode) + "/pre-integrated (" + v.name + ")", j);
-            cases.back().data_file = data_path(data_dir, v.file);
+            if (va3d) j["camera"]["projection"] = "orthographic";
+            add(method, std::string(mode) + "/pre-integrated (shepp-logan)", j);
+            for (const CtVolume& v : kCtVolumes) {
+                j = ct(v, data_dir);
+                j["render"]["mode"] = mode;
+                j["render"]["classification"] = "pre-integrated";
+                if (va3d) j["camera"]["projection"] = "orthographic";
+                if (std::string(mode) == "xray" && std::string(v.name) == "lung1") j["xray"] = {{"model", "water-bone"}};  // HU
+                add(method, std::string(mode) + "/pre-integrated (" + v.name + ")", j);
+                cases.back().data_file = data_path(data_dir, v.file);
+            }
         }
-    }
     j = ct(kCtVolumes[1], data_dir);
     j["render"]["classification"] = "pre-integrated";
     j["render"]["early_termination"] = true;

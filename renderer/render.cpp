@@ -51,6 +51,7 @@ void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int devic
         r.preint_build_ms = r.gpu.preint_build_ms, r.preint_bytes = r.gpu.preint_bytes;
     } else {
         init_slicing(r.ctx, r.slicing, scene, vol);
+        if (r.slicing.preint_n > 0) r.preint_build_ms = r.slicing.preint_build_ms, r.preint_bytes = r.slicing.preint.size;
     }
 }
 

@@ -1,4 +1,5 @@
 #include "renderer/slicing.h"
+#include "cpu/preintegration.h"
 #include "cpu/camera.h"
 #include "cpu/error.h"
 #include "cpu/field.h"
@@ -65,7 +66,8 @@ static void create_dummy_stacks(Context& ctx, SlicingGpu& gpu) {
 }
 
 static void write_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
-    VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, rb{gpu.ranges.buffer, 0, VK_WHOLE_SIZE};
+    VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, rb{gpu.ranges.buffer, 0, VK_WHOLE_SIZE},
+        pb{gpu.preint.buffer, 0, VK_WHOLE_SIZE};
     const VkImageLayout ro = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
         ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, mi{VK_NULL_HANDLE, gpu.max_value.view, ro}, si[3], csi[3];
@@ -80,7 +82,8 @@ static void write_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
         {shader::kSliceBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ti},
         {shader::kSliceBindingStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, si},
         {shader::kSliceBindingClassifiedStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, csi},
-        {shader::kSliceBindingRanges, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &rb}};
+        {shader::kSliceBindingRanges, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &rb},
+        {shader::kSliceBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &pb}};
     if (mip) w.push_back({shader::kSliceBindingMax, VK_DESCRIPTOR_TYPE_INPUT_ATTACHMENT, 1, &mi});
     write_descriptor_set(ctx, gpu.set, w);
 }
@@ -94,7 +97,8 @@ static void create_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
         {shader::kSliceBindingClassified, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
         {shader::kSliceBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
         {shader::kSliceBindingStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, VK_SHADER_STAGE_FRAGMENT_BIT},
-        {shader::kSliceBindingClassifiedStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, VK_SHADER_STAGE_FRAGMENT_BIT}};
+        {shader::kSliceBindingClassifiedStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, VK_SHADER_STAGE_FRAGMENT_BIT},
+        {shader::kSliceBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT}};
     if (mip) bindings.push_back({shader::kSliceBindingMax, VK_DESCRIPTOR_TYPE_INPUT_ATTACHMENT, 1, VK_SHADER_STAGE_FRAGMENT_BIT});
     create_descriptor_set(ctx, bindings, gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
@@ -178,6 +182,21 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     gpu.readback = create_host_buffer(ctx, VkDeviceSize(gpu.width) * gpu.height * sizeof(glm::vec4), VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     gpu.ranges = create_device_buffer(ctx, samples_as_ray_caster(gpu) ? VkDeviceSize(gpu.width) * gpu.height * sizeof(glm::vec2) : 256,
                                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    // Pre-integration: each fragment takes the segment from the sample before it to its own
+    // (glsl/slice.frag), so only the paths whose fragments are the ray caster's samples can.
+    std::vector<glm::vec4> preint(1, glm::vec4(0));
+    if (scene.render.pre_integrated) {
+        if (!samples_as_ray_caster(gpu))
+            throw UserError(scene.path + ": render.classification: pre-integrated slicing needs the ray caster's samples: slices-va3d or "
+                            "slices-va3d-clip under orthographic projection, or shells");
+        if (scene.render.mode == Mode::Composite) {
+            PreintTable t = preint_table(scene, vol);
+            gpu.preint_lo = t.lo, gpu.preint_hi = t.hi, gpu.preint_n = t.n, gpu.preint_build_ms = t.build_ms;
+            preint = std::move(t.entries);
+        }
+    }
+    gpu.preint = create_host_buffer(ctx, preint.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    std::memcpy(gpu.preint.data, preint.data(), preint.size() * sizeof(glm::vec4));
     create_descriptors(ctx, gpu, mip);
     write_descriptors(ctx, gpu, mip);
     create_pipelines(ctx, gpu);
@@ -216,6 +235,10 @@ static shader::SliceBlock make_params(const SlicingGpu& gpu, const Scene& s, con
     shader::SliceBlock b{};
     b.frame = frame_params(s, vol, f, gpu.tex.scalar);
     b.frame.table_length = float(gpu.table_delta);
+    if (gpu.preint_n > 0) {  // pre-integrated composite: tf_* describe the 2D table
+        b.frame.tf_lo = float(gpu.preint_lo), b.frame.tf_inv_range = float(1.0 / (gpu.preint_hi - gpu.preint_lo));
+        b.frame.tf_size = float(gpu.preint_n);
+    }
     shader::SliceParams& p = b.slice;
     glm::mat4 m = view_projection(f);
     for (int c = 0; c < 4; ++c) p.view_proj[c] = m[c];
@@ -303,7 +326,11 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
     const Box* region = nullptr;
     if (!gpu.bricks.range.empty()) {
         std::string key = occupancy_key(scene);
-        if (key != gpu.region_key) gpu.region = occupied_box(occupancy(gpu.bricks, scene), vol, domain_half_extent(scene, vol)), gpu.region_key = key;
+        if (key != gpu.region_key) {
+            gpu.region = occupied_box(occupancy(gpu.bricks, scene), vol, domain_half_extent(scene, vol)), gpu.region_key = key;
+            // Pre-integration: the fragment one step past the region takes the segment out of it.
+            if (scene.render.pre_integrated) gpu.region.half += sample_distance(scene, vol);
+        }
         region = &gpu.region;
     }
     SliceMesh mesh = build_slice_mesh(gpu.geometry, scene, vol, f, region);
@@ -392,7 +419,7 @@ uint64_t slicing_stack_memory(const SlicingGpu& gpu) {
 
 uint64_t slicing_memory(const SlicingGpu& gpu) {
     return volume_textures_memory(gpu.tex) + slicing_stack_memory(gpu) + gpu.colour.bytes + gpu.max_value.bytes + gpu.params.size +
-           gpu.vertices.size + gpu.indices.size + gpu.readback.size + gpu.ranges.size;
+           gpu.vertices.size + gpu.indices.size + gpu.readback.size + gpu.ranges.size + gpu.preint.size;
 }
 
 void destroy_slicing(Context& ctx, SlicingGpu& gpu) {
@@ -405,7 +432,7 @@ void destroy_slicing(Context& ctx, SlicingGpu& gpu) {
     if (gpu.set_layout) vkDestroyDescriptorSetLayout(ctx.device, gpu.set_layout, nullptr);
     if (gpu.framebuffer) vkDestroyFramebuffer(ctx.device, gpu.framebuffer, nullptr);
     if (gpu.render_pass) vkDestroyRenderPass(ctx.device, gpu.render_pass, nullptr);
-    for (Buffer* b : {&gpu.params, &gpu.vertices, &gpu.indices, &gpu.readback, &gpu.ranges}) destroy_buffer(ctx, *b);
+    for (Buffer* b : {&gpu.params, &gpu.vertices, &gpu.indices, &gpu.readback, &gpu.ranges, &gpu.preint}) destroy_buffer(ctx, *b);
     destroy_texture(ctx, gpu.colour);
     destroy_texture(ctx, gpu.max_value);
     for (int a = 0; a < 3; ++a) destroy_texture(ctx, gpu.stacks[a]), destroy_texture(ctx, gpu.classified_stacks[a]);

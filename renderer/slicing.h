@@ -28,6 +28,10 @@ struct SlicingGpu {
     VkPipeline pipeline = VK_NULL_HANDLE, mip_colour_pipeline = VK_NULL_HANDLE;
     VkPipeline range_pipeline = VK_NULL_HANDLE;  // where the slices sample the ray caster's points
     Buffer ranges;                               // vec2 per pixel, glsl/slice_range.comp
+    Buffer preint;                               // pre-integrated composite: the 2D table (one entry otherwise)
+    double preint_lo = 0, preint_hi = 1;
+    int preint_n = 0;
+    double preint_build_ms = 0;
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;
     Buffer params, vertices, indices, readback;

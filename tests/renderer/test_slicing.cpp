@@ -207,6 +207,8 @@ TEST_F(SlicingPaths, BadInputIsRefused) {
     Volume vol = load_scene_volume(scene("shells").volume);
     EXPECT_THROW(render_on(ctx, scene("shells", {{"camera", {{"projection", "orthographic"}}}}), vol), UserError);
     EXPECT_THROW(render_on(ctx, scene("slices-va3d", {{"render", {{"step", 0.001}}}}), vol), UserError) << "too many slices";
+    // Pre-integration needs the ray caster's samples: planar slices under perspective lie elsewhere.
+    EXPECT_THROW(render_on(ctx, scene("slices-va3d", {{"render", {{"classification", "pre-integrated"}}}}), vol), UserError);
     EXPECT_THROW(scene("slices-oa2d-trilinear", {{"render", {{"slices", 0}}}}), UserError);
     EXPECT_THROW(scene("slices-oa2d-trilinear", {{"render", {{"slices", 1000000}}}}), UserError);
     EXPECT_THROW(scene("slices-va3d", {{"render", {{"slices", 10}}}}), UserError);

@@ -16,32 +16,29 @@ vec4 preint_lookup(float front, float back) {
 }
 
 // mu is linear between its breakpoints (the knee; where either of its lines crosses 0), so the
-// mean over [a, b] is the sum over the pieces of their length times mu at their middle.
+// mean over [a, b] is the sum over the pieces of their length times mu at their middle. Written
+// without arrays or loops: each breakpoint is clamped into [lo, hi] (outside it, a piece of
+// length 0), the three sorted by a min/max network, four pieces summed. (A private array indexed
+// per lane made lavapipe's SIMD code gather through memory.)
 float mu_segment_mean(float a, float b) {
     float lo = min(a, b), hi = max(a, b);
     if (!(hi > lo)) return mu_of(lo);
-    float cuts[3];
-    int n = 0;
     const bool knee = (kFlags & kFlagKnee) != 0;
-    if (knee && frame.mu_knee > lo && frame.mu_knee < hi) cuts[n++] = frame.mu_knee;
-    if (frame.mu_scale != 0.0) {
-        float z = -frame.mu_offset / frame.mu_scale;
-        if (z > lo && z < hi && (!knee || z < frame.mu_knee)) cuts[n++] = z;
-    }
-    if (knee && frame.mu_scale_above != 0.0) {
-        float z = frame.mu_knee - (frame.mu_scale * frame.mu_knee + frame.mu_offset) / frame.mu_scale_above;
-        if (z > lo && z < hi && z > frame.mu_knee) cuts[n++] = z;
-    }
-    // At most three cuts: sort them by hand.
-    if (n > 1 && cuts[1] < cuts[0]) { float t = cuts[0]; cuts[0] = cuts[1]; cuts[1] = t; }
-    if (n > 2 && cuts[2] < cuts[1]) { float t = cuts[1]; cuts[1] = cuts[2]; cuts[2] = t; }
-    if (n > 1 && cuts[1] < cuts[0]) { float t = cuts[0]; cuts[0] = cuts[1]; cuts[1] = t; }
-    float sum = 0.0, from = lo;
-    for (int c = 0; c <= n; ++c) {
-        float to = c < n ? cuts[c] : hi;
-        sum += (to - from) * mu_of(0.5 * (from + to));
-        from = to;
-    }
+    float c0 = knee ? frame.mu_knee : hi;
+    float z = frame.mu_scale != 0.0 ? -frame.mu_offset / frame.mu_scale : hi;
+    float c1 = (!knee || z < frame.mu_knee) ? z : hi;
+    float z2 = knee && frame.mu_scale_above != 0.0
+                   ? frame.mu_knee - (frame.mu_scale * frame.mu_knee + frame.mu_offset) / frame.mu_scale_above : hi;
+    float c2 = z2 > frame.mu_knee ? z2 : hi;
+    c0 = clamp(c0, lo, hi), c1 = clamp(c1, lo, hi), c2 = clamp(c2, lo, hi);
+    float s0 = min(c0, c1), s1 = max(c0, c1);
+    float s2 = max(s1, c2);
+    s1 = min(s1, c2);
+    float t = min(s0, s1);
+    s1 = max(s0, s1);
+    s0 = t;
+    float sum = (s0 - lo) * mu_of(0.5 * (lo + s0)) + (s1 - s0) * mu_of(0.5 * (s0 + s1)) + (s2 - s1) * mu_of(0.5 * (s1 + s2)) +
+                (hi - s2) * mu_of(0.5 * (s2 + hi));
     return sum / (hi - lo);
 }
 

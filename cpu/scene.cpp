@@ -428,11 +428,11 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
         s.render.method != "fli" && s.render.method != "analytic" && s.render.method != "shells")
         throw UserError(root.sub("camera").where("projection") + ": " + (s.camera.geometry == Geometry::Detector ? "detector" : "matrix") +
                         ": the ray casters, shells, fli and analytic only so far (the planar slice stacks are built for the orbit camera)");
-    // The paths that take the ray caster's samples follow its domain; the object-aligned stacks
-    // (one slice per voxel layer) and fli databases (built over the centres' box) do not yet.
-    if (s.volume.cells_domain && s.render.method != "raycast-cpu" && s.render.method != "raycast-gpu" && s.render.method != "slices-va3d" &&
-        s.render.method != "slices-va3d-clip" && s.render.method != "shells")
-        throw UserError(root.sub("volume").where("domain") + ": voxel-cells: the ray casters, slices-va3d, slices-va3d-clip and shells only so far");
+    // Every slicing path follows the domain (the object-aligned stacks: a layer per voxel, each
+    // standing for a whole spacing, so the stack spans the cells along its axis, and rectangles
+    // over the domain's other two axes); fli databases are built over the centres' box.
+    if (s.volume.cells_domain && s.render.method == "fli")
+        throw UserError(root.sub("volume").where("domain") + ": voxel-cells: fli databases cover the box between the voxel centres only so far");
     return s;
 }
 

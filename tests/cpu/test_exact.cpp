@@ -224,9 +224,10 @@ TEST(ExactIntegrals, SceneRefusesWhatDoesNotApply) {
               std::string::npos);
     EXPECT_NE(refused({{"integration", "exact"}}).find("render.integration"), std::string::npos);
     try {
-        parse_scene({{"volume", {{"phantom", "shepp-logan"}, {"domain", "voxel-cells"}}}, {"render", {{"method", "slices-oa2d"}}}}, "s");
-        ADD_FAILURE() << "voxel-cells accepted for slices-oa2d";
+        parse_scene({{"volume", {{"phantom", "shepp-logan"}, {"domain", "voxel-cells"}}},
+                     {"render", {{"method", "fli"}, {"mode", "xray"}, {"fli", {{"database", "x.fli"}}}}}}, "s");
+        ADD_FAILURE() << "voxel-cells accepted for fli";
     } catch (const UserError& e) {
-        EXPECT_NE(std::string(e.what()).find("volume.domain: voxel-cells: the ray casters, slices-va3d, slices-va3d-clip and shells only"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("volume.domain: voxel-cells: fli databases cover the box between the voxel centres only"), std::string::npos) << e.what();
     }
 }

@@ -163,6 +163,43 @@ TEST_F(SlicingPaths, TakeTheRayCastersSamplesAtTheBoxFaces) {
     }
 }
 
+// volume.domain voxel-cells in the object-aligned stacks, on a constant volume of mu 1 seen
+// orthographically along y (the stack axis): each of the n_y layers stands for a whole spacing,
+// so every ray through the box has L = n_y s_y (the cells' extent, 29 x 0.9 mm) in either
+// domain; the rectangles and the fragments' test cover the cells' x-z extent in voxel-cells, half
+// a voxel more on each side than the centres' box. Pixels of 0.8 mm: per side, the half voxels
+// (0.55 mm in x, 0.85 mm in z) hold 0 or 1 pixel centres more. Float sums of 29 terms: 1e-4.
+TEST_F(SlicingPaths, ObjectAlignedStacksCoverTheVoxelCells) {
+    Volume vol = float_volume({37, 29, 23}, {1.1, 0.9, 1.7});
+    std::ranges::fill(float_voxels(vol), 1.0f);
+    for (const char* method : {"slices-oa2d", "slices-oa2d-trilinear"}) {
+        nlohmann::json x = {{"render", {{"mode", "xray"}}}, {"xray", {{"mu_scale", 1.0}, {"mu_offset", 0.0}}},
+                            {"camera", {{"projection", "orthographic"}, {"azimuth_deg", 0}, {"elevation_deg", 0}, {"height_mm", 64}}},
+                            {"output", {{"width", 80}, {"height", 80}}}};
+        nlohmann::json cells = x;
+        cells["volume"] = {{"domain", "voxel-cells"}};
+        const Image a = render_on(ctx, scene(method, x), vol), b = render_on(ctx, scene(method, cells), vol);
+        int hit_a = 0, hit_b = 0;
+        for (int y = 0; y < a.height; ++y)
+            for (int u = 0; u < a.width; ++u) {
+                const double la = a.at(u, y, 0), lb = b.at(u, y, 0);
+                if (la > 0) EXPECT_NEAR(la, 29 * 0.9, 1e-4) << method << " centres " << u << "," << y;
+                if (lb > 0) EXPECT_NEAR(lb, 29 * 0.9, 1e-4) << method << " cells " << u << "," << y;
+                hit_a += la > 0, hit_b += lb > 0;
+                if (la > 0) EXPECT_GT(lb, 0) << method << ": a pixel in the centres' box is outside the cells'";
+            }
+        // The pixel centres inside each box (x right, z up; none lies within 0.05 mm of a face).
+        auto inside = [](double hx, double hz) {
+            int n = 0;
+            for (int y = 0; y < 80; ++y)
+                for (int u = 0; u < 80; ++u) n += std::abs((u + 0.5 - 40) * 0.8) <= hx && std::abs((40 - y - 0.5) * 0.8) <= hz;
+            return n;
+        };
+        EXPECT_EQ(hit_a, inside(18 * 1.1, 11 * 1.7)) << method;            // 50 x 46
+        EXPECT_EQ(hit_b, inside(18.5 * 1.1, 11.5 * 1.7)) << method;        // 50 x 48
+    }
+}
+
 // The stack switch against its neighbours, where it shows (tools/stack-switch computes the same
 // from the command line): with e(a) the X-ray error image (method minus raycast-cpu at step 1/32)
 // at azimuth a, J = |e(45.5) - e(44.5)| / mean(|e(44.5) - e(43.5)|, |e(46.5) - e(45.5)|). On the

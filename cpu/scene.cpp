@@ -428,11 +428,6 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
         s.render.method != "fli" && s.render.method != "analytic" && s.render.method != "shells")
         throw UserError(root.sub("camera").where("projection") + ": " + (s.camera.geometry == Geometry::Detector ? "detector" : "matrix") +
                         ": the ray casters, shells, fli and analytic only so far (the planar slice stacks are built for the orbit camera)");
-    // Every slicing path follows the domain (the object-aligned stacks: a layer per voxel, each
-    // standing for a whole spacing, so the stack spans the cells along its axis, and rectangles
-    // over the domain's other two axes); fli databases are built over the centres' box.
-    if (s.volume.cells_domain && s.render.method == "fli")
-        throw UserError(root.sub("volume").where("domain") + ": voxel-cells: fli databases cover the box between the voxel centres only so far");
     return s;
 }
 

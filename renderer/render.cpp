@@ -39,7 +39,7 @@ void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int devic
     if (r.method == "analytic") return;
     if (r.method == "fli") {
         r.fli = read_fli(scene.render.fli.database);
-        check_fli_matches(r.fli, vol, scene.xray, scene.render.fli.database);
+        check_fli_matches(r.fli, vol, scene.xray, scene.volume.cells_domain, scene.render.fli.database);
         return;
     }
     if (!r.has_context) {

@@ -15,7 +15,7 @@ double fli_chord_mean(const Volume& vol, const XrayMapping& xray, Filter filter,
     const int stride = params.block - params.overlap;
     glm::dvec3 centre_index = glm::dvec3(block * stride);
     glm::dvec3 centre = (centre_index - glm::dvec3(vol.dims - 1) * 0.5) * vol.spacing;
-    glm::dvec3 half_block = 0.5 * double(params.block) * vol.spacing, domain = half_extent(vol);
+    glm::dvec3 half_block = 0.5 * double(params.block) * vol.spacing, domain = fli_domain_half(params, vol.dims, vol.spacing);
     // The chord's box: the block, cut to the reconstruction domain (nothing is sampled outside).
     // For a block over the border the chord runs through the centre of that cut box, so that
     // every entry is a mean over real samples (docs/FLI.md, "Blocks at the border").

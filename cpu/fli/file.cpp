@@ -30,7 +30,7 @@ nlohmann::json header_of(const FliDatabase& db) {
             {"mu_offset", db.xray.mu_offset}, {"mu_knee", std::isfinite(db.xray.knee) ? nlohmann::json(db.xray.knee) : nlohmann::json()},
             {"mu_scale_above", db.xray.mu_scale_above}, {"volume_crc32", db.volume_crc},
             {"blocks", {db.grid.blocks.x, db.grid.blocks.y, db.grid.blocks.z}}, {"stored_blocks", db.stored_blocks},
-            {"quantize", p.quantize}};
+            {"quantize", p.quantize}, {"domain", p.cells_domain ? "voxel-cells" : "voxel-centres"}};
 }
 
 }  // namespace
@@ -88,6 +88,10 @@ FliDatabase read_fli(const std::string& path) {
         std::string dirs = h.at("directions");
         if (dirs != "theta-phi" && dirs != "octahedral") fail(path, "directions: unknown parameterisation '" + dirs + "'");
         p.directions = dirs == "octahedral" ? FliDirections::Octahedral : FliDirections::ThetaPhi;
+        // Databases from before volume.domain cover the centres' box.
+        std::string domain = h.value("domain", "voxel-centres");
+        if (domain != "voxel-centres" && domain != "voxel-cells") fail(path, "header: domain: unknown '" + domain + "'");
+        p.cells_domain = domain == "voxel-cells";
     } catch (const nlohmann::json::exception& e) {
         fail(path, std::string("header: ") + e.what());
     }
@@ -126,7 +130,10 @@ FliDatabase read_fli(const std::string& path) {
     return db;
 }
 
-void check_fli_matches(const FliDatabase& db, const Volume& vol, const XrayMapping& xray, const std::string& where) {
+void check_fli_matches(const FliDatabase& db, const Volume& vol, const XrayMapping& xray, bool cells_domain, const std::string& where) {
+    if (db.params.cells_domain != cells_domain)
+        fail(where, std::string("the database was built for volume.domain ") + (db.params.cells_domain ? "voxel-cells" : "voxel-centres") +
+                        ", the scene asks for " + (cells_domain ? "voxel-cells" : "voxel-centres") + "; rebuild it or set the scene's to match");
     if (db.dims != vol.dims || db.volume_crc != volume_checksum(vol))
         fail(where, "the database was built from another volume (checksum differs); rebuild it with slicecast fli build");
     if (db.xray.mu_scale != xray.mu_scale || db.xray.mu_offset != xray.mu_offset || db.xray.knee != xray.knee ||

@@ -14,7 +14,7 @@ void write_fli(const FliDatabase& db, const std::string& path);
 // truncated, corrupt.
 FliDatabase read_fli(const std::string& path);
 
-// Refuses (UserError naming `where`) a database built from another volume or X-ray mapping.
-void check_fli_matches(const FliDatabase& db, const Volume& vol, const XrayMapping& xray, const std::string& where);
+// Refuses (UserError naming `where`) a database built from another volume, X-ray mapping or volume.domain.
+void check_fli_matches(const FliDatabase& db, const Volume& vol, const XrayMapping& xray, bool cells_domain, const std::string& where);
 
 }  // namespace sc

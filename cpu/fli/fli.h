@@ -30,7 +30,15 @@ struct FliParams {
     // Entries of a stored block as 8- or 16-bit codes between its smallest and largest entry
     // (error at most (max - min) / (2 (2^bits - 1))); 0: floats. Beyond the thesis (section 6.2).
     int quantize = 0;
+    // volume.domain "voxel-cells": the chords, and the rays that read them, run through the box of
+    // whole voxel cells (border values held to its faces) instead of the centres' box.
+    bool cells_domain = false;
 };
+
+// The box the database's chords and its renderer's rays are cut to (cpu/field.h, domain_half_extent).
+inline glm::dvec3 fli_domain_half(const FliParams& p, glm::ivec3 dims, glm::dvec3 spacing) {
+    return glm::dvec3(dims - 1) * 0.5 * spacing + (p.cells_domain ? 0.5 * spacing : glm::dvec3(0.0));
+}
 
 // Where the blocks are: n_a = v_a / (c - o) + 1 per axis (eq. 4.8-4.10, integer division), block
 // b's centre at voxel index b (c - o), so the blocks also overlap the volume's border.

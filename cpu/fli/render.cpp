@@ -73,7 +73,7 @@ Image render_fli(const Scene& s, const FliDatabase& db, FliRenderStats* stats) {
     shape.dims = db.dims;
     shape.spacing = db.spacing;
     const double delta = sample_distance(s, shape), stride = db.grid.stride;
-    const glm::dvec3 half = half_extent(shape);
+    const glm::dvec3 half = fli_domain_half(db.params, db.dims, db.spacing);
     const CameraFrame frame = make_frame(s.camera, shape, W, H);
     const FliSettings& fs = s.render.fli;
     Image img = make_image(W, H, output_channels(Mode::Xray));

@@ -223,11 +223,4 @@ TEST(ExactIntegrals, SceneRefusesWhatDoesNotApply) {
     EXPECT_NE(refused({{"integration", "siddon"}, {"mode", "xray"}, {"method", "raycast-cpu"}, {"filter", "nearest"}}).find("render.filter"),
               std::string::npos);
     EXPECT_NE(refused({{"integration", "exact"}}).find("render.integration"), std::string::npos);
-    try {
-        parse_scene({{"volume", {{"phantom", "shepp-logan"}, {"domain", "voxel-cells"}}},
-                     {"render", {{"method", "fli"}, {"mode", "xray"}, {"fli", {{"database", "x.fli"}}}}}}, "s");
-        ADD_FAILURE() << "voxel-cells accepted for fli";
-    } catch (const UserError& e) {
-        EXPECT_NE(std::string(e.what()).find("volume.domain: voxel-cells: fli databases cover the box between the voxel centres only"), std::string::npos) << e.what();
-    }
 }

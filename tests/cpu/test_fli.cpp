@@ -34,14 +34,15 @@ static Scene fli_scene(const std::string& db, bool perspective, const char* dir,
 }
 
 // Asserts every pixel of an fli image of a constant volume (mu per mm) equals mu times the
-// pixel ray's path through the box; returns how many rays hit the box.
-static int expect_density_times_path(const Image& img, const Scene& s, const Volume& vol, double mu, const std::string& what) {
+// pixel ray's path through the box (the cells' box with `cells`); returns how many rays hit it.
+static int expect_density_times_path(const Image& img, const Scene& s, const Volume& vol, double mu, const std::string& what,
+                                     bool cells = false) {
     CameraFrame f = make_frame(s.camera, vol, img.width, img.height);
     int hit = 0;
     for (int v = 0; v < img.height; ++v)
         for (int u = 0; u < img.width; ++u) {
             Ray r = pixel_ray(f, u, v);
-            Interval iv = ray_box(r, half_extent(vol));
+            Interval iv = ray_box(r, half_extent(vol) + (cells ? 0.5 * vol.spacing : glm::dvec3(0)));
             if (s.camera.perspective) iv.t0 = std::max(iv.t0, 0.0);
             double expected = iv.empty() ? 0.0 : mu * (iv.t1 - iv.t0);
             hit += expected > 0;
@@ -76,6 +77,32 @@ TEST(Fli, ConstantVolumeGivesDensityTimesPathLength) {
         }
 }
 
+// volume.domain voxel-cells: the chords and the rays run through the box of whole cells, so a
+// constant volume gives the density times the path through that box (half a voxel larger on
+// each side); the same rays through the centres' database give the shorter path. A scene asking
+// for the other domain than its database's is refused.
+TEST(Fli, VoxelCellsCoverTheCellsBox) {
+    Volume vol = constant_volume({20, 16, 12}, {1.0, 1.5, 2.0}, 50.0f);
+    XrayMapping xray{0.01, 0.0};
+    FliParams p;
+    p.block = 4, p.overlap = 2, p.res_theta = 7, p.res_phi = 6, p.cells_domain = true;
+    FliDatabase db = build_fli(vol, xray, p, nullptr, nullptr);
+    for (bool persp : {false, true})
+        for (const char* pos : {"nearest", "trilinear", "bilinear-major-axis"}) {
+            Scene s = fli_scene("unused", persp, "bilinear", pos);
+            s.volume.cells_domain = true;
+            int cells = expect_density_times_path(render_fli(s, db), s, vol, 0.5, std::string("cells ") + pos, true);
+            EXPECT_GT(cells, 100);
+        }
+    fs::path path = fs::temp_directory_path() / ("slicecast-fli-cells-" + std::to_string(getpid()) + ".fli");
+    write_fli(db, path.string());
+    FliDatabase back = read_fli(path.string());
+    EXPECT_TRUE(back.params.cells_domain);
+    EXPECT_NO_THROW(check_fli_matches(back, vol, xray, true, "db"));
+    EXPECT_THROW(check_fli_matches(back, vol, xray, false, "db"), UserError);
+    fs::remove(path);
+}
+
 static fs::path temp_file(const std::string& name) {
     return fs::temp_directory_path() / ("slicecast-fli-" + std::to_string(getpid()) + "-" + name);
 }
@@ -94,7 +121,7 @@ TEST(Fli, FileRoundTripAndBothLayoutsRenderAlike) {
     EXPECT_EQ(back.values, pf.values);
     EXPECT_EQ(back.means, pf.means);
     EXPECT_EQ(back.slot, pf.slot);
-    EXPECT_NO_THROW(check_fli_matches(back, vol, xray, "db"));
+    EXPECT_NO_THROW(check_fli_matches(back, vol, xray, false, "db"));
     // A mapping with a knee (xray.model water-bone) is stored with the database and checked.
     XrayMapping bent = xray;
     bent.knee = 0.5, bent.mu_scale_above = 0.03;
@@ -103,9 +130,9 @@ TEST(Fli, FileRoundTripAndBothLayoutsRenderAlike) {
     FliDatabase kneed_back = read_fli(path.string());
     EXPECT_EQ(kneed_back.xray, bent);
     EXPECT_NE(kneed.values, pf.values);
-    EXPECT_NO_THROW(check_fli_matches(kneed_back, vol, bent, "db"));
-    EXPECT_THROW(check_fli_matches(kneed_back, vol, xray, "db"), UserError);
-    EXPECT_THROW(check_fli_matches(back, vol, bent, "db"), UserError);
+    EXPECT_NO_THROW(check_fli_matches(kneed_back, vol, bent, false, "db"));
+    EXPECT_THROW(check_fli_matches(kneed_back, vol, xray, false, "db"), UserError);
+    EXPECT_THROW(check_fli_matches(back, vol, bent, false, "db"), UserError);
     write_fli(pf, path.string());
     Scene s = fli_scene(path.string(), true, "bilinear", "trilinear");
     Image a = render_fli(s, df), b = render_fli(s, back);
@@ -151,8 +178,9 @@ TEST(Fli, BadDatabasesAreRefused) {
     FliDatabase db = read_fli(path.string());
     Volume other = vol;
     float_voxels(other)[100] += 1;
-    EXPECT_THROW(check_fli_matches(db, other, xray, "db"), UserError);
-    EXPECT_THROW(check_fli_matches(db, vol, {0.02, 0.0}, "db"), UserError);
+    EXPECT_THROW(check_fli_matches(db, other, xray, false, "db"), UserError);
+    EXPECT_THROW(check_fli_matches(db, vol, {0.02, 0.0}, false, "db"), UserError);
+    EXPECT_THROW(check_fli_matches(db, vol, xray, true, "db"), UserError);  // built for the centres, asked for the cells
     fs::remove(path);
 }
 

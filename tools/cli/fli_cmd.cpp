@@ -27,6 +27,7 @@ struct BuildArgs {
     double mu_scale = XrayMapping{}.mu_scale, mu_offset = 0;
     bool mu_given = false;
     size_t budget = memory_budget_bytes();
+    bool domain_given = false;
 };
 
 BuildArgs parse_build_args(const std::vector<std::string>& args) {
@@ -61,6 +62,10 @@ BuildArgs parse_build_args(const std::vector<std::string>& args) {
             std::string v = value();
             if (v != "theta-phi" && v != "octahedral") throw UserError("--directions: theta-phi or octahedral, not '" + v + "'");
             b.params.directions = v == "octahedral" ? FliDirections::Octahedral : FliDirections::ThetaPhi;
+        } else if (x == "--domain") {
+            std::string v = value();
+            if (v != "voxel-centres" && v != "voxel-cells") throw UserError("--domain: voxel-centres or voxel-cells, not '" + v + "'");
+            b.params.cells_domain = v == "voxel-cells", b.domain_given = true;
         } else if (x == "--filter") {
             std::string v = value();
             if (v != "trilinear" && v != "tricubic") throw UserError("--filter: trilinear or tricubic, not '" + v + "'");
@@ -96,6 +101,7 @@ int cmd_fli(const std::vector<std::string>& args) {
         Scene s = load_scene(b.input);
         vol = load_scene_volume(s.volume);
         if (!b.mu_given) xray = s.xray;
+        if (!b.domain_given) b.params.cells_domain = s.volume.cells_domain;  // the scene's volume.domain
     } else {
         vol = load_volume(b.input);
     }

@@ -23,7 +23,7 @@ static const char* kUsage =
     "  fli build SCENE_OR_VOLUME -o DB [--block c] [--overlap o] [--theta N] [--phi N] [--threshold t]\n"
     "            [--layout direction-first|position-first] [--directions theta-phi|octahedral]\n"
     "            [--filter trilinear|tricubic] [--quantize 8|16] [--memory-budget MB]\n"
-    "            [--mu-scale x] [--mu-offset y]\n";
+    "            [--mu-scale x] [--mu-offset y] [--domain voxel-centres|voxel-cells]\n";
 
 static int run(const std::string& command, const std::vector<std::string>& args) {
     if (command == "render") return sc::cmd_render(args);

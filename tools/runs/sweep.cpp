@@ -77,6 +77,7 @@ std::string fli_database(const Point& p, const std::string& cache, double* build
     fp.directions = b.value("directions", "theta-phi") == "octahedral" ? FliDirections::Octahedral : FliDirections::ThetaPhi;
     fp.layout = b.value("layout", "direction-first") == "position-first" ? FliLayout::PositionFirst : FliLayout::DirectionFirst;
     Scene s = load_scene(p.scene_path, p.reference_overrides);
+    fp.cells_domain = s.volume.cells_domain;
     std::ifstream f(p.scene_path);
     std::stringstream text;
     text << f.rdbuf();

@@ -183,10 +183,14 @@ TEST_F(SlicingPaths, ObjectAlignedStacksCoverTheVoxelCells) {
         for (int y = 0; y < a.height; ++y)
             for (int u = 0; u < a.width; ++u) {
                 const double la = a.at(u, y, 0), lb = b.at(u, y, 0);
-                if (la > 0) EXPECT_NEAR(la, 29 * 0.9, 1e-4) << method << " centres " << u << "," << y;
-                if (lb > 0) EXPECT_NEAR(lb, 29 * 0.9, 1e-4) << method << " cells " << u << "," << y;
+                if (la > 0) {
+                    EXPECT_NEAR(la, 29 * 0.9, 1e-4) << method << " centres " << u << "," << y;
+                    EXPECT_GT(lb, 0) << method << ": a pixel in the centres' box is outside the cells'";
+                }
+                if (lb > 0) {
+                    EXPECT_NEAR(lb, 29 * 0.9, 1e-4) << method << " cells " << u << "," << y;
+                }
                 hit_a += la > 0, hit_b += lb > 0;
-                if (la > 0) EXPECT_GT(lb, 0) << method << ": a pixel in the centres' box is outside the cells'";
             }
         // The pixel centres inside each box (x right, z up; none lies within 0.05 mm of a face).
         auto inside = [](double hx, double hz) {

@@ -101,7 +101,7 @@ double classified_error(const BoundContext& k, double v, double eps_v) {
 double preint_error(const BoundContext& k, double vf, double ef, double vb, double eb) {
     const PreintTable& t = k.preint;
     const double cell = (t.hi - t.lo) / (t.n - 1);
-    auto cell_of = [&](double v) { return std::clamp(int(std::floor((v - t.lo) / cell)), 0, t.n - 2); };
+    auto cell_of = [&](double v) { return int(std::clamp(std::floor((v - t.lo) / cell), 0.0, double(t.n - 2))); };
     auto e = [&](int i, int j) { return glm::dvec4(t.entries[size_t(i) * size_t(t.n) + size_t(j)]); };
     auto diff = [](glm::dvec4 a, glm::dvec4 b) { glm::dvec4 d = glm::abs(a - b); return std::max({d.x, d.y, d.z, d.w}); };
     double sf = 0, sb = 0;

@@ -122,7 +122,7 @@ Image reference_image(const Point& p, double finest_step, const std::string& cac
     } else {
         Scene probe = load_scene(p.scene_path, probe_overrides(p));
         json r = {{"method", "raycast-cpu"}, {"mode", mode_name(probe.render.mode)}, {"step", finest_step / 8},
-                  {"filter", filter_name(probe.render.filter)}, {"classification", probe.render.pre_classification ? "pre" : "post"},  // pre-integrated: the post limit, its own
+                  {"filter", filter_name(probe.render.filter)}, {"classification", probe.render.pre_classification ? "pre" : "post"},  // pre-integrated: the post-classified limit both converge to
                   {"isovalue", probe.render.isovalue}, {"early_termination", false}, {"skip_empty", false}};
         o.push_back("render=" + r.dump());
     }

@@ -5,6 +5,7 @@
 #include "cpu/filter.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -63,12 +64,36 @@ inline double mu_of(const XrayMapping& x, double value) {
     return std::max(0.0, x.mu_scale * value + x.mu_offset);
 }
 
-// Head-light Blinn-Phong: light and eye along -dir, so the half vector is -dir too. Two-sided.
-inline glm::dvec3 shade(glm::dvec3 colour, glm::dvec3 gradient, glm::dvec3 dir) {
+// Head-light Blinn-Phong (render.shading, cpu/scene.h): light and eye along -dir, so the half
+// vector is -dir too; two-sided, so x = |n . dir| serves as both n.l and n.h.
+inline double head_light(glm::dvec3 gradient, double len, glm::dvec3 dir) { return std::abs(glm::dot(gradient / len, dir)); }
+
+// Iso: the opaque colour at the crossing, lit; x = 1 where the gradient vanishes.
+inline glm::dvec3 shade(const Shading& sh, glm::dvec3 colour, glm::dvec3 gradient, glm::dvec3 dir) {
     double len = glm::length(gradient);
-    double ndotl = len > 0 ? std::abs(glm::dot(gradient / len, dir)) : 1.0;
-    constexpr double ka = 0.1, kd = 0.7, ks = 0.2, shininess = 32;
-    return colour * (ka + kd * ndotl) + ks * std::pow(ndotl, shininess);
+    double x = len > 0 ? head_light(gradient, len, dir) : 1.0;
+    return colour * (sh.ambient + sh.diffuse * x) + sh.specular * std::pow(x, sh.shininess);
+}
+
+// Gradient-magnitude opacity modulation: the factor a composite sample's opacity and colour take.
+inline double gradient_opacity(const Shading& sh, double len) {
+    if (sh.opacity_hi <= 0) return 1.0;
+    return std::clamp((len - sh.opacity_lo) / (sh.opacity_hi - sh.opacity_lo), 0.0, 1.0);
+}
+
+// Composite: a classified sample with associated colour (opacity-corrected already) lit as
+// C (ambient + diffuse x) + a specular x^shininess, the specular highlight white and weighted by
+// the sample's opacity so the colour stays associated; unlit where the gradient is no longer
+// than gradient_threshold (its direction is noise there). Then the gradient opacity.
+inline glm::dvec4 shade_sample(const Shading& sh, glm::dvec4 s, glm::dvec3 gradient, glm::dvec3 dir) {
+    const double len = glm::length(gradient);
+    glm::dvec3 c(s);
+    if (len > sh.gradient_threshold) {
+        const double x = head_light(gradient, len, dir);
+        c = c * (sh.ambient + sh.diffuse * x) + s.a * sh.specular * std::pow(x, sh.shininess);
+    }
+    const double f = gradient_opacity(sh, len);
+    return glm::dvec4(c * f, s.a * f);
 }
 
 // Distance between samples in mm: step times the finest spacing.

@@ -279,9 +279,36 @@ Camera parse_camera(const Section& c) {
     return cam;
 }
 
+// render.shading: the model and its coefficients; which modes and methods shade is checked by the caller.
+Shading parse_shading(const Section& sh) {
+    sh.only({"model", "ambient", "diffuse", "specular", "shininess", "gradient_threshold", "gradient_opacity"});
+    Shading out;
+    out.composite = true;
+    sh.choice("model", "blinn-phong", {"blinn-phong"});
+    auto coefficient = [&](const char* key, double fallback) {
+        double v = sh.number(key, fallback);
+        if (!(v >= 0 && v <= 1)) throw UserError(sh.where(key) + ": must lie in [0, 1]");
+        return v;
+    };
+    out.ambient = coefficient("ambient", out.ambient);
+    out.diffuse = coefficient("diffuse", out.diffuse);
+    out.specular = coefficient("specular", out.specular);
+    out.shininess = sh.number("shininess", out.shininess);
+    // At least 1, so that the specular term's slope in n.l stays bounded (the conformance bound).
+    if (!(out.shininess >= 1 && out.shininess <= 1024)) throw UserError(sh.where("shininess") + ": must lie in [1, 1024]");
+    out.gradient_threshold = sh.number("gradient_threshold", 0);
+    if (out.gradient_threshold < 0) throw UserError(sh.where("gradient_threshold") + ": must be at least 0");
+    if (sh.has("gradient_opacity")) {
+        std::vector<double> g = sh.numbers("gradient_opacity", 2, "[lo, hi], gradient lengths in value per mm");
+        if (!(g[0] >= 0 && g[1] > g[0])) throw UserError(sh.where("gradient_opacity") + ": needs 0 <= lo < hi");
+        out.opacity_lo = g[0], out.opacity_hi = g[1];
+    }
+    return out;
+}
+
 RenderSettings parse_render(const Section& r) {
     r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli", "skip_empty",
-            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "volume_fetch", "workgroup", "integration", "batch"});
+            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "volume_fetch", "workgroup", "integration", "batch", "shading"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
                                                  "slices-oa2d", "slices-oa2d-trilinear", "fli", "analytic"});
@@ -336,6 +363,16 @@ RenderSettings parse_render(const Section& r) {
             throw UserError(r.where("integration") + ": " + integration + ": raycast-cpu and raycast-gpu only so far (the other methods take the sampled sum)");
         if (r.has("filter")) throw UserError(r.where("filter") + ": " + integration + " fixes the field it integrates (siddon nearest, trilinear-exact trilinear)");
         if (out.pre_integrated) throw UserError(r.where("classification") + ": pre-integrated belongs to the sampled sum, not to " + integration);
+    }
+    if (r.has("shading")) {
+        out.shading = parse_shading(r.sub("shading"));
+        const std::string where = r.where("shading");
+        if (out.mode != Mode::Composite && out.mode != Mode::Iso)
+            throw UserError(where + ": mode " + mode_name(out.mode) + " is not shaded (composite and iso only)");
+        if (out.method == "fli" || out.method == "analytic") throw UserError(where + ": " + out.method + " renders X-ray images only");
+        if (out.pre_integrated)
+            throw UserError(r.where("classification") + ": pre-integrated segments are not shaded yet (render.shading takes post or pre)");
+        out.shading.composite = out.mode == Mode::Composite;
     }
     if (r.has("slices") && out.method != "slices-oa2d-trilinear")
         throw UserError(r.where("slices") + ": only slices-oa2d-trilinear takes a slice count (the others follow render.step)");
@@ -434,6 +471,13 @@ Scene parse_scene(const json& input, const std::string& path, const std::vector<
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
     std::string text = read_file(path, path);
     return parse_scene(parse_json(text, path), path, overrides);
+}
+
+json shading_json(const Shading& sh) {
+    json j = {{"model", "blinn-phong"}, {"ambient", sh.ambient}, {"diffuse", sh.diffuse}, {"specular", sh.specular},
+              {"shininess", sh.shininess}, {"gradient_threshold", sh.gradient_threshold}};
+    if (sh.opacity_hi > 0) j["gradient_opacity"] = {sh.opacity_lo, sh.opacity_hi};
+    return j;
 }
 
 const char* mode_name(Mode m) {

@@ -84,6 +84,18 @@ struct FliSettings {
 // exact integral of the nearest-voxel (Siddon) or trilinear field (cpu/reference/exact.h).
 enum class Integration { Sampled, Siddon, TrilinearExact };
 
+// render.shading (docs/CONVENTIONS.md, "Shading"): Blinn-Phong with a head light, the normal the
+// gradient of the interpolated field by central differences one voxel apart (cpu/field.h). Iso
+// is always shaded with these coefficients; composite only where render.shading is given.
+struct Shading {
+    bool composite = false;  // render.shading given: composite samples are shaded
+    double ambient = 0.1, diffuse = 0.7, specular = 0.2, shininess = 32;
+    double gradient_threshold = 0;  // value per mm: a sample whose gradient is no longer is unshaded
+    // gradient_opacity [lo, hi] (value per mm): a sample's opacity and colour scale by
+    // clamp((|g| - lo) / (hi - lo), 0, 1); hi = 0: off.
+    double opacity_lo = 0, opacity_hi = 0;
+};
+
 struct RenderSettings {
     std::string method = "raycast-gpu";  // raycast-cpu, raycast-gpu, slices-va3d, slices-va3d-clip, shells, slices-oa2d, slices-oa2d-trilinear, fli
     Mode mode = Mode::Composite;
@@ -117,6 +129,7 @@ struct RenderSettings {
     // Poses per dispatch and read-back when a sequence, a pose list or bench --poses renders
     // several (raycast-gpu; the other methods render them one by one). docs/BENCHMARKS.md, "Batches".
     int batch = 1;
+    Shading shading;
 };
 
 struct Output {
@@ -140,6 +153,8 @@ Scene parse_scene(const nlohmann::json& j, const std::string& path, const std::v
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
 
 const char* mode_name(Mode m);
+// render.shading as a scene gives it: what `slicecast info` prints and a sweep's reference takes.
+nlohmann::json shading_json(const Shading& sh);
 const char* filter_name(Filter f);
 
 // Opacity at which compositing stops when early termination is on.

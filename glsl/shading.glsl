@@ -14,9 +14,24 @@ vec3 gradient(vec3 tc) {
     return g;
 }
 
-// Head-light Blinn-Phong, two-sided: light and eye along -dir, so the half vector is -dir.
+// Head-light Blinn-Phong with render.shading's coefficients (frame.shading), the formulas of
+// cpu/field.h: iso's opaque colour, where x = 1 if the gradient vanishes.
 vec3 shade(vec3 colour, vec3 g, vec3 dir) {
     float len = length(g);
-    float ndotl = len > 0.0 ? abs(dot(g / len, dir)) : 1.0;
-    return colour * (0.1 + 0.7 * ndotl) + 0.2 * pow(ndotl, 32.0);
+    float x = len > 0.0 ? abs(dot(g / len, dir)) : 1.0;
+    return colour * (frame.shading.x + frame.shading.y * x) + frame.shading.z * pow(x, frame.shading.w);
+}
+
+// A composite sample (associated colour): lit where the gradient is longer than the threshold,
+// the white highlight weighted by its opacity, then scaled by the gradient opacity.
+vec4 shade_sample(vec4 s, vec3 g, vec3 dir) {
+    float len = length(g);
+    vec3 c = s.rgb;
+    if (len > frame.shading_gradient.x) {
+        float x = abs(dot(g / len, dir));
+        c = c * (frame.shading.x + frame.shading.y * x) + s.a * frame.shading.z * pow(x, frame.shading.w);
+    }
+    float lo = frame.shading_gradient.y, hi = frame.shading_gradient.z;
+    float f = hi > 0.0 ? clamp((len - lo) / (hi - lo), 0.0, 1.0) : 1.0;
+    return vec4(c * f, s.a * f);
 }

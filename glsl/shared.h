@@ -56,6 +56,7 @@ SC_CONST kFlagSiddon = 4096;          // X-ray: render.integration siddon (glsl/
 SC_CONST kFlagTrilinearExact = 8192;  // X-ray: render.integration trilinear-exact
 SC_CONST kFlagKnee = 16384;           // X-ray: the mapping bends at frame.mu_knee (xray.model water-bone)
 SC_CONST kFlagPreIntegrated = 32768;  // render.classification pre-integrated (cpu/preintegration.h)
+SC_CONST kFlagShaded = 65536;         // composite samples are lit (render.shading, glsl/shading.glsl)
 
 SC_CONST kWorkgroupSize = 8;
 
@@ -78,6 +79,8 @@ struct FrameParams {
     ivec3 bricks;    int brick_size;                 // empty-space skipping: bricks per axis, voxels along a brick's edge
     float value_scale; float value_offset;           // value = texel * value_scale + value_offset (renderer/volume_textures.h)
     float mu_knee;   float mu_scale_above;            // X-ray: beyond value mu_knee, mu grows by mu_scale_above per unit (3e38: no knee)
+    vec4 shading;           // render.shading: ambient, diffuse, specular, shininess
+    vec4 shading_gradient;  // gradient_threshold, gradient_opacity lo and hi (hi 0: off), unused
 };
 
 // One frame's camera in a batch (raycast.comp): FrameParams' eye, forward, right, up and lens,
@@ -146,10 +149,10 @@ static_assert(offsetof(FrameParams, perspective) == 12 && offsetof(FrameParams, 
 static_assert(offsetof(FrameParams, iso_colour) == 144 && offsetof(FrameParams, image) == 160, "FrameParams std140 offsets");
 static_assert(offsetof(FrameParams, seed) == 172 && offsetof(FrameParams, brick_size) == 188, "FrameParams std140 offsets");
 static_assert(offsetof(FrameParams, value_scale) == 192, "FrameParams std140 offsets");
-static_assert(sizeof(FrameParams) == 13 * 16, "FrameParams std140 size");
+static_assert(offsetof(FrameParams, shading) == 208 && sizeof(FrameParams) == 15 * 16, "FrameParams std140 size");
 static_assert(offsetof(SliceParams, normal) == 64 && offsetof(SliceParams, reach) == 112, "SliceParams std140 offsets");
 static_assert(offsetof(SliceParams, clip_centre) == 128 && offsetof(SliceParams, clip_half) == 144, "SliceParams std140 offsets");
-static_assert(sizeof(SliceParams) == 10 * 16 && offsetof(SliceBlock, slice) == 13 * 16, "SliceBlock std140 layout");
+static_assert(sizeof(SliceParams) == 10 * 16 && offsetof(SliceBlock, slice) == 15 * 16, "SliceBlock std140 layout");
 static_assert(sizeof(SliceVertex) == 32, "SliceVertex is two vec4 vertex attributes");
 }  // namespace sc::shader
 #endif

@@ -34,6 +34,7 @@ void main() {
     }
     if (kMode == kModeComposite) {
         out_colour = correct(kPre ? field_at(tc, true) : classify(scalar_at(tc)), spacing);
+        if ((kFlags & kFlagShaded) != 0 && out_colour.a > 0.0) out_colour = shade_sample(out_colour, gradient(tc), dir);
     } else if (kMode == kModeXray) {
         float mu = kPre ? field_at(tc, true).r : mu_of(scalar_at(tc));
         out_colour = vec4(mu * spacing, 0.0, 0.0, 0.0);

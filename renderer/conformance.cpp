@@ -207,6 +207,48 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
                 cases.back().data_file = data_path(data_dir, v.file);
             }
         }
+    // Gradient shading of composite samples (render.shading, cpu/field.h): post and pre on the
+    // phantoms (Marschner-Lobb smooth, where the bound on the gradient is tight; Shepp-Logan's
+    // steps) and on CT cut by the box, for every path that takes the ray caster's samples, and
+    // on raycast-gpu the gradient opacity with a threshold. Thresholds (value per mm) lie above
+    // the phantom's flat insides, whose float gradient is rounding, and above lidc2's and lung1's
+    // noise in air.
+    for (const char* method : {"raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells"}) {
+        const bool va3d = std::string(method).rfind("slices-va3d", 0) == 0;
+        for (const char* cls : {"post", "pre"})
+            for (bool smooth : {false, true}) {
+                j = smooth ? marschner_lobb() : shepp_logan();
+                j["render"]["mode"] = "composite";
+                j["render"]["classification"] = cls;
+                j["render"]["shading"] = {{"gradient_threshold", 1e-3}};
+                if (va3d) j["camera"]["projection"] = "orthographic";
+                add(method, std::string("composite/") + cls + " shaded (" + (smooth ? "marschner-lobb" : "shepp-logan") + ")", j);
+            }
+        for (const CtVolume& v : kCtVolumes) {
+            j = ct(v, data_dir);
+            const bool hu = std::string(v.name) == "lung1";
+            j["render"]["classification"] = hu ? "pre" : "post";
+            j["render"]["shading"] = {{"gradient_threshold", hu ? 20 : 2}};
+            if (va3d) j["camera"]["projection"] = "orthographic";
+            add(method, std::string("composite/") + (hu ? "pre" : "post") + " shaded (" + v.name + ")", j);
+            cases.back().data_file = data_path(data_dir, v.file);
+        }
+    }
+    // The shader filtering the volume itself (render.volume_fetch buffer): float weights instead
+    // of the sampler's 8 bits, so the bound on the gradient, and on the lighting, is tighter.
+    for (int v = -2; v < 2; ++v) {
+        j = v == -2 ? shepp_logan() : v == -1 ? marschner_lobb() : ct(kCtVolumes[v], data_dir);
+        j["render"]["mode"] = "composite";
+        j["render"]["volume_fetch"] = "buffer";
+        j["render"]["shading"] = {{"gradient_threshold", v < 0 ? 1e-3 : v == 0 ? 20 : 2}};
+        add("raycast-gpu", std::string("composite/post shaded, shader filter (") + (v == -2 ? "shepp-logan" : v == -1 ? "marschner-lobb" : kCtVolumes[v].name) + ")", j);
+        if (v >= 0) cases.back().data_file = data_path(data_dir, kCtVolumes[v].file);
+    }
+    j = ct(kCtVolumes[1], data_dir);
+    j["render"]["shading"] = {{"gradient_threshold", 2}, {"gradient_opacity", {2, 20}}, {"specular", 0.4}, {"shininess", 16}};
+    j["render"]["volume_fetch"] = "buffer";
+    add("raycast-gpu", "composite/post shaded, gradient opacity, shader filter (lidc2)", j);
+    cases.back().data_file = data_path(data_dir, kCtVolumes[1].file);
     j = ct(kCtVolumes[1], data_dir);
     j["render"]["classification"] = "pre-integrated";
     j["render"]["early_termination"] = true;

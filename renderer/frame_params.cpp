@@ -43,6 +43,9 @@ shader::FrameParams frame_params(const Scene& s, const Volume& vol, const Camera
     p.seed = s.render.seed;
     p.value_scale = float(stored.scale);
     p.value_offset = float(stored.offset);
+    const Shading& sh = s.render.shading;
+    p.shading = glm::vec4(float(sh.ambient), float(sh.diffuse), float(sh.specular), float(sh.shininess));
+    p.shading_gradient = glm::vec4(float(sh.gradient_threshold), float(sh.opacity_lo), float(sh.opacity_hi), 0.f);
     return p;
 }
 
@@ -65,7 +68,8 @@ int flag_constants(const Scene& s) {
            (s.render.integration == Integration::Siddon ? shader::kFlagSiddon : 0) |
            (s.render.integration == Integration::TrilinearExact ? shader::kFlagTrilinearExact : 0) |
            (s.render.mode == Mode::Xray && std::isfinite(s.xray.knee) ? shader::kFlagKnee : 0) |
-           (s.render.pre_integrated ? shader::kFlagPreIntegrated : 0);
+           (s.render.pre_integrated ? shader::kFlagPreIntegrated : 0) |
+           (s.render.shading.composite && s.render.mode == Mode::Composite ? shader::kFlagShaded : 0);
 }
 
 }  // namespace sc

@@ -1,5 +1,7 @@
 #include "renderer/volume_textures.h"
 #include "cpu/error.h"
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 namespace sc {
@@ -46,13 +48,22 @@ ClassifiedFormat classified_format(Context& ctx, Mode mode) {
 
 bool samples_scalar(const Scene& s) {
     const Mode m = s.render.mode;
-    return !s.render.pre_classification || m == Mode::Mip || m == Mode::Iso || s.render.fetch_only;
+    // Shading takes the gradient of the scalar field whichever classification colours the sample.
+    return !s.render.pre_classification || m == Mode::Mip || m == Mode::Iso || s.render.fetch_only || s.render.shading.composite;
 }
 
 DevicePrecision device_precision(Context& ctx, const Scene& scene, const Volume& vol) {
     const ScalarFormat f = scalar_format(ctx, vol);
-    return {int(ctx.properties.limits.subTexelPrecisionBits), f.format == VK_FORMAT_R32_SFLOAT ? 0.0 : std::abs(f.scale),
-            classified_format(ctx, scene.render.mode).half};
+    DevicePrecision p{int(ctx.properties.limits.subTexelPrecisionBits), f.format == VK_FORMAT_R32_SFLOAT ? 0.0 : std::abs(f.scale),
+                      classified_format(ctx, scene.render.mode).half};
+    // The shader's own weights (glsl/volume_buffer.glsl): w = u - floor(u) with u = tc n - 0.5
+    // below n, two roundings at 2^-24 of n, so good to 22 - ceil(log2 n) bits. Pre-classified
+    // scenes keep the sampler's bits: their classified copy is filtered by the sampler.
+    if (scene.render.volume_buffer && !scene.render.pre_classification) {
+        const int n = std::max({vol.dims.x, vol.dims.y, vol.dims.z});
+        p.scalar_weight_bits = 22 - int(std::ceil(std::log2(double(n))));
+    }
+    return p;
 }
 
 void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol, bool with_volume) {

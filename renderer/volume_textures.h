@@ -37,8 +37,8 @@ struct ClassifiedFormat {
 };
 ClassifiedFormat classified_format(Context& ctx, Mode mode);
 
-// Whether the scene's shaders read the scalar volume: not pre-classified composite and X-ray,
-// which sample only the classified copy (the scalar texture is then a 1x1x1 stand-in).
+// Whether the scene's shaders read the scalar volume: not pre-classified composite (unshaded) and
+// X-ray, which sample only the classified copy (the scalar texture is then a 1x1x1 stand-in).
 bool samples_scalar(const Scene& scene);
 
 // What the conformance bound needs to know of these formats on this device (cpu/reference/bounds.h).

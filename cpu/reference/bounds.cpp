@@ -36,6 +36,8 @@ struct BoundContext {
     TfTable table;
     std::vector<double> table_step;  // per table cell: max over channels of |entry_{i+1} - entry_i|
     PreintTable preint;              // pre-integrated composite: the table both sides read
+    double w_scalar = 0;             // the scalar volume's weight quantisation (w_quant, or the shader's own)
+    double filter_rounding = 0;      // the shader's own filter: its lerps' rounding per unit of |v| + R
 };
 
 // Range of the 8 cell corners around c, of the scalar volume.
@@ -75,7 +77,7 @@ double interp_factor(const BoundContext& k, glm::dvec3 c, double e_pos) {
             if (std::abs(c[a] - std::floor(c[a]) - 0.5) <= e_pos) return 1.0;
         return 0;
     }
-    return 3 * k.w_quant + 3 * e_pos;
+    return 3 * k.w_scalar + 3 * e_pos;
 }
 
 // Error of the classified sample of value v whose own error is eps_v (post-classification): the
@@ -124,6 +126,61 @@ double end_piece_error(const glm::dvec4& d, double e, double length, double dl, 
     return std::max({spread.x, spread.y, spread.z, spread.w}) + 8 * kUlp;
 }
 
+// The gradient the GPU takes at voxel index c (Field::gradient's central differences), and a
+// bound on its error as a vector length. The taps c + e_a and c - e_a lie in cells one voxel
+// apart with the same fractions, so the filter weights the same way in both, rounding and
+// quantisation included: v(p) - v(m) is the filter applied to D_d = f(i0 + d + e_a) - f(i0 + d - e_a)
+// over the cell's corners d, and errs by D's range times the interpolation factor (as a sample
+// errs by its cell's range), not by the taps' own ranges. What is not shared: each tap's
+// position rounds on its own (tc +- 1/n, n 2^-24 voxels), its value rounds (6 ulps) and a UNORM
+// texel's conversion (texel_error). Where a tap is clamped at the border, or c's fraction along
+// a lies within rounding of a point where the weights' quantisation steps (multiples of
+// 2^-(b+1), which covers rounding and truncation; 1/2 for nearest), the taps may weight
+// differently: each tap then errs as a sample does. The GPU's distance (tp - tm) / (1/n) *
+// spacing rounds at n 2^-22 of itself.
+double gradient_error(const BoundContext& k, glm::dvec3 c, double e_pos, glm::dvec3& g) {
+    const Volume& vol = k.field.vol;
+    g = k.field.gradient(c);
+    const glm::dvec3 hi = glm::dvec3(vol.dims - 1);
+    const glm::ivec3 i0(glm::floor(c));
+    const double step = k.s.render.filter == Filter::Nearest ? 1.0 : k.w_scalar / 2;
+    double sq = 0;
+    for (int a = 0; a < 3; ++a) {
+        glm::dvec3 p = c, m = c;
+        p[a] = std::min(c[a] + 1, hi[a]);
+        m[a] = std::max(c[a] - 1, 0.0);
+        const double own = double(vol.dims[a]) * std::ldexp(1.0, -24);  // a tap's own position rounding (voxels)
+        double err = 0;
+        for (const glm::dvec3& tap : {p, m}) {
+            const double v = std::abs(k.field.scalar(tap));
+            err += 6 * kUlp * v + k.texel_error + k.filter_rounding * (v + cell_range(vol, tap));
+        }
+        const double frac = c[a] - std::floor(c[a]) - (k.s.render.filter == Filter::Nearest ? 0.5 : 0.0);
+        const bool straddles = std::abs(frac / step - std::round(frac / step)) * step <= e_pos + own;
+        if (p[a] != c[a] + 1 || m[a] != c[a] - 1 || straddles) {
+            for (const glm::dvec3& tap : {p, m}) err += cell_range(vol, tap) * interp_factor(k, tap, e_pos + own);
+        } else {
+            double lo = INFINITY, top = -INFINITY;
+            for (int d = 0; d < 8; ++d) {
+                glm::ivec3 q = i0 + glm::ivec3(d & 1, d >> 1 & 1, d >> 2);
+                glm::ivec3 qp = q, qm = q;
+                qp[a] += 1, qm[a] -= 1;
+                auto at = [&](glm::ivec3 x) {
+                    return double(voxel(vol, clamp_index(x.x, vol.dims.x), clamp_index(x.y, vol.dims.y), clamp_index(x.z, vol.dims.z)));
+                };
+                const double D = at(qp) - at(qm);
+                lo = std::min(lo, D), top = std::max(top, D);
+            }
+            err += (top - lo) * interp_factor(k, c, e_pos);
+            for (const glm::dvec3& tap : {p, m}) err += cell_range(vol, tap) * 3 * own;
+        }
+        const double dist = (p[a] - m[a]) * vol.spacing[a];
+        const double e = dist > 0 ? err / dist + std::abs(g[a]) * (double(vol.dims[a]) * std::ldexp(1.0, -22) + 4 * kUlp) : 0;
+        sq += e * e;
+    }
+    return std::sqrt(sq);
+}
+
 struct PixelBound {
     glm::dvec4 bound{0};
     bool flagged = false;
@@ -154,7 +211,8 @@ struct Walk {
         double e_pos = 8 * kUlp * (origin_len + std::abs(s.t)) / smin;
         s.factor = interp_factor(k, s.c, e_pos);
         s.v = k.field.scalar(s.c);
-        s.eps_v = cell_range(k.field.vol, s.c) * s.factor + 4 * kUlp * std::abs(s.v) + k.texel_error;
+        const double range = cell_range(k.field.vol, s.c);
+        s.eps_v = range * s.factor + 4 * kUlp * std::abs(s.v) + k.texel_error + k.filter_rounding * (std::abs(s.v) + range);
         return s;
     }
     double rgba_error(const Sample& s) const {
@@ -163,6 +221,59 @@ struct Walk {
         return range * s.factor + 2 * kUlp + stored;
     }
 };
+
+// A composite sample lit by shade_sample (cpu/field.h), and the bound on its error, from the
+// unlit sample's (colour and opacity off by at most e) and the gradient's (off by at most dg, a
+// length). The lit colour C (ambient + diffuse x) + a specular x^s grows with C, a and x, and the
+// gradient opacity's factor with |g|, so the GPU's sample lies between the formula at the low
+// ends and at the high ends: x = cos(theta) with theta the angle between g and the view, and
+// the GPU's gradient lies within asin(dg / |g|) of g's direction (plus 16 ulps for the
+// normalisation and the ray's own direction). Near x = 1, where the highlight is steepest, x
+// then moves only to second order. The GPU's pow is exp2(s log2 x) (Vulkan spec, "Precision and
+// Operation of SPIR-V Instructions": log2 absolute error 2^-21, exp2 3 + 2|y| ulps): a relative
+// error under (s ln2 + 1) 2^-21 of x^s plus 1.25 2^-23 (|log2 x| x^s is at most 1 / (e s ln2)).
+// Where |g| lies within dg of the threshold either side may light the sample, and where the
+// opacity is within e of 0 the GPU may skip it (it then adds 0): the range covers both.
+glm::dvec4 shaded_sample(const Walk& w, const Sample& x, glm::dvec4 smp, double& e) {
+    const BoundContext& k = w.k;
+    const Shading& sh = k.s.render.shading;
+    glm::dvec3 g;
+    const double e_pos = 8 * kUlp * (w.origin_len + std::abs(x.t)) / w.smin;
+    const double dg = gradient_error(k, x.c, e_pos, g), len = glm::length(g);
+    const glm::dvec4 lit = shade_sample(sh, smp, g, w.ray.dir);
+    const double a_lo = std::max(0.0, smp.a - e), a_hi = smp.a + e;
+    // The factor of the gradient opacity, its range over |g| +- dg.
+    auto factor = [&](double l) { return gradient_opacity(sh, std::max(0.0, l)); };
+    const double f_lo = factor(len - dg), f_hi = factor(len + dg);
+    // The lit form's range for x in [x_lo, x_hi], with the pow's own error.
+    double x_lo = 0, x_hi = 1;
+    if (len > 0) {
+        const double theta = std::acos(std::min(1.0, head_light(g, len, w.ray.dir)));
+        const double spread = (dg < len ? std::asin(dg / len) : M_PI / 2) + 16 * kUlp;
+        x_lo = std::cos(std::min(M_PI / 2, theta + spread)), x_hi = std::cos(std::max(0.0, theta - spread));
+    }
+    auto pow_err = [&](double p) { return p * (sh.shininess * std::log(2.0) + 1) * std::ldexp(1.0, -21) + 1.25 * kUlp; };
+    const double p_lo = std::max(0.0, std::pow(x_lo, sh.shininess) - pow_err(std::pow(x_lo, sh.shininess)));
+    const double p_hi = std::pow(x_hi, sh.shininess) + pow_err(std::pow(x_hi, sh.shininess));
+    const bool may_light = len + dg > sh.gradient_threshold, may_not = len - dg <= sh.gradient_threshold;
+    double worst = 0;
+    for (int ch = 0; ch < 3; ++ch) {
+        const double c_lo = std::max(0.0, smp[ch] - e), c_hi = smp[ch] + e;
+        double lo = INFINITY, hi = -INFINITY;
+        if (may_light) {
+            lo = c_lo * (sh.ambient + sh.diffuse * x_lo) + a_lo * sh.specular * p_lo;
+            hi = c_hi * (sh.ambient + sh.diffuse * x_hi) + a_hi * sh.specular * p_hi;
+        }
+        if (may_not) lo = std::min(lo, c_lo), hi = std::max(hi, c_hi);
+        lo *= f_lo, hi *= f_hi;
+        if (smp.a <= e) lo = 0;
+        worst = std::max({worst, lit[ch] - lo, hi - lit[ch]});
+        worst += 8 * kUlp * hi;  // the GPU's products and sums
+    }
+    const double a_range = std::max(lit.a - (smp.a <= e ? 0.0 : a_lo * f_lo), a_hi * f_hi - lit.a);
+    e = std::max(worst, a_range) + 4 * kUlp;
+    return lit;
+}
 
 // Front-to-back over to first order: A' = A + (1-A) a, C' = C + (1-A) c, each sample's
 // classified value off by at most e.
@@ -205,6 +316,7 @@ PixelBound bound_composite(const Walk& w, SampleRange range) {
                          : pre   ? k.field.rgba(x.c)
                                  : classify(k.s.tf, x.v, Classified::Composite, k.delta);
         double e = pre_int ? preint_error(k, last.v, last.eps_v, x.v, x.eps_v) : pre ? w.rgba_error(x) : classified_error(k, x.v, x.eps_v);
+        if (k.s.render.shading.composite && (smp.a > 0 || e > 0)) smp = shaded_sample(w, x, smp, e);
         last = x;
         add(smp, e);
         // Near the threshold the GPU may stop a sample earlier or go on: what it adds or leaves
@@ -296,7 +408,7 @@ PixelBound bound_iso_hit(const Walk& w, double ts, double dt, double tap_eps) {
     auto shaded = [&](double tt) {
         glm::dvec3 h = w.index_at(tt);
         glm::dvec3 col = pre ? glm::dvec3(k.field.rgba(h)) : glm::dvec3(classify(k.s.tf, k.s.render.isovalue, Classified::Iso, k.delta));
-        return glm::dvec4(shade(col, k.field.gradient(h), w.ray.dir), 1.0);
+        return glm::dvec4(shade(k.s.render.shading, col, k.field.gradient(h), w.ray.dir), 1.0);
     };
     PixelBound out;
     glm::dvec4 mid = shaded(ts);
@@ -304,10 +416,12 @@ PixelBound bound_iso_hit(const Walk& w, double ts, double dt, double tap_eps) {
     glm::dvec3 hc = w.index_at(ts);
     glm::dvec3 g = k.field.gradient(hc);
     // Central differences over two voxels: each component errs by at most 2 tap_eps / (2 s);
-    // n.l then moves by at most 2|dg|/|g|, and the shading by 0.7 + 0.2*32 = 7.1 per unit of n.l.
+    // n.l then moves by at most 2|dg|/|g|, and the shading by diffuse + specular * shininess per
+    // unit of n.l (7.1 with the defaults).
     double dg = std::sqrt(3.0) * tap_eps / (2 * w.smin), len = glm::length(g);
     out.flagged = len < 4 * dg;  // the normal is not determined
-    double shading = len > 0 ? 7.1 * 2 * dg / len : 0;
+    const Shading& sh = k.s.render.shading;
+    double shading = len > 0 ? (sh.diffuse + sh.specular * sh.shininess) * 2 * dg / len : 0;
     double largest = 0, colour = pre ? cell_range_rgba(k.field, hc, &largest) * 3 * k.w_quant : 0;
     if (pre && k.classified_half) colour += std::ldexp(largest, -11) + std::ldexp(1.0, -25);
     out.bound = glm::dvec4(glm::dvec3(spread + shading + colour + 1e-5), 0);
@@ -386,6 +500,9 @@ ConformanceBound conformance_bound(const Scene& s, const Volume& vol, DevicePrec
     const Field field = make_field(s, vol, delta);
     BoundContext k{s, field, delta, std::ldexp(1.0, -precision.subtexel_bits), 8 * std::ldexp(precision.texel_full_scale, -24),
                    precision.classified_half && s.render.pre_classification, {}, {}};
+    // render.volume_fetch buffer filters the scalar volume in the shader, with float weights.
+    k.w_scalar = precision.scalar_weight_bits > 0 ? std::ldexp(1.0, -precision.scalar_weight_bits) : k.w_quant;
+    k.filter_rounding = precision.scalar_weight_bits > 0 ? 8 * kUlp : 0;
     k.table = resample(s.tf, kTransferTableSize, field.kind, delta);
     if (s.render.pre_integrated && s.render.mode == Mode::Composite) k.preint = preint_table(s, vol);
     for (size_t i = 0; i + 1 < k.table.entries.size(); ++i) {

@@ -11,6 +11,9 @@ struct DevicePrecision {
     int subtexel_bits = 8;         // VkPhysicalDeviceLimits::subTexelPrecisionBits
     double texel_full_scale = 0;   // a UNORM scalar texture: the value span of t in [0, 1]; 0 for float texels
     bool classified_half = false;  // the pre-classified copy is in half floats
+    // render.volume_fetch "buffer" (glsl/volume_buffer.glsl): the shader filters the scalar volume
+    // itself, its weights good to this many bits; 0: the sampler filters it (subtexel_bits).
+    int scalar_weight_bits = 0;
 };
 
 struct ConformanceBound {

@@ -91,6 +91,8 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
         switch (mode) {
             case Mode::Composite: {
                 glm::dvec4 smp = pre ? field.rgba(c) : classify(s.tf, field.scalar(c), Classified::Composite, delta);
+                // A sample of opacity 0 adds nothing lit or not: its gradient is not taken.
+                if (s.render.shading.composite && smp.a > 0) smp = shade_sample(s.render.shading, smp, field.gradient(c), ray.dir);
                 out.value += (1 - out.value.a) * smp;
                 if (s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
                 break;
@@ -112,7 +114,7 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
                     hit = glm::clamp(hit, glm::dvec3(0), glm::dvec3(field.vol.dims - 1));
                     glm::dvec3 colour = pre ? glm::dvec3(field.rgba(hit))
                                             : glm::dvec3(classify(s.tf, s.render.isovalue, Classified::Iso, delta));
-                    out.value = {shade(colour, field.gradient(hit), ray.dir), 1.0};
+                    out.value = {shade(s.render.shading, colour, field.gradient(hit), ray.dir), 1.0};
                     return out;
                 }
                 prev = v;

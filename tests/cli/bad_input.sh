@@ -33,6 +33,8 @@ expect_error "unknown mode" "render.mode" "$bin" render good.json -o out.exr --s
 expect_error "workgroup not WxH" "render.workgroup" "$bin" render good.json -o out.exr --set render.workgroup=8
 expect_error "workgroup too large" "render.workgroup" "$bin" render good.json -o out.exr --set render.workgroup=64x64
 expect_error "table lookup off raycast-gpu" "render.table_lookup" "$bin" render good.json -o out.exr --set render.method=raycast-cpu --set render.table_lookup=buffer
+expect_error "shading in X-ray" "render.shading: mode xray is not shaded" "$bin" render good.json -o out.exr --set render.mode=xray --set 'render.shading={}'
+expect_error "shading coefficient" "render.shading.specular: must lie in" "$bin" render good.json -o out.exr --set 'render.shading={"specular":2}'
 expect_error "volume fetch off raycast-gpu" "render.volume_fetch" "$bin" render good.json -o out.exr --set render.method=slices-va3d --set render.volume_fetch=buffer
 expect_error "volume fetch unknown" "render.volume_fetch" "$bin" render good.json -o out.exr --set render.volume_fetch=texture
 expect_error "missing volume file" "missing.nrrd" "$bin" render good.json -o out.exr --set 'volume={"file":"missing.nrrd"}' --set 'transfer_function={"preset":"ct-bone"}'

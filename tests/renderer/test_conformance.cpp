@@ -61,6 +61,40 @@ TEST_F(Conformance, WrongImagesFail) {
     }
 }
 
+// The bound sees the shading. On the phantoms with the shader filtering the volume itself
+// (render.volume_fetch buffer, float weights), a GPU image lit with the diffuse coefficient 0.02
+// lower, or with the shininess a quarter lower (24), must fail against the reference. Elsewhere
+// the diffuse coefficient 0.1 lower must: where the sampler filters, the bound leaves room for
+// its 8-bit weights (subTexelPrecisionBits) in every gradient tap, which may turn the normal by
+// asin(dg/|g|), dg/|g| measured 0.08 at the median on lidc2 and 0.05 on Marschner-Lobb (fields
+// whose second differences are as large as their first; 0.024 and 0.004 with the shader's
+// weights); and on CT the unlit sample's own bound (its position's float error times CT's steep
+// cells) is as large as a 0.02 change. A gradient opacity whose ramp ends a quarter higher must fail.
+TEST_F(Conformance, WrongShadingFails) {
+    int fine = 0, coarse = 0;
+    for (const ConformanceCase& c : conformance_cases(48, kData)) {
+        if (!c.scene.render.shading.composite || (!c.data_file.empty() && !std::filesystem::exists(c.data_file))) continue;
+        const bool precise = c.scene.render.volume_buffer && c.data_file.empty();
+        const double lower = precise ? 0.02 : 0.1;
+        Scene dimmer = c.scene, duller = c.scene, ramp = c.scene;
+        dimmer.render.shading.diffuse -= lower;
+        ConformanceResult rd = run_conformance_case(ctx, c, "", &dimmer);
+        std::printf("%s: worst error / bound, diffuse %.2f lower %.2f\n", c.name.c_str(), lower, rd.worst_ratio);
+        EXPECT_GT(rd.failing_pixels, 0) << c.name << " diffuse " << lower << " lower";
+        if (precise) {
+            duller.render.shading.shininess *= 0.75;
+            EXPECT_GT(run_conformance_case(ctx, c, "", &duller).failing_pixels, 0) << c.name << " shininess a quarter lower";
+        }
+        if (c.scene.render.shading.opacity_hi > 0) {
+            ramp.render.shading.opacity_hi *= 1.25;
+            EXPECT_GT(run_conformance_case(ctx, c, "", &ramp).failing_pixels, 0) << c.name << " gradient opacity's ramp higher";
+        }
+        ++(precise ? fine : coarse);
+    }
+    EXPECT_EQ(fine, 2);
+    EXPECT_GE(coarse, 8);
+}
+
 // The voxel-cells cases see the half voxel past the centres: the same path rendering the
 // voxel-centres box must fail against the reference in voxel-cells.
 TEST_F(Conformance, VoxelCellsAreNotVoxelCentres) {

@@ -77,6 +77,31 @@ TEST_F(SlicingPaths, ObjectAlignedErrorAgainstTheReference) {
     EXPECT_LT(va3d, oa2d) << "view-aligned slices sample where the reference does";
 }
 
+// Shading in the object-aligned stacks: the gradient from the stack (in-plane taps bilinear in the
+// layer, the stack-axis taps on the neighbouring layers), lit as the ray caster lights. Their
+// error against the shaded reference is their sampling's, as unshaded (ObjectAlignedErrorAgainst-
+// TheReference); the lighting must bring the stacks closer to the shaded reference than their
+// unshaded image is, and view-aligned slices stay at the float floor. Measured on lavapipe (RMSE
+// over RGBA, 64^3 phantom, 64x64, orthographic): shaded slices-oa2d 6.64e-2, oa2d-trilinear
+// 6.64e-2 (one slice per layer), slices-va3d 1.41e-4; unshaded oa2d against the shaded reference 1.05e-1.
+// Asserted: each below 1.25 x its measurement, and shaded oa2d below its unshaded image.
+TEST_F(SlicingPaths, ObjectAlignedStacksAreShaded) {
+    nlohmann::json lit = {{"camera", {{"projection", "orthographic"}}}, {"render", {{"shading", {{"gradient_threshold", 1e-3}}}}}};
+    Scene ref = scene("raycast-cpu", lit);
+    Volume vol = load_scene_volume(ref.volume);
+    Image cpu = raycast_cpu(ref, vol);
+    double oa2d = rmse(render_on(ctx, scene("slices-oa2d", lit), vol), cpu);
+    double tri = rmse(render_on(ctx, scene("slices-oa2d-trilinear", lit), vol), cpu);
+    double va3d = rmse(render_on(ctx, scene("slices-va3d", lit), vol), cpu);
+    double flat = rmse(render_on(ctx, scene("slices-oa2d", {{"camera", {{"projection", "orthographic"}}}}), vol), cpu);
+    std::printf("shaded, RMSE against the shaded reference: oa2d %.3g, oa2d-trilinear %.3g, va3d %.3g; unshaded oa2d %.3g\n", oa2d,
+                tri, va3d, flat);
+    EXPECT_LT(oa2d, 1.25 * 6.64e-2);
+    EXPECT_LT(tri, 1.25 * 6.64e-2);
+    EXPECT_LT(va3d, 1.25 * 1.41e-4);
+    EXPECT_LT(oa2d, flat) << "the stacks must be lit";
+}
+
 // Thesis section 3.2.2, figure 3.10: turning the view from 0 to 90 degrees, the object-aligned
 // image jumps where the stack switches (45 degrees), while view-aligned slices change smoothly.
 // Measure: how much the X-ray error image (method minus reference) changes from one degree to

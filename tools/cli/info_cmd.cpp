@@ -46,6 +46,7 @@ int scene_info(const std::string& path, const std::vector<std::string>& override
                     {"classification", s.render.pre_integrated ? "pre-integrated" : s.render.pre_classification ? "pre" : "post"},
                     {"early_termination", s.render.early_termination}}},
         {"output", {{"width", s.output.width}, {"height", s.output.height}}}};
+    if (s.render.shading.composite || s.render.mode == Mode::Iso) out["render"]["shading"] = shading_json(s.render.shading);
     std::printf("%s\n", out.dump(1).c_str());
     return 0;
 }

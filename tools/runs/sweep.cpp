@@ -124,6 +124,7 @@ Image reference_image(const Point& p, double finest_step, const std::string& cac
         json r = {{"method", "raycast-cpu"}, {"mode", mode_name(probe.render.mode)}, {"step", finest_step / 8},
                   {"filter", filter_name(probe.render.filter)}, {"classification", probe.render.pre_classification ? "pre" : "post"},  // pre-integrated: the post-classified limit both converge to
                   {"isovalue", probe.render.isovalue}, {"early_termination", false}, {"skip_empty", false}};
+        if (probe.render.shading.composite || probe.render.mode == Mode::Iso) r["shading"] = shading_json(probe.render.shading);
         o.push_back("render=" + r.dump());
     }
     std::ifstream f(p.scene_path);

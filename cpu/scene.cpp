@@ -117,7 +117,9 @@ void apply_override(json& j, const std::string& assignment, const std::string& f
         if (key.empty()) throw UserError("--set " + assignment + ": empty key in '" + path + "'");
         if (!node->is_object()) throw UserError(file + ": " + path + ": cannot set inside a non-object");
         if (dot == std::string::npos) {
-            (*node)[key] = value;
+            // null removes the key, so its default applies (--vary render.shading=null,{}).
+            if (value.is_null()) node->erase(key);
+            else (*node)[key] = value;
             return;
         }
         node = &(*node)[key];

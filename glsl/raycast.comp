@@ -160,7 +160,8 @@ void main() {
         }
         if (mode == kModeComposite) {
             vec4 s = pre ? fetch_classified(tc) : classify(scalar_at(tc));
-            if ((flags & kFlagShaded) != 0 && s.a > 0.0) s = shade_sample(s, gradient(tc), ray.dir);  // no gradient where nothing adds
+            // No gradient where nothing adds (lavapipe takes it anyway, masked: docs/BENCHMARKS.md, "Shading").
+            if ((flags & kFlagShaded) != 0 && s.a > 0.0) s = shade_sample(s, gradient(tc), ray.dir);
             result += (1.0 - result.a) * s;  // front-to-back "over", associated colours
             if ((flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;  // early ray termination
         } else if (mode == kModeXray) {

@@ -1,17 +1,18 @@
 // Gradient and head-light Blinn-Phong, the formulas of cpu/field.h, for every shader that
 // defines scalar_at(texcoord) and reads `frame`.
-// World-space gradient by central differences one voxel apart, clamped at the border.
-vec3 gradient(vec3 tc) {
-    vec3 g;
+// World-space gradient by central differences one voxel apart, clamped at the border. Written
+// out per axis: a loop indexing vector components dynamically runs slower on lavapipe. `unit`
+// picks the axis: dot(d, unit) is d's component exactly.
+float central_difference(vec3 tc, vec3 unit) {
     vec3 lo = 0.5 * frame.tex_voxel, hi = vec3(1.0) - lo;
-    for (int a = 0; a < 3; ++a) {
-        vec3 e = vec3(0.0);
-        e[a] = frame.tex_voxel[a];
-        vec3 tp = min(tc + e, hi), tm = max(tc - e, lo);
-        float dist = (tp[a] - tm[a]) / frame.tex_voxel[a] * frame.spacing[a];
-        g[a] = (scalar_at(tp) - scalar_at(tm)) / dist;
-    }
-    return g;
+    vec3 e = unit * frame.tex_voxel;
+    vec3 tp = min(tc + e, hi), tm = max(tc - e, lo);
+    float dist = dot(tp - tm, unit) / dot(frame.tex_voxel, unit) * dot(frame.spacing, unit);
+    return (scalar_at(tp) - scalar_at(tm)) / dist;
+}
+vec3 gradient(vec3 tc) {
+    return vec3(central_difference(tc, vec3(1.0, 0.0, 0.0)), central_difference(tc, vec3(0.0, 1.0, 0.0)),
+                central_difference(tc, vec3(0.0, 0.0, 1.0)));
 }
 
 // Head-light Blinn-Phong with render.shading's coefficients (frame.shading), the formulas of

@@ -12,6 +12,11 @@ TEST(Scene, DefaultsOverridesAndErrors) {
     EXPECT_EQ(s.camera.azimuth_deg, 40);
     EXPECT_EQ(s.render.mode, Mode::Xray);
     EXPECT_EQ(s.output.width, 512);
+    // null removes a key, so its default applies; {} gives a section its defaults.
+    nlohmann::json lit = {{"volume", {{"phantom", "shepp-logan"}}}, {"render", {{"shading", {{"ambient", 0.3}}}}}};
+    EXPECT_TRUE(parse_scene(lit, "s.json").render.shading.composite);
+    EXPECT_FALSE(parse_scene(lit, "s.json", {"render.shading=null"}).render.shading.composite);
+    EXPECT_EQ(parse_scene(lit, "s.json", {"render.shading={}"}).render.shading.ambient, 0.1);
     auto message = [&](std::vector<std::string> o) {
         try {
             parse_scene(j, "s.json", o);

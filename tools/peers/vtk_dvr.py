@@ -114,8 +114,19 @@ class VtkRenderer:
         prop.SetScalarOpacity(opacity)
         prop.SetScalarOpacityUnitDistance(tf["opacity_unit_mm"])
         prop.SetInterpolationTypeToLinear()
-        prop.ShadeOff()
         render = info["render"]
+        # render.shading: VTK's own Blinn-Phong with the same coefficients and its default light,
+        # a head light (the renderer makes one when it has none). Its normals and light are VTK's:
+        # the images are alike, not equal (docs/PEERS.md).
+        shading = render.get("shading") if render["mode"] == "composite" else None
+        if shading:
+            prop.ShadeOn()
+            prop.SetAmbient(shading["ambient"])
+            prop.SetDiffuse(shading["diffuse"])
+            prop.SetSpecular(shading["specular"])
+            prop.SetSpecularPower(shading["shininess"])
+        else:
+            prop.ShadeOff()
         if mapper_kind == "fixedpoint":
             m = vtk.vtkFixedPointVolumeRayCastMapper()
             m.SetNumberOfThreads(2)
@@ -174,7 +185,12 @@ class VtkRenderer:
         return (time.perf_counter() - t0) * 1e3
 
     def rgba(self):
-        """The frame as premultiplied RGBA in [0, 1], rows from the top (slicecast's output)."""
+        """The frame as premultiplied RGBA in [0, 1], rows from the top (slicecast's output), of
+        the scene's own view: after an odd number of frames the camera stands turned by 0.05
+        degrees about a focal point 1 mm before the eye, which moves the image at the volume by
+        about a pixel; it is turned back and rendered first."""
+        if self.flip < 0:
+            self.frame()
         grab = vtk.vtkWindowToImageFilter()
         grab.SetInput(self.win)
         grab.SetInputBufferTypeToRGBA()

@@ -259,9 +259,10 @@ def main(out_dir, doc_path, *paths):
     peer_points = [p for path in peer_paths for p in json.load(open(path))["points"]]
     os.makedirs(out_dir, exist_ok=True)
     # tools/results writes out/results-NAME.json for sweeps/NAME.json
+    # (or its copy docs/results/results-NAME.json)
     sweeps = [os.path.join("sweeps", os.path.basename(p)[len("results-"):]) if os.path.basename(p).startswith("results-") else p
               for p in results_paths]
-    command = "tools/results " + " ".join(sweeps)
+    command = "tools/results " + ("" if os.path.normpath(doc_path) == os.path.join("docs", "RESULTS.md") else f"--doc {doc_path} ") + " ".join(sweeps)
     scenes = defaultdict(list)
     for p in results["points"] + peer_points:
         scenes[p["scene"]].append(p)

@@ -1,6 +1,7 @@
 #include "renderer/frame_params.h"
 #include "cpu/empty_space.h"
 #include "cpu/field.h"
+#include "cpu/preintegration.h"
 #include "cpu/transfer.h"
 #include <cmath>
 
@@ -47,6 +48,19 @@ shader::FrameParams frame_params(const Scene& s, const Volume& vol, const Camera
     p.shading = glm::vec4(float(sh.ambient), float(sh.diffuse), float(sh.specular), float(sh.shininess));
     p.shading_gradient = glm::vec4(float(sh.gradient_threshold), float(sh.opacity_lo), float(sh.opacity_hi), 0.f);
     return p;
+}
+
+std::vector<glm::vec4> preint_entries(const Scene& s, const Volume& vol, PreintLayout& layout) {
+    layout = {};
+    if (!s.render.pre_integrated || s.render.mode != Mode::Composite) return {};
+    PreintTable t = preint_table(s, vol);
+    layout = {t.lo, t.hi, t.n, t.build_ms};
+    return std::move(t.entries);
+}
+
+void describe_preint(shader::FrameParams& p, const PreintLayout& layout) {
+    if (layout.n == 0) return;
+    p.tf_lo = float(layout.lo), p.tf_inv_range = float(1.0 / (layout.hi - layout.lo)), p.tf_size = float(layout.n);
 }
 
 int mode_constant(Mode m) {

@@ -19,4 +19,18 @@ shader::FrameParams frame_params(const Scene& s, const Volume& vol, const Camera
 int mode_constant(Mode m);
 int flag_constants(const Scene& s);
 
+// Pre-integrated composite's 2D table as the GPU paths read it (cpu/preintegration.h): where its
+// nodes lie (n = 0: the scene has none), how long it took to build.
+struct PreintLayout {
+    double lo = 0, hi = 1;
+    int n = 0;
+    double build_ms = 0;
+    uint64_t bytes() const { return uint64_t(n) * uint64_t(n) * sizeof(glm::vec4); }
+};
+// The table's entries where the scene needs one (pre-integrated composite; else none), its layout
+// in `layout`.
+std::vector<glm::vec4> preint_entries(const Scene& s, const Volume& vol, PreintLayout& layout);
+// FrameParams' tf_* then describe the 2D table's nodes instead of the 1D table's.
+void describe_preint(shader::FrameParams& p, const PreintLayout& layout);
+
 }  // namespace sc

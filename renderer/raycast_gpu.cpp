@@ -5,7 +5,6 @@
 #include "cpu/empty_space.h"
 #include "cpu/error.h"
 #include "cpu/field.h"
-#include "cpu/preintegration.h"
 #include "glsl/shared.h"
 #include "raycast.comp.h"
 #include <algorithm>
@@ -75,9 +74,7 @@ static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, co
     shader::FrameParams p = frame_params(s, vol, make_frame(s.camera, vol, s.output.width, s.output.height), gpu.tex.scalar);
     p.bricks = gpu.ranges.bricks;
     p.brick_size = gpu.ranges.size;
-    if (gpu.preint_n > 0) {
-        p.tf_lo = float(gpu.preint_lo), p.tf_inv_range = float(1.0 / (gpu.preint_hi - gpu.preint_lo)), p.tf_size = float(gpu.preint_n);
-    }
+    describe_preint(p, gpu.preint);
     return p;
 }
 
@@ -176,15 +173,9 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     gpu.occupancy = create_host_buffer(ctx, std::max<size_t>(gpu.ranges.range.size(), 1) * sizeof(int32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     // The table the sampler reads, as a buffer too (render.table_lookup "buffer"); pre-integrated
     // composite reads its 2D table from the buffer instead, with float weights.
-    std::vector<glm::vec4> entries;
-    if (scene.render.pre_integrated && scene.render.mode == Mode::Composite) {
-        PreintTable t = preint_table(scene, vol);
-        gpu.preint_lo = t.lo, gpu.preint_hi = t.hi, gpu.preint_n = t.n, gpu.preint_build_ms = t.build_ms;
-        gpu.preint_bytes = t.entries.size() * sizeof(glm::vec4);
-        entries = std::move(t.entries);
-    } else {
+    std::vector<glm::vec4> entries = preint_entries(scene, vol, gpu.preint);
+    if (gpu.preint.n == 0)
         entries = resample(scene.tf, kTransferTableSize, classified_kind(scene.render.mode), sample_distance(scene, vol)).entries;
-    }
     gpu.table = create_host_buffer(ctx, entries.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     std::memcpy(gpu.table.data, entries.data(), entries.size() * sizeof(glm::vec4));
     write_descriptors(ctx, gpu);

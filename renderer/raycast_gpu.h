@@ -5,6 +5,7 @@
 #include "cpu/image.h"
 #include "cpu/scene.h"
 #include "cpu/volume.h"
+#include "renderer/frame_params.h"
 #include "renderer/volume_textures.h"
 #include <map>
 #include <span>
@@ -38,10 +39,7 @@ struct RaycastGpu {
     int pipeline_builds = 0;      // rebuilds so far, for the tests
     // Pre-integrated composite: `table` holds the 2D table (cpu/preintegration.h) instead of the
     // 1D one, FrameParams' tf_* describe it.
-    double preint_lo = 0, preint_hi = 1;
-    int preint_n = 0;
-    double preint_build_ms = 0;
-    uint64_t preint_bytes = 0;
+    PreintLayout preint;
 };
 
 struct GpuFrameStats {

@@ -48,10 +48,10 @@ void init_renderer(Renderer& r, const Scene& scene, const Volume& vol, int devic
     }
     if (r.method == "raycast-gpu") {
         init_raycast_gpu(r.ctx, r.gpu, scene, vol);
-        r.preint_build_ms = r.gpu.preint_build_ms, r.preint_bytes = r.gpu.preint_bytes;
+        r.preint_build_ms = r.gpu.preint.build_ms, r.preint_bytes = r.gpu.preint.bytes();
     } else {
         init_slicing(r.ctx, r.slicing, scene, vol);
-        if (r.slicing.preint_n > 0) r.preint_build_ms = r.slicing.preint_build_ms, r.preint_bytes = r.slicing.preint.size;
+        r.preint_build_ms = r.slicing.preint_layout.build_ms, r.preint_bytes = r.slicing.preint_layout.bytes();
     }
 }
 

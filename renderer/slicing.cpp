@@ -1,5 +1,4 @@
 #include "renderer/slicing.h"
-#include "cpu/preintegration.h"
 #include "cpu/camera.h"
 #include "cpu/error.h"
 #include "cpu/field.h"
@@ -184,17 +183,11 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
                                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     // Pre-integration: each fragment takes the segment from the sample before it to its own
     // (glsl/slice.frag), so only the paths whose fragments are the ray caster's samples can.
-    std::vector<glm::vec4> preint(1, glm::vec4(0));
-    if (scene.render.pre_integrated) {
-        if (!samples_as_ray_caster(gpu))
-            throw UserError(scene.path + ": render.classification: pre-integrated slicing needs the ray caster's samples: slices-va3d or "
-                            "slices-va3d-clip under orthographic projection, or shells");
-        if (scene.render.mode == Mode::Composite) {
-            PreintTable t = preint_table(scene, vol);
-            gpu.preint_lo = t.lo, gpu.preint_hi = t.hi, gpu.preint_n = t.n, gpu.preint_build_ms = t.build_ms;
-            preint = std::move(t.entries);
-        }
-    }
+    if (scene.render.pre_integrated && !samples_as_ray_caster(gpu))
+        throw UserError(scene.path + ": render.classification: pre-integrated slicing needs the ray caster's samples: slices-va3d or "
+                        "slices-va3d-clip under orthographic projection, or shells");
+    std::vector<glm::vec4> preint = preint_entries(scene, vol, gpu.preint_layout);
+    if (preint.empty()) preint.assign(1, glm::vec4(0));  // a stand-in the descriptor can bind
     gpu.preint = create_host_buffer(ctx, preint.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     std::memcpy(gpu.preint.data, preint.data(), preint.size() * sizeof(glm::vec4));
     create_descriptors(ctx, gpu, mip);
@@ -235,10 +228,7 @@ static shader::SliceBlock make_params(const SlicingGpu& gpu, const Scene& s, con
     shader::SliceBlock b{};
     b.frame = frame_params(s, vol, f, gpu.tex.scalar);
     b.frame.table_length = float(gpu.table_delta);
-    if (gpu.preint_n > 0) {  // pre-integrated composite: tf_* describe the 2D table
-        b.frame.tf_lo = float(gpu.preint_lo), b.frame.tf_inv_range = float(1.0 / (gpu.preint_hi - gpu.preint_lo));
-        b.frame.tf_size = float(gpu.preint_n);
-    }
+    describe_preint(b.frame, gpu.preint_layout);
     shader::SliceParams& p = b.slice;
     glm::mat4 m = view_projection(f);
     for (int c = 0; c < 4; ++c) p.view_proj[c] = m[c];

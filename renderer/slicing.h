@@ -8,6 +8,7 @@
 #include "cpu/scene.h"
 #include "cpu/slicing/mesh.h"
 #include "cpu/volume.h"
+#include "renderer/frame_params.h"
 #include "renderer/volume_textures.h"
 
 namespace sc {
@@ -29,9 +30,7 @@ struct SlicingGpu {
     VkPipeline range_pipeline = VK_NULL_HANDLE;  // where the slices sample the ray caster's points
     Buffer ranges;                               // vec2 per pixel, glsl/slice_range.comp
     Buffer preint;                               // pre-integrated composite: the 2D table (one entry otherwise)
-    double preint_lo = 0, preint_hi = 1;
-    int preint_n = 0;
-    double preint_build_ms = 0;
+    PreintLayout preint_layout;
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;
     Buffer params, vertices, indices, readback;

@@ -72,6 +72,14 @@ def test_frame_is_the_cli_exr_bit_for_bit(renderer, tmp_path, method, mode):
     assert np.array_equal(renderer.render(str(path)), want)  # the scene as a file
 
 
+def test_a_lit_frame_is_the_cli_exr_and_differs_from_the_unlit(renderer, tmp_path):
+    lit = scene("raycast-gpu", render={"shading": {"gradient_threshold": 1e-3}}, camera={"azimuth_deg": 30})
+    want, _ = cli_render(tmp_path, lit)
+    got = renderer.render(lit)
+    assert np.array_equal(got, want)
+    assert not np.array_equal(got, renderer.render(scene("raycast-gpu", camera={"azimuth_deg": 30})))
+
+
 def test_poses_are_single_frames_and_the_cli_sequence(renderer, tmp_path):
     s = scene("raycast-gpu")
     poses = [{"azimuth_deg": a, "elevation_deg": e} for a, e in [(0, 0), (45, 10), (200, -30)]]

@@ -372,8 +372,6 @@ RenderSettings parse_render(const Section& r) {
         if (out.mode != Mode::Composite && out.mode != Mode::Iso)
             throw UserError(where + ": mode " + mode_name(out.mode) + " is not shaded (composite and iso only)");
         if (out.method == "fli" || out.method == "analytic") throw UserError(where + ": " + out.method + " renders X-ray images only");
-        if (out.pre_integrated)
-            throw UserError(r.where("classification") + ": pre-integrated segments are not shaded yet (render.shading takes post or pre)");
         out.shading.composite = out.mode == Mode::Composite;
     }
     if (r.has("slices") && out.method != "slices-oa2d-trilinear")

@@ -113,7 +113,7 @@ void main() {
                     float v = scalar_at(tc);
                     ++taken;
                     if (has_prev) {
-                        result += (1.0 - result.a) * preint_segment(prev, v);
+                        result += (1.0 - result.a) * lit(preint_segment(prev, v), tc, ray.dir);
                         if (mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;
                     }
                     prev = v;
@@ -143,7 +143,7 @@ void main() {
                     ++taken;
                 } else {
                     // The ray's first sample: the piece before it, then it opens the first segment.
-                    result += end_piece(v, t - span.x);
+                    result += lit(end_piece(v, t - span.x), tc, ray.dir);
                     prev = v;
                     prev_k = k;
                     has_prev = true;
@@ -151,7 +151,7 @@ void main() {
                     continue;
                 }
             }
-            result += (1.0 - result.a) * preint_segment(prev, v);  // X-ray's segments carry no opacity: a plain sum
+            result += (1.0 - result.a) * lit(preint_segment(prev, v), tc, ray.dir);  // X-ray's segments carry no opacity: a plain sum
             prev = v;
             prev_k = k;
             has_prev = true;
@@ -160,9 +160,7 @@ void main() {
         }
         if (mode == kModeComposite) {
             vec4 s = pre ? fetch_classified(tc) : classify(scalar_at(tc));
-            // No gradient where nothing adds (lavapipe takes it anyway, masked: docs/BENCHMARKS.md, "Shading").
-            if ((flags & kFlagShaded) != 0 && s.a > 0.0) s = shade_sample(s, gradient(tc), ray.dir);
-            result += (1.0 - result.a) * s;  // front-to-back "over", associated colours
+            result += (1.0 - result.a) * lit(s, tc, ray.dir);  // front-to-back "over", associated colours
             if ((flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;  // early ray termination
         } else if (mode == kModeXray) {
             float mu = pre ? fetch_classified(tc).r : mu_of(scalar_at(tc));
@@ -187,7 +185,7 @@ void main() {
     // loop breaks before k reaches last, or at last with the opacity already past the threshold).
     if (pre_int && has_prev && prev_k == last && !(mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 &&
                                                    result.a >= frame.early_termination_alpha))
-        result += (1.0 - result.a) * end_piece(prev, span.y - (last + offset) * delta);
+        result += (1.0 - result.a) * lit(end_piece(prev, span.y - (last + offset) * delta), tc_origin + (last + offset) * delta * tc_dir, ray.dir);
     if (mode == kModeXray) result.y = exp(-result.x);
     if (mode == kModeMip && taken > 0u && (flags & kFlagFetchOnly) == 0) result = pre ? fetch_classified(best_tc) : classify(best);
     pixels[index] = result;

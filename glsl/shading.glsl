@@ -36,3 +36,11 @@ vec4 shade_sample(vec4 s, vec3 g, vec3 dir) {
     float f = hi > 0.0 ? clamp((len - lo) / (hi - lo), 0.0, 1.0) : 1.0;
     return vec4(c * f, s.a * f);
 }
+
+// A composite sample or pre-integrated piece lit where render.shading asks (kFlagShaded, set for
+// composite only) with the gradient at tc; none is taken where it has opacity 0 (lavapipe takes it
+// anyway, masked: docs/BENCHMARKS.md, "Shading").
+vec4 lit(vec4 s, vec3 tc, vec3 dir) {
+    if ((kFlags & kFlagShaded) != 0 && s.a > 0.0) return shade_sample(s, gradient(tc), dir);
+    return s;
+}

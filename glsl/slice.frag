@@ -26,15 +26,14 @@ void main() {
         vec4 c;
         vec2 span = vec2(0.0);
         if (v_k == range.x || v_k == range.y) span = ray_span(camera_ray(ivec2(gl_FragCoord.xy)));
-        if (v_k > range.x) c = preint_segment(scalar_at(sample_texcoord(world - frame.delta * dir)), v);
-        else c = end_piece(v, t - span.x);
-        if (v_k == range.y) c += (1.0 - c.a) * end_piece(v, span.y - t);  // X-ray's carry no opacity: a sum
+        if (v_k > range.x) c = lit(preint_segment(scalar_at(sample_texcoord(world - frame.delta * dir)), v), tc, dir);
+        else c = lit(end_piece(v, t - span.x), tc, dir);
+        if (v_k == range.y) c += (1.0 - c.a) * lit(end_piece(v, span.y - t), tc, dir);  // X-ray's carry no opacity: a sum
         out_colour = c;
         return;
     }
     if (kMode == kModeComposite) {
-        out_colour = correct(kPre ? field_at(tc, true) : classify(scalar_at(tc)), spacing);
-        if ((kFlags & kFlagShaded) != 0 && out_colour.a > 0.0) out_colour = shade_sample(out_colour, gradient(tc), dir);
+        out_colour = lit(correct(kPre ? field_at(tc, true) : classify(scalar_at(tc)), spacing), tc, dir);
     } else if (kMode == kModeXray) {
         float mu = kPre ? field_at(tc, true).r : mu_of(scalar_at(tc));
         out_colour = vec4(mu * spacing, 0.0, 0.0, 0.0);

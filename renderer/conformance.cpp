@@ -249,6 +249,16 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
     j["render"]["volume_fetch"] = "buffer";
     add("raycast-gpu", "composite/post shaded, gradient opacity, shader filter (lidc2)", j);
     cases.back().data_file = data_path(data_dir, kCtVolumes[1].file);
+    // Pre-integrated and lit: each segment lit at its back sample, each end piece at its sample.
+    for (const char* method : {"raycast-gpu", "slices-va3d", "shells"})
+        for (int v = -1; v < 2; ++v) {
+            j = v < 0 ? shepp_logan() : ct(kCtVolumes[v], data_dir);
+            j["render"]["classification"] = "pre-integrated";
+            j["render"]["shading"] = {{"gradient_threshold", v < 0 ? 1e-3 : v == 0 ? 20 : 2}};
+            if (std::string(method) == "slices-va3d") j["camera"]["projection"] = "orthographic";
+            add(method, std::string("composite/pre-integrated shaded (") + (v < 0 ? "shepp-logan" : kCtVolumes[v].name) + ")", j);
+            if (v >= 0) cases.back().data_file = data_path(data_dir, kCtVolumes[v].file);
+        }
     j = ct(kCtVolumes[1], data_dir);
     j["render"]["classification"] = "pre-integrated";
     j["render"]["early_termination"] = true;

@@ -291,6 +291,7 @@ PixelBound bound_composite(const Walk& w, SampleRange range) {
         const glm::dvec4 d = preint_lookup(k.preint, x.v, x.v);
         smp = end_piece_from(d, length, k.delta);
         e = end_piece_error(d, preint_error(k, x.v, x.eps_v, x.v, x.eps_v), length, dl, k.delta);
+        if (k.s.render.shading.composite && (smp.a > 0 || e > 0)) smp = shaded_sample(w, x, smp, e);  // lit at its sample
     };
     auto add = [&](const glm::dvec4& smp, double e) {
         double nA = dA * (1 - smp.a) + (1 - acc.a) * e + dA * e + 2 * kUlp;

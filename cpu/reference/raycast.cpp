@@ -40,6 +40,12 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
         const double t = (double(k) + offset) * delta;
         return glm::clamp(world_to_index(field.vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(field.vol.dims - 1));
     };
+    // A composite sample or pre-integrated piece, lit with the gradient at voxel index c (a
+    // segment at its back sample, an end piece at its sample: docs/CONVENTIONS.md, "Shading").
+    // One of opacity 0 adds nothing lit or not: its gradient is not taken.
+    auto lit = [&](glm::dvec4 smp, glm::dvec3 c) {
+        return s.render.shading.composite && smp.a > 0 ? shade_sample(s.render.shading, smp, field.gradient(c), ray.dir) : smp;
+    };
     long long check = range.first;  // skipping: the next sample whose brick is looked up
     for (long long k = range.first; k <= range.last; ++k) {
         double t = (double(k) + offset) * delta;
@@ -57,7 +63,7 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
                     const double v = field.scalar(c);
                     ++out.samples;
                     if (has_prev) {
-                        out.value += (1 - out.value.a) * segment(s, preint, prev, v, delta);
+                        out.value += (1 - out.value.a) * lit(segment(s, preint, prev, v, delta), c);
                         if (mode == Mode::Composite && s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
                     }
                     prev = v, prev_k = k, has_prev = next == k + 1;
@@ -78,12 +84,12 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
                 ++out.samples;
             } else if (!has_prev) {
                 // The ray's first sample: the piece before it, then it opens the first segment.
-                out.value += end_piece(s, preint, v, t - span.t0, delta);
+                out.value += lit(end_piece(s, preint, v, t - span.t0, delta), c);
                 prev = v, prev_k = k, has_prev = true;
                 if (mode == Mode::Composite && s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
                 continue;
             }
-            out.value += (1 - out.value.a) * segment(s, preint, prev, v, delta);
+            out.value += (1 - out.value.a) * lit(segment(s, preint, prev, v, delta), c);
             prev = v, prev_k = k, has_prev = true;
             if (mode == Mode::Composite && s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
             continue;
@@ -91,9 +97,7 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
         switch (mode) {
             case Mode::Composite: {
                 glm::dvec4 smp = pre ? field.rgba(c) : classify(s.tf, field.scalar(c), Classified::Composite, delta);
-                // A sample of opacity 0 adds nothing lit or not: its gradient is not taken.
-                if (s.render.shading.composite && smp.a > 0) smp = shade_sample(s.render.shading, smp, field.gradient(c), ray.dir);
-                out.value += (1 - out.value.a) * smp;
+                out.value += (1 - out.value.a) * lit(smp, c);
                 if (s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
                 break;
             }
@@ -124,7 +128,7 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
     }
     // The piece after the last sample, where the ray took it (else it lay in an empty brick: 0).
     if (pre_int && has_prev && prev_k == range.last)
-        out.value += (1 - out.value.a) * end_piece(s, preint, prev, span.t1 - (double(range.last) + offset) * delta, delta);
+        out.value += (1 - out.value.a) * lit(end_piece(s, preint, prev, span.t1 - (double(range.last) + offset) * delta, delta), index_at(range.last));
     if (mode == Mode::Xray) out.value.y = std::exp(-out.value.x);
     if (mode == Mode::Mip && out.samples > 0)
         out.value = pre ? field.rgba(best_c) : classify(s.tf, best, Classified::Mip, delta);

@@ -85,12 +85,13 @@ TEST(Shading, TheGradientOfARampIsExact) {
 
 // On the ramp every sample has one gradient and one classified value, so each lit sample is
 // c L + a specular P with L and P constant: the composite is L times the unlit colour plus
-// specular P times the unlit opacity, and the opacity is unchanged. Post and pre. Both images are
+// specular P times the unlit opacity, and the opacity is unchanged. Post, pre, and pre-integrated
+// (each segment and end piece lit at its sample, one colour and gradient throughout). Both images are
 // floats: 4e-7 for numbers up to 1. A threshold above |g| leaves the image unlit, bit for bit.
 TEST(Shading, ARampRendersInClosedForm) {
     Volume v = ramp(kDims, kSpacing, kSlope, 1.0);
     const json sh = {{"ambient", 0.15}, {"diffuse", 0.6}, {"specular", 0.25}, {"shininess", 5}};
-    for (const char* cls : {"post", "pre"}) {
+    for (const char* cls : {"post", "pre", "pre-integrated"}) {
         const json base = {{"method", "raycast-cpu"}, {"classification", cls}};
         Scene flat = ramp_scene(base);
         json lit_render = base;
@@ -125,7 +126,6 @@ TEST(Shading, BadSettingsAreRefused) {
     };
     refuse({{"mode", "xray"}, {"shading", json::object()}}, "s.json: render.shading: mode xray is not shaded");
     refuse({{"mode", "mip"}, {"shading", json::object()}}, "render.shading: mode mip");
-    refuse({{"classification", "pre-integrated"}, {"shading", json::object()}}, "render.classification: pre-integrated segments are not shaded");
     refuse({{"shading", {{"model", "phong"}}}}, "render.shading.model: 'phong' is not one of blinn-phong");
     refuse({{"shading", {{"diffuse", 1.5}}}}, "render.shading.diffuse: must lie in [0, 1]");
     refuse({{"shading", {{"shininess", 0.5}}}}, "render.shading.shininess: must lie in [1, 1024]");

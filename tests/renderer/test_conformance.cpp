@@ -69,13 +69,16 @@ TEST_F(Conformance, WrongImagesFail) {
 // asin(dg/|g|), dg/|g| measured 0.08 at the median on lidc2 and 0.05 on Marschner-Lobb (fields
 // whose second differences are as large as their first; 0.024 and 0.004 with the shader's
 // weights); and on CT the unlit sample's own bound (its position's float error times CT's steep
-// cells) is as large as a 0.02 change. A gradient opacity whose ramp ends a quarter higher must fail.
+// cells) is as large as a 0.02 change. Pre-integrated segments carry their table's slopes times
+// both ends' errors, a larger bound: there 0.2 lower (measured worst error / bound at 0.1 lower:
+// 0.90 on lidc2 under perspective, 1.09 to 1.89 elsewhere). A gradient opacity whose ramp ends a
+// quarter higher must fail.
 TEST_F(Conformance, WrongShadingFails) {
     int fine = 0, coarse = 0;
     for (const ConformanceCase& c : conformance_cases(48, kData)) {
         if (!c.scene.render.shading.composite || (!c.data_file.empty() && !std::filesystem::exists(c.data_file))) continue;
         const bool precise = c.scene.render.volume_buffer && c.data_file.empty();
-        const double lower = precise ? 0.02 : 0.1;
+        const double lower = precise ? 0.02 : c.scene.render.pre_integrated ? 0.2 : 0.1;
         Scene dimmer = c.scene, duller = c.scene, ramp = c.scene;
         dimmer.render.shading.diffuse -= lower;
         ConformanceResult rd = run_conformance_case(ctx, c, "", &dimmer);

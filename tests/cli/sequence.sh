@@ -69,6 +69,37 @@ check "--dry-run renders 3 frames and writes nothing" '[ $rc -eq 0 ] && grep -q 
 check "--dry-run of a single frame is one clear error" '[ $rc -eq 1 ] && [ "$(wc -l < err.txt)" -eq 1 ] && grep -q -- "--dry-run: only with --orbit or --poses" err.txt && [ ! -e never.exr ]'
 "$bin" render s.json --orbit 4 --shard 1/2 --out-dir sharded >/dev/null 2>&1
 check "--shard 1/2 renders every second pose" '[ "$(ls sharded/*.exr | wc -l)" -eq 2 ] && [ -s sharded/frame_0001.exr ] && [ -s sharded/frame_0003.exr ]'
+# Shards and their merge (issue 16): each shard writes its own manifest, so they share a folder;
+# `manifest merge` gives the uninterrupted run's manifest (frames in pose order, same pixels),
+# also from shards in separate folders (files relative to the output); a missing shard, two runs
+# that disagree, or two sequences are refused with one line and nothing written.
+"$bin" render s.json --orbit 4 --shard 0/2 --out-dir sharded >/dev/null 2>&1
+same_frames() {  # manifest A, manifest B: the same checksums in the same pose order
+    python3 -c 'import json, sys; a, b = (json.load(open(p)) for p in sys.argv[1:3]); sys.exit([f["checksum"] for f in a["frames"]] != [f["checksum"] for f in b["frames"]])' "$1" "$2"
+}
+check "shards in one folder keep their own manifests" '[ -s sharded/manifest-shard-0-of-2.json ] && [ -s sharded/manifest-shard-1-of-2.json ] && [ ! -e sharded/manifest.json ]'
+"$bin" manifest merge sharded/manifest-shard-0-of-2.json sharded/manifest-shard-1-of-2.json -o sharded/manifest.json >/dev/null 2>&1
+check "merged shards are the whole orbit's frames in order" 'same_frames sharded/manifest.json orbit/manifest.json'
+"$bin" render s.json --orbit 4 --shard 0/2 --out-dir apart0 >/dev/null 2>&1
+"$bin" render s.json --orbit 4 --shard 1/2 --out-dir apart1 >/dev/null 2>&1
+"$bin" manifest merge apart0/manifest-shard-0-of-2.json apart1/manifest-shard-1-of-2.json -o merged/all.json >/dev/null 2>&1
+check "shards from two folders merge, files relative to the output" 'same_frames merged/all.json orbit/manifest.json && python3 -c "import json; m = json.load(open(\"merged/all.json\")); assert [f[\"file\"] for f in m[\"frames\"]] == [\"../apart0/frame_0000.exr\", \"../apart1/frame_0001.exr\", \"../apart0/frame_0002.exr\", \"../apart1/frame_0003.exr\"]"'
+"$bin" manifest merge apart0/manifest-shard-0-of-2.json -o merged/half.json >/dev/null 2>err.txt; rc=$?
+check "a missing shard is one clear error, nothing written" '[ $rc -eq 1 ] && [ "$(wc -l < err.txt)" -eq 1 ] && grep -q "2 of 4 poses have no frame (pose index 1, 3)" err.txt && [ ! -e merged/half.json ]'
+"$bin" manifest merge apart0/manifest-shard-0-of-2.json -o merged/half.json --partial >/dev/null 2>&1
+check "--partial writes what there is and lists what is missing" 'python3 -c "import json; m = json.load(open(\"merged/half.json\")); assert len(m[\"frames\"]) == 2 and m[\"missing\"] == [\"1\", \"3\"]"'
+"$bin" render s.json --orbit 4 --shard 1/2 --out-dir other --set render.step=0.5 >/dev/null 2>&1
+"$bin" manifest merge apart0/manifest-shard-0-of-2.json other/manifest-shard-1-of-2.json apart1/manifest-shard-1-of-2.json -o merged/x.json >/dev/null 2>err.txt; rc=$?
+check "two runs that rendered a frame differently are refused" '[ $rc -eq 1 ] && grep -q "frame_0001 differs from" err.txt && [ ! -e merged/x.json ]'
+echo '{"volume":{"phantom":"marschner-lobb","size":[16,16,16]},"render":{"method":"raycast-cpu","step":1},"output":{"width":24,"height":24}}' > t.json
+"$bin" render t.json --orbit 4 --shard 1/2 --out-dir another >/dev/null 2>&1
+"$bin" manifest merge apart0/manifest-shard-0-of-2.json another/manifest-shard-1-of-2.json -o merged/y.json >/dev/null 2>err.txt; rc=$?
+check "two sequences are refused, naming the field" '[ $rc -eq 1 ] && grep -q "another/manifest-shard-1-of-2.json: scene:" err.txt && [ ! -e merged/y.json ]'
+echo "not a manifest" > notes.json
+"$bin" manifest merge sharded/manifest-shard-0-of-2.json sharded/manifest-shard-1-of-2.json -o notes.json >/dev/null 2>err.txt; rc=$?
+check "a file that is not a manifest of the sequence is not overwritten" '[ $rc -eq 1 ] && grep -q "not overwritten" err.txt && [ "$(cat notes.json)" = "not a manifest" ]'
+"$bin" render s.json --orbit 4 --shard 1/2 --out-dir sharded >out.txt 2>/dev/null
+check "a shard resumed keeps its frames" 'grep -q "0 frames rendered, 2 kept" out.txt'
 # A disk that fills: a clear error, the frames written so far kept and listed in a valid manifest,
 # no temporary file left. Needs a small tmpfs (root); skipped with a message where mount is refused.
 mkdir -p tiny

@@ -13,6 +13,7 @@ static const char* kUsage =
     "  render SCENE.json (--orbit N [--orbit-axis z] [--from-deg A --to-deg B] | --poses FILE)\n"
     "         [--out-dir DIR] [--png] [--shard i/n] [--set ...]  frame sequences with a manifest\n"
     "         (render: --compression none|zip|zips|piz|rle, the EXR compression, default zip)\n"
+    "  manifest merge MANIFEST.json... -o OUT.json [--partial]  one manifest from a sequence's shards\n"
     "  info FILE                      dimensions, spacing, voxel type, value range, memory\n"
     "  info SCENE.json [--set ...]    what the scene resolves to, as JSON (for the peers)\n"
     "  diff A.exr B.exr [--max-abs X] [--rmse X] [--over X]\n"
@@ -33,6 +34,7 @@ static int run(const std::string& command, const std::vector<std::string>& args)
     if (command == "bench") return sc::cmd_bench(args);
     if (command == "conformance") return sc::cmd_conformance(args);
     if (command == "fli") return sc::cmd_fli(args);
+    if (command == "manifest") return sc::cmd_manifest(args);
     std::fprintf(stderr, "slicecast: unknown command '%s'\n%s", command.c_str(), kUsage);
     return 2;
 }

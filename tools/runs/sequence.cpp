@@ -6,6 +6,7 @@
 #include "cpu/poses.h"
 #include "renderer/render.h"
 #include "tools/runs/machine_load.h"
+#include "tools/runs/manifest.h"
 #include "tools/runs/measure.h"
 #include <zlib.h>
 #include <atomic>
@@ -65,17 +66,23 @@ int run_sequence(const SequenceRequest& a) {
         p.sets = sets;
     }
     std::string dir = a.out_dir.empty() ? fs::path(scene.output.file).replace_extension("").string() : a.out_dir;
-    std::string manifest_path = (fs::path(dir) / "manifest.json").string();
+    // A shard writes its own manifest, so shards may share a folder (tools/runs/manifest.h).
+    std::string manifest_path = (fs::path(dir) / manifest_name(a.shard, a.shards)).string();
     if (!a.dry_run) check_writable(manifest_path);
 
-    // A frame already in the manifest whose file holds the same pixels is kept.
+    // A frame already in the manifest whose file holds the same pixels is kept; a shard also
+    // keeps what a merged manifest.json in its folder lists.
     std::map<std::string, json> done;
-    if (!a.dry_run && fs::exists(manifest_path)) {
-        json old = try_parse_json(read_file(manifest_path, manifest_path));
+    std::vector<std::string> earlier = {manifest_path};
+    if (a.shards > 1) earlier.push_back((fs::path(dir) / manifest_name(0, 1)).string());
+    for (const std::string& path : earlier) {
+        if (a.dry_run || !fs::exists(path)) continue;
+        json old = try_parse_json(read_file(path, path));
         // A manifest damaged by hand is read for what it still says; the rest is rendered again.
         if (old.is_object() && old.contains("frames") && old["frames"].is_array())
             for (const json& f : old["frames"])
-                if (f.is_object() && f.value("name", json()).is_string() && f.value("checksum", json()).is_number_unsigned())
+                if (f.is_object() && f.value("name", json()).is_string() && f.value("checksum", json()).is_number_unsigned() &&
+                    f.value("file", json()) == json(f["name"].get<std::string>() + ".exr"))
                     done[f["name"].get<std::string>()] = f;
     }
     auto t0 = std::chrono::steady_clock::now();
@@ -85,7 +92,7 @@ int run_sequence(const SequenceRequest& a) {
     double setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     json manifest = {{"scene", a.scene}, {"method", scene.render.method}, {"mode", mode_name(scene.render.mode)},
                      {"device", device_name(r)}, {"setup_ms", setup_ms}, {"shard", std::to_string(a.shard) + "/" + std::to_string(a.shards)},
-                     {"frames", json::array()}};
+                     {"poses", poses.size()}, {"frames", json::array()}};
     g_stop = false;
     std::signal(SIGINT, on_stop_signal);
     std::signal(SIGTERM, on_stop_signal);
@@ -111,7 +118,8 @@ int run_sequence(const SequenceRequest& a) {
     };
     auto last_frame = start;
     // One frame rendered: hand it to the writer, list it, report progress.
-    auto emit = [&](const Pose& p, const Scene& s, std::shared_ptr<Image> img, const FrameStats& stats) {
+    auto emit = [&](size_t index, const Scene& s, std::shared_ptr<Image> img, const FrameStats& stats) {
+        const Pose& p = poses[index];
         std::string file = (fs::path(dir) / (p.name + ".exr")).string();
         ImageAttributes attrs = frame_attributes(s, device_name(r), stats.milliseconds);
         attrs.compression = a.compression.empty() ? "rle" : a.compression;
@@ -119,7 +127,7 @@ int run_sequence(const SequenceRequest& a) {
         auto now = std::chrono::steady_clock::now();
         double ms = std::chrono::duration<double, std::milli>(now - last_frame).count();
         last_frame = now;
-        writing_entry = {{"name", p.name}, {"file", p.name + ".exr"}, {"pose", p.values}, {"method", s.render.method},
+        writing_entry = {{"name", p.name}, {"index", index}, {"file", p.name + ".exr"}, {"pose", p.values}, {"method", s.render.method},
                          {"mode", mode_name(s.render.mode)}, {"render_ms", stats.milliseconds}, {"frame_ms", ms}};
         if (!a.dry_run)
             writing = std::async(std::launch::async, [img, file, attrs, png = a.png, &writing_entry] {
@@ -160,7 +168,7 @@ int run_sequence(const SequenceRequest& a) {
             std::vector<Image> images = render_frames(r, scenes, vol, &stats);
             const size_t listed = frame_ms.size();
             for (size_t k = 0; k < images.size(); ++k)
-                emit(poses[pending[k]], scenes[k], std::make_shared<Image>(std::move(images[k])), stats[k]);
+                emit(pending[k], scenes[k], std::make_shared<Image>(std::move(images[k])), stats[k]);
             // The first frame of a batch waited for the whole batch, the others only for writes:
             // each is given an even share of the batch's interval.
             if (frame_ms.size() > listed + 1) {
@@ -179,7 +187,9 @@ int run_sequence(const SequenceRequest& a) {
             if (it != done.end() && fs::exists(file) && it->second["checksum"].get<uint32_t>() == pixel_checksum(read_exr(file))) {
                 flush();  // the manifest keeps pose order
                 finish_write();
-                manifest["frames"].push_back(it->second);
+                json kept = it->second;
+                kept["index"] = i;  // also where an older manifest did not record it
+                manifest["frames"].push_back(kept);
                 ++skipped;
                 last_frame = std::chrono::steady_clock::now();
                 continue;

@@ -94,6 +94,13 @@ target_link_libraries(slicecast_renderer PUBLIC slicecast_cpu Vulkan::Vulkan)
 file(GLOB_RECURSE TOOL_SOURCES CONFIGURE_DEPENDS tools/cli/*.cpp tools/runs/*.cpp)
 add_executable(slicecast ${TOOL_SOURCES})
 target_link_libraries(slicecast PRIVATE slicecast_renderer)
+# MPI (Debian's OpenMPI, installed by tools/setup.sh): frame sequences over the ranks of an mpirun
+# job (tools/runs/ranks.h). Without it slicecast builds, and refuses a launch of several ranks.
+find_package(MPI COMPONENTS CXX)
+if(MPI_CXX_FOUND)
+  target_compile_definitions(slicecast PRIVATE SLICECAST_MPI)
+  target_link_libraries(slicecast PRIVATE MPI::MPI_CXX)
+endif()
 
 # python/: the module `slicecast`, into build/python/ (tests put it on PYTHONPATH); pip install .
 # (pyproject.toml, scikit-build-core) builds and installs only this target.

@@ -100,6 +100,28 @@ echo "not a manifest" > notes.json
 check "a file that is not a manifest of the sequence is not overwritten" '[ $rc -eq 1 ] && grep -q "not overwritten" err.txt && [ "$(cat notes.json)" = "not a manifest" ]'
 "$bin" render s.json --orbit 4 --shard 1/2 --out-dir sharded >out.txt 2>/dev/null
 check "a shard resumed keeps its frames" 'grep -q "0 frames rendered, 2 kept" out.txt'
+# MPI (issue 16): mpirun -n 2 splits the frames over the ranks, rank 0 writes the one manifest (the
+# single run's frames), the ranks' own manifests are removed once it holds every pose; an
+# interrupted job leaves a partial manifest and resumes to the uninterrupted frames. Skipped with a
+# message where mpirun is absent.
+if command -v mpirun >/dev/null 2>&1; then
+    export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1  # CI runs as root
+    mpi="mpirun -n 2 --oversubscribe"
+    $mpi "$bin" render s.json --orbit 4 --out-dir ranks >/dev/null 2>err.txt; rc=$?
+    check "mpirun -n 2: one manifest, the single run's frames" '[ $rc -eq 0 ] && same_frames ranks/manifest.json orbit/manifest.json && ! ls ranks/manifest-shard-* >/dev/null 2>&1'
+    $mpi "$bin" render s.json --orbit 4 --shard 0/2 --out-dir ranks2 >/dev/null 2>err.txt; rc=$?
+    check "mpirun with --shard is one clear error" '[ $rc -eq 1 ] && [ "$(grep -c "slicecast render: error" err.txt)" -eq 1 ] && grep -q "under mpirun each rank is a shard" err.txt'
+    $mpi "$bin" render s.json --orbit 30 --out-dir ranks-resumed $big >/dev/null 2>/dev/null &
+    pid=$!
+    for _ in $(seq 600); do [ "$(ls ranks-resumed/*.exr 2>/dev/null | wc -l)" -ge 4 ] && break; sleep 0.1; done
+    # Ctrl-C at a terminal reaches every rank (one process group); here the ranks are signalled.
+    pkill -INT -P $pid; wait $pid; rc=$?
+    check "an interrupted job stops with 130 and a partial manifest" '[ $rc -eq 130 ] && python3 -c "import json; m = json.load(open(\"ranks-resumed/manifest.json\")); assert m[\"missing\"] and len(m[\"frames\"]) + len(m[\"missing\"]) == 30"'
+    $mpi "$bin" render s.json --orbit 30 --out-dir ranks-resumed $big >/dev/null 2>&1; rc=$?
+    check "the job resumed gives the uninterrupted frames" '[ $rc -eq 0 ] && same_frames ranks-resumed/manifest.json full/manifest.json && ! ls ranks-resumed/manifest-shard-* >/dev/null 2>&1'
+else
+    echo "skip MPI: mpirun is absent"
+fi
 # A disk that fills: a clear error, the frames written so far kept and listed in a valid manifest,
 # no temporary file left. Needs a small tmpfs (root); skipped with a message where mount is refused.
 mkdir -p tiny

@@ -62,7 +62,7 @@ static std::string preview_path(const std::string& exr) {
 
 int cmd_render(const std::vector<std::string>& args) {
     SceneArgs a = parse_scene_args("render", args);
-    if (a.orbit > 0 || !a.poses.empty()) return run_sequence(a);
+    if (a.orbit > 0 || !a.poses.empty()) return run_sequence_on_ranks(a);
     if (a.dry_run) throw UserError("--dry-run: only with --orbit or --poses");
     Scene scene = load_scene(a.scene, a.overrides);
     if (!a.output.empty()) scene.output.file = a.output;

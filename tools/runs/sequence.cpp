@@ -7,6 +7,7 @@
 #include "renderer/render.h"
 #include "tools/runs/machine_load.h"
 #include "tools/runs/manifest.h"
+#include "tools/runs/ranks.h"
 #include "tools/runs/measure.h"
 #include <zlib.h>
 #include <atomic>
@@ -65,7 +66,7 @@ int run_sequence(const SequenceRequest& a) {
         parse_scene(base, a.poses.empty() ? a.scene : a.poses + ": " + p.name, sets);
         p.sets = sets;
     }
-    std::string dir = a.out_dir.empty() ? fs::path(scene.output.file).replace_extension("").string() : a.out_dir;
+    std::string dir = a.out_dir.empty() ? fs::path(scene.output.file).replace_extension("").string() : a.out_dir;  // sequence_folder
     // A shard writes its own manifest, so shards may share a folder (tools/runs/manifest.h).
     std::string manifest_path = (fs::path(dir) / manifest_name(a.shard, a.shards)).string();
     if (!a.dry_run) check_writable(manifest_path);
@@ -216,6 +217,7 @@ int run_sequence(const SequenceRequest& a) {
     std::signal(SIGINT, SIG_DFL), std::signal(SIGTERM, SIG_DFL);
     if (!a.dry_run) write_manifest(manifest, manifest_path);
     destroy_renderer(r);
+    if (a.rendered) *a.rendered = rendered;
     std::fprintf(stderr, "\n");
     if (g_stop) {
         std::fprintf(stderr, "slicecast render: interrupted after %zu of %zu frames; the manifest lists them; run again to resume\n",
@@ -232,6 +234,69 @@ int run_sequence(const SequenceRequest& a) {
                 a.dry_run ? "dry run, nothing written" : manifest_path.c_str(), rendered, skipped, setup_ms, frame_ms.empty() ? 0.0 : median_of(frame_ms),
                 render_ms.empty() ? 0.0 : median_of(render_ms), 100 * overhead);
     return status;
+}
+
+std::string sequence_folder(const SequenceRequest& a) {
+    if (!a.out_dir.empty()) return a.out_dir;
+    return fs::path(load_scene(a.scene, a.overrides).output.file).replace_extension("").string();
+}
+
+int run_sequence_on_ranks(SequenceRequest a) {
+    Ranks ranks = start_ranks();
+    if (ranks.size > 1) {
+        if (a.shards > 1) {  // every rank sees it; rank 0 says it
+            const bool first = ranks.rank == 0;
+            stop_ranks(ranks);
+            if (!first) return 1;
+            throw UserError("--shard: under mpirun each rank is a shard; give one or the other");
+        }
+        a.shard = ranks.rank, a.shards = ranks.size;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    size_t rendered = 0;
+    a.rendered = &rendered;
+    int status = 0;
+    std::string error;
+    try {
+        status = run_sequence(a);
+    } catch (const UserError& e) {
+        error = e.what(), status = 1;
+    }
+    // Every rank is past its last frame and its manifest is written once these return.
+    const bool failed = max_over_ranks(ranks, status == 1) != 0, interrupted = max_over_ranks(ranks, status == 130) != 0;
+    const int lowest_failing = ranks.size - max_over_ranks(ranks, status == 1 ? ranks.size - ranks.rank : 0);
+    const long long frames = sum_over_ranks(ranks, (long long)rendered);
+    if (ranks.size > 1 && ranks.rank == 0 && !a.dry_run) {
+        // The one manifest: the ranks' merged, theirs removed once it holds every pose.
+        try {
+            const std::string dir = sequence_folder(a);
+            std::vector<std::string> shards;
+            for (int k = 0; k < ranks.size; ++k) {
+                const std::string p = (fs::path(dir) / manifest_name(k, ranks.size)).string();
+                if (fs::exists(p)) shards.push_back(p);
+            }
+            if (!shards.empty()) {
+                const std::string out = (fs::path(dir) / manifest_name(0, 1)).string();
+                MergeResult m = merge_manifests(shards, out);
+                if (!m.missing.empty()) m.manifest["missing"] = m.missing;
+                write_manifest(m.manifest, out);
+                if (m.missing.empty())
+                    for (const std::string& p : shards) fs::remove(p);
+                const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+                std::printf("%s: %d ranks, %lld frames rendered in %.1f s, %.2f frames/s%s\n", out.c_str(), ranks.size, frames, s,
+                            double(frames) / s, m.missing.empty() ? "" : " (partial: the missing poses are listed)");
+            }
+        } catch (const UserError& e) {
+            if (error.empty()) error = e.what(), status = 1;
+        }
+    }
+    // No rank exits before the manifest is written: mpirun ends the job at the first rank that
+    // exits non-zero (130 when interrupted), which would kill rank 0 in the middle of it.
+    wait_for_ranks(ranks);
+    stop_ranks(ranks);
+    if (!error.empty() && (ranks.rank == lowest_failing || !failed)) throw UserError(error);
+    if (failed || !error.empty()) return 1;
+    return interrupted ? 130 : 0;
 }
 
 }  // namespace sc

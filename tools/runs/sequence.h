@@ -21,10 +21,20 @@ struct SequenceRequest {
     std::string compression;
     int shard = 0, shards = 1;           // render frames i with i % shards == shard
     bool dry_run = false;                // render every frame, write nothing: the rendering alone, timed
+    size_t* rendered = nullptr;          // where given: gets the count of frames rendered (not kept)
 };
+
+// The folder a sequence writes into: out_dir, or the scene's output file without its extension.
+std::string sequence_folder(const SequenceRequest& request);
 
 // Renders the sequence, keeping frames an earlier run wrote; returns 0, or 130 when interrupted
 // (SIGINT, SIGTERM) after the manifest was written. Bad input throws UserError before any frame.
 int run_sequence(const SequenceRequest& request);
+
+// run_sequence on each rank of an MPI job (tools/runs/ranks.h; one rank without mpirun): rank r of
+// K renders shard r/K, and rank 0 merges the ranks' manifests into the one manifest.json (partial,
+// with the missing poses listed, where a rank was interrupted or failed). The error of the lowest
+// failing rank is thrown there; the others return 1.
+int run_sequence_on_ranks(SequenceRequest request);
 
 }  // namespace sc

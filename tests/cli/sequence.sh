@@ -106,6 +106,11 @@ check "a shard resumed keeps its frames" 'grep -q "0 frames rendered, 2 kept" ou
 # message where mpirun is absent.
 if command -v mpirun >/dev/null 2>&1; then
     export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1  # CI runs as root
+    # Under the sanitizers (tools/test-sanitize): OpenMPI keeps its plugins loaded and the leak
+    # checker unwinds fully, so that the suppressions of OpenMPI's own leaks (tests/sanitize/
+    # lsan.supp) find its modules in the stacks.
+    export OMPI_MCA_mca_base_component_disable_dlclose=1
+    [ -n "${ASAN_OPTIONS:-}" ] && export ASAN_OPTIONS="$ASAN_OPTIONS:fast_unwind_on_malloc=0"
     mpi="mpirun -n 2 --oversubscribe"
     $mpi "$bin" render s.json --orbit 4 --out-dir ranks >/dev/null 2>err.txt; rc=$?
     check "mpirun -n 2: one manifest, the single run's frames" '[ $rc -eq 0 ] && same_frames ranks/manifest.json orbit/manifest.json && ! ls ranks/manifest-shard-* >/dev/null 2>&1'

@@ -21,6 +21,7 @@
 #include <memory>
 #include <pthread.h>
 #include <sched.h>
+#include <stdexcept>
 
 namespace sc {
 namespace {
@@ -257,10 +258,13 @@ int run_sequence_on_ranks(SequenceRequest a) {
     a.rendered = &rendered;
     int status = 0;
     std::string error;
+    bool unexpected = false;  // not a UserError: main reports it as such (exit 2), after the collectives
     try {
         status = run_sequence(a);
     } catch (const UserError& e) {
         error = e.what(), status = 1;
+    } catch (const std::exception& e) {
+        error = e.what(), status = 1, unexpected = true;  // every rank must still reach the collectives below
     }
     // Every rank is past its last frame and its manifest is written once these return.
     const bool failed = max_over_ranks(ranks, status == 1) != 0, interrupted = max_over_ranks(ranks, status == 130) != 0;
@@ -294,7 +298,10 @@ int run_sequence_on_ranks(SequenceRequest a) {
     // exits non-zero (130 when interrupted), which would kill rank 0 in the middle of it.
     wait_for_ranks(ranks);
     stop_ranks(ranks);
-    if (!error.empty() && (ranks.rank == lowest_failing || !failed)) throw UserError(error);
+    if (!error.empty() && (ranks.rank == lowest_failing || !failed)) {
+        if (unexpected) throw std::runtime_error(error);
+        throw UserError(error);
+    }
     if (failed || !error.empty()) return 1;
     return interrupted ? 130 : 0;
 }

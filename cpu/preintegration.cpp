@@ -87,8 +87,8 @@ glm::dvec4 end_piece_from(glm::dvec4 d, double length, double delta) {
     return {glm::dvec3(d) * (a / d.a), a};
 }
 
-glm::dvec4 end_piece(const Scene& s, const PreintTable* table, double v, double length, double delta) {
-    if (s.render.mode == Mode::Xray) return {mu_of(s.xray, v) * length, 0, 0, 0};
+glm::dvec4 end_piece(const Scene& s, const PreintTable* table, double v, double length, double delta, double face) {
+    if (s.render.mode == Mode::Xray) return {mu_segment_mean(s.xray, face, v) * length, 0, 0, 0};
     return end_piece_from(preint_lookup(*table, v, v), length, delta);
 }
 

@@ -53,7 +53,9 @@ glm::dvec4 preint_segment(const TransferFunction& tf, double sf, double sb, doub
 // diagonal (the post-classified sample of length delta, opacity a): the piece has opacity
 // 1 - (1 - a)^(length / delta) and the same colour per opacity, so both ray casters derive it
 // alike; X-ray: mu times the length.
-glm::dvec4 end_piece(const Scene& s, const PreintTable* table, double v, double length, double delta);
+// X-ray's runs linearly from the field's value at the box face, `face`, to the sample's (exact for a
+// linear piece); composite's holds the sample's value (the table is for segments of length delta).
+glm::dvec4 end_piece(const Scene& s, const PreintTable* table, double v, double length, double delta, double face);
 // The same from a diagonal entry d (the bounds vary d and the length).
 glm::dvec4 end_piece_from(glm::dvec4 d, double length, double delta);
 

@@ -47,10 +47,11 @@ vec4 preint_segment(float front, float back) {
     return preint_lookup(front, back);
 }
 
-// The pieces between the box faces and the first and last samples, at the sample's value as a
-// constant segment of their own length (cpu/reference/raycast.cpp, end_piece).
-vec4 end_piece(float v, float len) {
-    if (kMode == kModeXray) return vec4(mu_of(v) * len, 0.0, 0.0, 0.0);
+// The pieces between the box faces and the first and last samples (cpu/preintegration.h,
+// end_piece): X-ray's from the field's value at the face, `face`, linearly to the sample's;
+// composite's at the sample's value as a constant segment of its own length.
+vec4 end_piece(float v, float len, float face) {
+    if (kMode == kModeXray) return vec4(mu_segment_mean(face, v) * len, 0.0, 0.0, 0.0);
     vec4 d = preint_lookup(v, v);
     if (!(d.a > 0.0)) return vec4(0.0);
     float a = d.a >= 1.0 ? 1.0 : 1.0 - exp(log(1.0 - d.a) * len / frame.delta);

@@ -143,7 +143,7 @@ void main() {
                     ++taken;
                 } else {
                     // The ray's first sample: the piece before it, then it opens the first segment.
-                    result += lit(end_piece(v, t - span.x), tc, ray.dir);
+                    result += lit(end_piece(v, t - span.x, mode == kModeXray ? scalar_at(tc_origin + span.x * tc_dir) : 0.0), tc, ray.dir);
                     prev = v;
                     prev_k = k;
                     has_prev = true;
@@ -185,7 +185,8 @@ void main() {
     // loop breaks before k reaches last, or at last with the opacity already past the threshold).
     if (pre_int && has_prev && prev_k == last && !(mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 &&
                                                    result.a >= frame.early_termination_alpha))
-        result += (1.0 - result.a) * lit(end_piece(prev, span.y - (last + offset) * delta), tc_origin + (last + offset) * delta * tc_dir, ray.dir);
+        result += (1.0 - result.a) * lit(end_piece(prev, span.y - (last + offset) * delta, mode == kModeXray ? scalar_at(tc_origin + span.y * tc_dir) : 0.0),
+                                         tc_origin + (last + offset) * delta * tc_dir, ray.dir);
     if (mode == kModeXray) result.y = exp(-result.x);
     if (mode == kModeMip && taken > 0u && (flags & kFlagFetchOnly) == 0) result = pre ? fetch_classified(best_tc) : classify(best);
     pixels[index] = result;

@@ -25,10 +25,16 @@ void main() {
         float v = scalar_at(tc), t = v_k * frame.delta;
         vec4 c;
         vec2 span = vec2(0.0);
-        if (v_k == range.x || v_k == range.y) span = ray_span(camera_ray(ivec2(gl_FragCoord.xy)));
+        vec2 face = vec2(0.0);  // X-ray: the field where the ray enters and leaves the box
+        if (v_k == range.x || v_k == range.y) {
+            Ray ray = camera_ray(ivec2(gl_FragCoord.xy));
+            span = ray_span(ray);
+            if (kMode == kModeXray)
+                face = vec2(scalar_at(sample_texcoord(ray.origin + span.x * ray.dir)), scalar_at(sample_texcoord(ray.origin + span.y * ray.dir)));
+        }
         if (v_k > range.x) c = lit(preint_segment(scalar_at(sample_texcoord(world - frame.delta * dir)), v), tc, dir);
-        else c = lit(end_piece(v, t - span.x), tc, dir);
-        if (v_k == range.y) c += (1.0 - c.a) * lit(end_piece(v, span.y - t), tc, dir);  // X-ray's carry no opacity: a sum
+        else c = lit(end_piece(v, t - span.x, face.x), tc, dir);
+        if (v_k == range.y) c += (1.0 - c.a) * lit(end_piece(v, span.y - t, face.y), tc, dir);  // X-ray's carry no opacity: a sum
         out_colour = c;
         return;
     }

@@ -204,9 +204,11 @@ struct Walk {
         const Volume& vol = k.field.vol;
         return glm::clamp(world_to_index(vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(vol.dims - 1));
     }
-    Sample at(long long i) const {
+    Sample at(long long i) const { return at_t((double(i) + offset) * k.delta); }
+    // The field at ray parameter t (a sample, or where the ray crosses the box).
+    Sample at_t(double t) const {
         Sample s;
-        s.t = (double(i) + offset) * k.delta;
+        s.t = t;
         s.c = index_at(s.t);
         double e_pos = 8 * kUlp * (origin_len + std::abs(s.t)) / smin;
         s.factor = interp_factor(k, s.c, e_pos);
@@ -347,14 +349,18 @@ PixelBound bound_xray(const Walk& w, SampleRange range) {
         // The mapping's steepest slope (beyond a knee it may be steeper).
         const double slope = std::max(std::abs(k.s.xray.mu_scale), std::isfinite(k.s.xray.knee) ? std::abs(k.s.xray.mu_scale_above) : 0.0);
         if (pre_int) {
-            // The end pieces: mu at the sample times a length that errs by dl (as composite's).
-            auto piece = [&](const Sample& y, double length) {
-                const double mu = mu_of(k.s.xray, y.v), dl = 8 * kUlp * (w.origin_len + std::abs(y.t) + k.delta);
-                L += mu * length;
-                dL += slope * y.eps_v * length + (mu + slope * y.eps_v) * dl + 4 * kUlp * mu * length + 2 * kUlp * L;
+            // The end pieces: the mean of mu from the field at the face to the sample's, times a
+            // length that errs by dl (as composite's); the mean moves with either end as a
+            // segment's does (below), and the face's value errs as a sample's.
+            auto piece = [&](const Sample& y, double t_face, double length) {
+                const Sample f = w.at_t(t_face);
+                const double mean = mu_segment_mean(k.s.xray, f.v, y.v), dl = 8 * kUlp * (w.origin_len + std::abs(y.t) + k.delta);
+                const double top = std::max(mu_of(k.s.xray, f.v), mu_of(k.s.xray, y.v)) + slope * (f.eps_v + y.eps_v);
+                L += mean * length;
+                dL += slope * (f.eps_v + y.eps_v) * length + top * dl + 8 * kUlp * top * length + 2 * kUlp * L;
             };
-            if (i == range.first) piece(x, x.t - span.t0);
-            if (i == range.last) piece(x, span.t1 - x.t);
+            if (i == range.first) piece(x, span.t0, x.t - span.t0);
+            if (i == range.last) piece(x, span.t1, span.t1 - x.t);
             // The segment's mean mu moves by at most the slope times each end's error (its
             // derivative in either end is (mu(end) - mean) / (b - a), at most the slope); the
             // float pieces round at a few ulps of the largest mu they reach.

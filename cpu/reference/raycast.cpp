@@ -40,6 +40,11 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
         const double t = (double(k) + offset) * delta;
         return glm::clamp(world_to_index(field.vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(field.vol.dims - 1));
     };
+    // The field where the ray crosses the box at t (X-ray's end pieces run from there to the sample).
+    auto face_value = [&](double t) {
+        if (mode != Mode::Xray) return 0.0;
+        return field.scalar(glm::clamp(world_to_index(field.vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(field.vol.dims - 1)));
+    };
     // A composite sample or pre-integrated piece, lit with the gradient at voxel index c (a
     // segment at its back sample, an end piece at its sample: docs/CONVENTIONS.md, "Shading").
     // One of opacity 0 adds nothing lit or not: its gradient is not taken.
@@ -84,7 +89,7 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
                 ++out.samples;
             } else if (!has_prev) {
                 // The ray's first sample: the piece before it, then it opens the first segment.
-                out.value += lit(end_piece(s, preint, v, t - span.t0, delta), c);
+                out.value += lit(end_piece(s, preint, v, t - span.t0, delta, face_value(span.t0)), c);
                 prev = v, prev_k = k, has_prev = true;
                 if (mode == Mode::Composite && s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
                 continue;
@@ -128,7 +133,8 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
     }
     // The piece after the last sample, where the ray took it (else it lay in an empty brick: 0).
     if (pre_int && has_prev && prev_k == range.last)
-        out.value += (1 - out.value.a) * lit(end_piece(s, preint, prev, span.t1 - (double(range.last) + offset) * delta, delta), index_at(range.last));
+        out.value += (1 - out.value.a) *
+                     lit(end_piece(s, preint, prev, span.t1 - (double(range.last) + offset) * delta, delta, face_value(span.t1)), index_at(range.last));
     if (mode == Mode::Xray) out.value.y = std::exp(-out.value.x);
     if (mode == Mode::Mip && out.samples > 0)
         out.value = pre ? field.rgba(best_c) : classify(s.tf, best, Classified::Mip, delta);

@@ -9,7 +9,7 @@ packages=(
   pybind11-dev python3-dev python3-numpy python3-pytest
   python3 python3-matplotlib
   clang-14 libclang-rt-14-dev
-  libopenmpi-dev openmpi-bin
+  libopenmpi-dev openmpi-bin procps
 )
 missing=()
 for p in "${packages[@]}"; do

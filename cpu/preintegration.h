@@ -48,13 +48,11 @@ glm::dvec4 preint_lookup(const PreintTable& t, double front, double back);
 glm::dvec4 preint_segment(const TransferFunction& tf, double sf, double sb, double delta, int substeps);
 
 // The pieces of a ray between the box face and its first sample, and between its last sample and
-// the face (shorter than delta): pre-integration composites whole segments, so these are taken at
-// the sample's value, as a constant segment of their own length. Composite from the table's
-// diagonal (the post-classified sample of length delta, opacity a): the piece has opacity
-// 1 - (1 - a)^(length / delta) and the same colour per opacity, so both ray casters derive it
-// alike; X-ray: mu times the length.
-// X-ray's runs linearly from the field's value at the box face, `face`, to the sample's (exact for a
-// linear piece); composite's holds the sample's value (the table is for segments of length delta).
+// the face (shorter than delta). Composite holds the sample's value, as a constant segment of its
+// own length (the table is for segments of length delta): from the table's diagonal (the
+// post-classified sample of length delta, opacity a) the piece has opacity 1 - (1 - a)^(length /
+// delta) and the same colour per opacity, so both ray casters derive it alike. X-ray runs
+// linearly from the field's value at the box face, `face`, to the sample's (exact for a linear piece).
 glm::dvec4 end_piece(const Scene& s, const PreintTable* table, double v, double length, double delta, double face);
 // The same from a diagonal entry d (the bounds vary d and the length).
 glm::dvec4 end_piece_from(glm::dvec4 d, double length, double delta);

@@ -285,7 +285,6 @@ Camera parse_camera(const Section& c) {
 Shading parse_shading(const Section& sh) {
     sh.only({"model", "ambient", "diffuse", "specular", "shininess", "gradient_threshold", "gradient_opacity"});
     Shading out;
-    out.composite = true;
     sh.choice("model", "blinn-phong", {"blinn-phong"});
     auto coefficient = [&](const char* key, double fallback) {
         double v = sh.number(key, fallback);

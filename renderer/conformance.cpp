@@ -35,13 +35,16 @@ struct CtVolume {
     const char* file;  // under the shared data folder
     json transfer_function, xray;
     double isovalue;
+    double gradient_threshold;  // render.shading: above the noise in air (value per mm)
 };
+// render.shading's threshold on the phantoms: above their flat insides, whose float gradient is rounding.
+constexpr double kPhantomGradientThreshold = 1e-3;
 const CtVolume kCtVolumes[] = {
-    {"lung1", "ct-lung1-hu/lung1_image.nrrd", {{"preset", "ct-soft-tissue"}}, {{"mu_scale", 1.9e-5}, {"mu_offset", 0.019}}, 700},
+    {"lung1", "ct-lung1-hu/lung1_image.nrrd", {{"preset", "ct-soft-tissue"}}, {{"mu_scale", 1.9e-5}, {"mu_offset", 0.019}}, 700, 20},
     // lidc2 is rescaled to 8 bits (air 0, soft tissue about 90..110, bone above 150).
     {"lidc2", "ct-chest-lidc2/lidc2.nhdr",
      {{"points", {{0, 0, 0, 0, 0}, {60, 0, 0, 0, 0}, {95, 0.8, 0.5, 0.4, 0.05}, {150, 1, 0.95, 0.9, 0.6}, {255, 1, 1, 1, 0.9}}}},
-     {{"mu_scale", 2e-4}, {"mu_offset", 0}}, 120},
+     {{"mu_scale", 2e-4}, {"mu_offset", 0}}, 120, 2},
 };
 
 // An absolute path: a relative one would be read relative to the case's name.
@@ -210,9 +213,7 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
     // Gradient shading of composite samples (render.shading, cpu/field.h): post and pre on the
     // phantoms (Marschner-Lobb smooth, where the bound on the gradient is tight; Shepp-Logan's
     // steps) and on CT cut by the box, for every path that takes the ray caster's samples, and
-    // on raycast-gpu the gradient opacity with a threshold. Thresholds (value per mm) lie above
-    // the phantom's flat insides, whose float gradient is rounding, and above lidc2's and lung1's
-    // noise in air.
+    // on raycast-gpu the gradient opacity with a threshold.
     for (const char* method : {"raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells"}) {
         const bool va3d = std::string(method).rfind("slices-va3d", 0) == 0;
         for (const char* cls : {"post", "pre"})
@@ -220,7 +221,7 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
                 j = smooth ? marschner_lobb() : shepp_logan();
                 j["render"]["mode"] = "composite";
                 j["render"]["classification"] = cls;
-                j["render"]["shading"] = {{"gradient_threshold", 1e-3}};
+                j["render"]["shading"] = {{"gradient_threshold", kPhantomGradientThreshold}};
                 if (va3d) j["camera"]["projection"] = "orthographic";
                 add(method, std::string("composite/") + cls + " shaded (" + (smooth ? "marschner-lobb" : "shepp-logan") + ")", j);
             }
@@ -228,7 +229,7 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
             j = ct(v, data_dir);
             const bool hu = std::string(v.name) == "lung1";
             j["render"]["classification"] = hu ? "pre" : "post";
-            j["render"]["shading"] = {{"gradient_threshold", hu ? 20 : 2}};
+            j["render"]["shading"] = {{"gradient_threshold", v.gradient_threshold}};
             if (va3d) j["camera"]["projection"] = "orthographic";
             add(method, std::string("composite/") + (hu ? "pre" : "post") + " shaded (" + v.name + ")", j);
             cases.back().data_file = data_path(data_dir, v.file);
@@ -240,12 +241,12 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
         j = v == -2 ? shepp_logan() : v == -1 ? marschner_lobb() : ct(kCtVolumes[v], data_dir);
         j["render"]["mode"] = "composite";
         j["render"]["volume_fetch"] = "buffer";
-        j["render"]["shading"] = {{"gradient_threshold", v < 0 ? 1e-3 : v == 0 ? 20 : 2}};
+        j["render"]["shading"] = {{"gradient_threshold", v < 0 ? kPhantomGradientThreshold : kCtVolumes[v].gradient_threshold}};
         add("raycast-gpu", std::string("composite/post shaded, shader filter (") + (v == -2 ? "shepp-logan" : v == -1 ? "marschner-lobb" : kCtVolumes[v].name) + ")", j);
         if (v >= 0) cases.back().data_file = data_path(data_dir, kCtVolumes[v].file);
     }
     j = ct(kCtVolumes[1], data_dir);
-    j["render"]["shading"] = {{"gradient_threshold", 2}, {"gradient_opacity", {2, 20}}, {"specular", 0.4}, {"shininess", 16}};
+    j["render"]["shading"] = {{"gradient_threshold", kCtVolumes[1].gradient_threshold}, {"gradient_opacity", {2, 20}}, {"specular", 0.4}, {"shininess", 16}};
     j["render"]["volume_fetch"] = "buffer";
     add("raycast-gpu", "composite/post shaded, gradient opacity, shader filter (lidc2)", j);
     cases.back().data_file = data_path(data_dir, kCtVolumes[1].file);
@@ -254,7 +255,7 @@ std::vector<ConformanceCase> conformance_cases(int n, const std::string& data_di
         for (int v = -1; v < 2; ++v) {
             j = v < 0 ? shepp_logan() : ct(kCtVolumes[v], data_dir);
             j["render"]["classification"] = "pre-integrated";
-            j["render"]["shading"] = {{"gradient_threshold", v < 0 ? 1e-3 : v == 0 ? 20 : 2}};
+            j["render"]["shading"] = {{"gradient_threshold", v < 0 ? kPhantomGradientThreshold : kCtVolumes[v].gradient_threshold}};
             if (std::string(method) == "slices-va3d") j["camera"]["projection"] = "orthographic";
             add(method, std::string("composite/pre-integrated shaded (") + (v < 0 ? "shepp-logan" : kCtVolumes[v].name) + ")", j);
             if (v >= 0) cases.back().data_file = data_path(data_dir, kCtVolumes[v].file);

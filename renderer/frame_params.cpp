@@ -83,7 +83,7 @@ int flag_constants(const Scene& s) {
            (s.render.integration == Integration::TrilinearExact ? shader::kFlagTrilinearExact : 0) |
            (s.render.mode == Mode::Xray && std::isfinite(s.xray.knee) ? shader::kFlagKnee : 0) |
            (s.render.pre_integrated ? shader::kFlagPreIntegrated : 0) |
-           (s.render.shading.composite && s.render.mode == Mode::Composite ? shader::kFlagShaded : 0);
+           (s.render.shading.composite ? shader::kFlagShaded : 0);  // set for composite only (cpu/scene.cpp)
 }
 
 }  // namespace sc

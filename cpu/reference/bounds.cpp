@@ -144,6 +144,9 @@ double gradient_error(const BoundContext& k, glm::dvec3 c, double e_pos, glm::dv
     const glm::dvec3 hi = glm::dvec3(vol.dims - 1);
     const glm::ivec3 i0(glm::floor(c));
     const double step = k.s.render.filter == Filter::Nearest ? 1.0 : k.w_scalar / 2;
+    auto at = [&](glm::ivec3 x) {
+        return double(voxel(vol, clamp_index(x.x, vol.dims.x), clamp_index(x.y, vol.dims.y), clamp_index(x.z, vol.dims.z)));
+    };
     double sq = 0;
     for (int a = 0; a < 3; ++a) {
         glm::dvec3 p = c, m = c;
@@ -165,9 +168,6 @@ double gradient_error(const BoundContext& k, glm::dvec3 c, double e_pos, glm::dv
                 glm::ivec3 q = i0 + glm::ivec3(d & 1, d >> 1 & 1, d >> 2);
                 glm::ivec3 qp = q, qm = q;
                 qp[a] += 1, qm[a] -= 1;
-                auto at = [&](glm::ivec3 x) {
-                    return double(voxel(vol, clamp_index(x.x, vol.dims.x), clamp_index(x.y, vol.dims.y), clamp_index(x.z, vol.dims.z)));
-                };
                 const double D = at(qp) - at(qm);
                 lo = std::min(lo, D), top = std::max(top, D);
             }
@@ -191,6 +191,7 @@ struct Sample {
     double t;
     glm::dvec3 c;   // continuous voxel index
     double v;       // interpolated scalar
+    double e_pos;   // float error of its position, in voxels
     double factor;  // interpolation error per unit of cell range (interp_factor)
     double eps_v;   // bound on the GPU's error in v
 };
@@ -210,8 +211,8 @@ struct Walk {
         Sample s;
         s.t = t;
         s.c = index_at(s.t);
-        double e_pos = 8 * kUlp * (origin_len + std::abs(s.t)) / smin;
-        s.factor = interp_factor(k, s.c, e_pos);
+        s.e_pos = 8 * kUlp * (origin_len + std::abs(s.t)) / smin;
+        s.factor = interp_factor(k, s.c, s.e_pos);
         s.v = k.field.scalar(s.c);
         const double range = cell_range(k.field.vol, s.c);
         s.eps_v = range * s.factor + 4 * kUlp * std::abs(s.v) + k.texel_error + k.filter_rounding * (std::abs(s.v) + range);
@@ -240,8 +241,7 @@ glm::dvec4 shaded_sample(const Walk& w, const Sample& x, glm::dvec4 smp, double&
     const BoundContext& k = w.k;
     const Shading& sh = k.s.render.shading;
     glm::dvec3 g;
-    const double e_pos = 8 * kUlp * (w.origin_len + std::abs(x.t)) / w.smin;
-    const double dg = gradient_error(k, x.c, e_pos, g), len = glm::length(g);
+    const double dg = gradient_error(k, x.c, x.e_pos, g), len = glm::length(g);
     const glm::dvec4 lit = shade_sample(sh, smp, g, w.ray.dir);
     const double a_lo = std::max(0.0, smp.a - e), a_hi = smp.a + e;
     // The factor of the gradient opacity, its range over |g| +- dg.
@@ -255,8 +255,8 @@ glm::dvec4 shaded_sample(const Walk& w, const Sample& x, glm::dvec4 smp, double&
         x_lo = std::cos(std::min(M_PI / 2, theta + spread)), x_hi = std::cos(std::max(0.0, theta - spread));
     }
     auto pow_err = [&](double p) { return p * (sh.shininess * std::log(2.0) + 1) * std::ldexp(1.0, -21) + 1.25 * kUlp; };
-    const double p_lo = std::max(0.0, std::pow(x_lo, sh.shininess) - pow_err(std::pow(x_lo, sh.shininess)));
-    const double p_hi = std::pow(x_hi, sh.shininess) + pow_err(std::pow(x_hi, sh.shininess));
+    const double pow_lo = std::pow(x_lo, sh.shininess), pow_hi = std::pow(x_hi, sh.shininess);
+    const double p_lo = std::max(0.0, pow_lo - pow_err(pow_lo)), p_hi = pow_hi + pow_err(pow_hi);
     const bool may_light = len + dg > sh.gradient_threshold, may_not = len - dg <= sh.gradient_threshold;
     double worst = 0;
     for (int ch = 0; ch < 3; ++ch) {
@@ -269,8 +269,7 @@ glm::dvec4 shaded_sample(const Walk& w, const Sample& x, glm::dvec4 smp, double&
         if (may_not) lo = std::min(lo, c_lo), hi = std::max(hi, c_hi);
         lo *= f_lo, hi *= f_hi;
         if (smp.a <= e) lo = 0;
-        worst = std::max({worst, lit[ch] - lo, hi - lit[ch]});
-        worst += 8 * kUlp * hi;  // the GPU's products and sums
+        worst = std::max({worst, lit[ch] - lo + 8 * kUlp * hi, hi - lit[ch] + 8 * kUlp * hi});  // and the GPU's products and sums
     }
     const double a_range = std::max(lit.a - (smp.a <= e ? 0.0 : a_lo * f_lo), a_hi * f_hi - lit.a);
     e = std::max(worst, a_range) + 4 * kUlp;
@@ -293,7 +292,7 @@ PixelBound bound_composite(const Walk& w, SampleRange range) {
         const glm::dvec4 d = preint_lookup(k.preint, x.v, x.v);
         smp = end_piece_from(d, length, k.delta);
         e = end_piece_error(d, preint_error(k, x.v, x.eps_v, x.v, x.eps_v), length, dl, k.delta);
-        if (k.s.render.shading.composite && (smp.a > 0 || e > 0)) smp = shaded_sample(w, x, smp, e);  // lit at its sample
+        if (k.s.render.shading.composite) smp = shaded_sample(w, x, smp, e);  // lit at its sample
     };
     auto add = [&](const glm::dvec4& smp, double e) {
         double nA = dA * (1 - smp.a) + (1 - acc.a) * e + dA * e + 2 * kUlp;
@@ -319,7 +318,7 @@ PixelBound bound_composite(const Walk& w, SampleRange range) {
                          : pre   ? k.field.rgba(x.c)
                                  : classify(k.s.tf, x.v, Classified::Composite, k.delta);
         double e = pre_int ? preint_error(k, last.v, last.eps_v, x.v, x.eps_v) : pre ? w.rgba_error(x) : classified_error(k, x.v, x.eps_v);
-        if (k.s.render.shading.composite && (smp.a > 0 || e > 0)) smp = shaded_sample(w, x, smp, e);
+        if (k.s.render.shading.composite) smp = shaded_sample(w, x, smp, e);
         last = x;
         add(smp, e);
         // Near the threshold the GPU may stop a sample earlier or go on: what it adds or leaves

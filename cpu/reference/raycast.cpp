@@ -36,15 +36,12 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
     long long prev_k = 0;   // and the sample it came from
     const Interval span = pre_int ? ray_path(ray, half, s.camera.perspective) : Interval{};
     glm::dvec3 best_c{0};
-    auto index_at = [&](long long k) {
-        const double t = (double(k) + offset) * delta;
+    auto index_at_t = [&](double t) {
         return glm::clamp(world_to_index(field.vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(field.vol.dims - 1));
     };
+    auto index_at = [&](long long k) { return index_at_t((double(k) + offset) * delta); };
     // The field where the ray crosses the box at t (X-ray's end pieces run from there to the sample).
-    auto face_value = [&](double t) {
-        if (mode != Mode::Xray) return 0.0;
-        return field.scalar(glm::clamp(world_to_index(field.vol, ray.origin + t * ray.dir), glm::dvec3(0), glm::dvec3(field.vol.dims - 1)));
-    };
+    auto face_value = [&](double t) { return mode == Mode::Xray ? field.scalar(index_at_t(t)) : 0.0; };
     // A composite sample or pre-integrated piece, lit with the gradient at voxel index c (a
     // segment at its back sample, an end piece at its sample: docs/CONVENTIONS.md, "Shading").
     // One of opacity 0 adds nothing lit or not: its gradient is not taken.

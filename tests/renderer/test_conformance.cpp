@@ -86,7 +86,9 @@ TEST_F(Conformance, WrongShadingFails) {
         EXPECT_GT(rd.failing_pixels, 0) << c.name << " diffuse " << lower << " lower";
         if (precise) {
             duller.render.shading.shininess *= 0.75;
-            EXPECT_GT(run_conformance_case(ctx, c, "", &duller).failing_pixels, 0) << c.name << " shininess a quarter lower";
+            ConformanceResult rs = run_conformance_case(ctx, c, "", &duller);
+            std::printf("%s: worst error / bound, shininess a quarter lower %.2f\n", c.name.c_str(), rs.worst_ratio);
+            EXPECT_GT(rs.failing_pixels, 0) << c.name << " shininess a quarter lower";
         }
         if (c.scene.render.shading.opacity_hi > 0) {
             ramp.render.shading.opacity_hi *= 1.25;

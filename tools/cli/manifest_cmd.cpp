@@ -39,7 +39,6 @@ int cmd_manifest(const std::vector<std::string>& args) {
         if (!partial)
             throw UserError("manifest merge: " + std::to_string(r.missing.size()) + " of " + std::to_string(poses) +
                             " poses have no frame (pose index " + list + "); give every shard's manifest, or --partial to write what there is");
-        r.manifest["missing"] = r.missing;
     }
     const fs::path folder = fs::absolute(out).parent_path();
     std::error_code ec;

@@ -77,6 +77,7 @@ MergeResult merge_manifests(const std::vector<std::string>& inputs, const std::s
         if (it == frames.end()) r.missing.push_back(std::to_string(i));
         else r.manifest["frames"].push_back(it->second);
     }
+    if (!r.missing.empty()) r.manifest["missing"] = r.missing;
     return r;
 }
 

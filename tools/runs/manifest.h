@@ -12,7 +12,7 @@ namespace sc {
 std::string manifest_name(int shard, int shards);
 
 struct MergeResult {
-    nlohmann::json manifest;            // frames in pose order, files relative to the output's folder
+    nlohmann::json manifest;            // frames in pose order, files relative to the output's folder; "missing" lists the poses below
     std::vector<std::string> missing;   // names of the poses no input holds (their index where unnamed)
 };
 

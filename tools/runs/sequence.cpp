@@ -47,6 +47,11 @@ void lower_priority() {
 
 void write_manifest(const json& m, const std::string& path) { write_file_atomically(path, m.dump(1) + "\n", "manifest"); }
 
+// --out-dir, or the scene's output file without its extension.
+std::string folder_of(const std::string& out_dir, const std::string& output_file) {
+    return out_dir.empty() ? fs::path(output_file).replace_extension("").string() : out_dir;
+}
+
 }  // namespace
 
 int run_sequence(const SequenceRequest& a) {
@@ -67,7 +72,7 @@ int run_sequence(const SequenceRequest& a) {
         parse_scene(base, a.poses.empty() ? a.scene : a.poses + ": " + p.name, sets);
         p.sets = sets;
     }
-    std::string dir = a.out_dir.empty() ? fs::path(scene.output.file).replace_extension("").string() : a.out_dir;  // sequence_folder
+    const std::string dir = folder_of(a.out_dir, scene.output.file);
     // A shard writes its own manifest, so shards may share a folder (tools/runs/manifest.h).
     std::string manifest_path = (fs::path(dir) / manifest_name(a.shard, a.shards)).string();
     if (!a.dry_run) check_writable(manifest_path);
@@ -238,8 +243,8 @@ int run_sequence(const SequenceRequest& a) {
 }
 
 std::string sequence_folder(const SequenceRequest& a) {
-    if (!a.out_dir.empty()) return a.out_dir;
-    return fs::path(load_scene(a.scene, a.overrides).output.file).replace_extension("").string();
+    if (!a.out_dir.empty()) return a.out_dir;  // no need to read the scene
+    return folder_of("", load_scene(a.scene, a.overrides).output.file);
 }
 
 int run_sequence_on_ranks(SequenceRequest a) {
@@ -282,7 +287,6 @@ int run_sequence_on_ranks(SequenceRequest a) {
             if (!shards.empty()) {
                 const std::string out = (fs::path(dir) / manifest_name(0, 1)).string();
                 MergeResult m = merge_manifests(shards, out);
-                if (!m.missing.empty()) m.manifest["missing"] = m.missing;
                 write_manifest(m.manifest, out);
                 if (m.missing.empty())
                     for (const std::string& p : shards) fs::remove(p);

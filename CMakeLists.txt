@@ -82,13 +82,15 @@ endif()
 
 # glsl/: shaders compiled to SPIR-V at build time and embedded as uint32_t arrays.
 include(cmake/shaders.cmake)
-slicecast_shaders(SHADER_HEADERS glsl/raycast.comp glsl/slice.vert glsl/slice_clip.vert glsl/slice.frag glsl/slice_mip.frag glsl/slice_range.comp)
+slicecast_shaders(SHADER_HEADERS glsl/raycast.comp glsl/slice.vert glsl/slice_clip.vert glsl/slice.frag glsl/slice_mip.frag glsl/slice_range.comp glsl/similarity.comp)
 
 # renderer/: Vulkan.
 file(GLOB RENDERER_SOURCES CONFIGURE_DEPENDS renderer/*.cpp)
 add_library(slicecast_renderer STATIC ${RENDERER_SOURCES} ${SHADER_HEADERS})
 target_include_directories(slicecast_renderer PUBLIC ${CMAKE_BINARY_DIR}/shaders)
-target_link_libraries(slicecast_renderer PUBLIC slicecast_cpu Vulkan::Vulkan)
+# NLopt (Debian's libnlopt-dev): the registration's optimiser (renderer/register.h).
+find_package(NLopt CONFIG REQUIRED)
+target_link_libraries(slicecast_renderer PUBLIC slicecast_cpu Vulkan::Vulkan NLopt::nlopt)
 
 # tools/: the command-line entry point.
 file(GLOB_RECURSE TOOL_SOURCES CONFIGURE_DEPENDS tools/cli/*.cpp tools/runs/*.cpp)

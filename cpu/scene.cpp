@@ -189,6 +189,14 @@ glm::dmat4 rigid_transform(const Section& c, const std::string& key) {
     return t;
 }
 
+}  // namespace
+
+glm::dmat4 parse_rigid_transform(const nlohmann::json& obj, const std::string& key, const std::string& file) {
+    return rigid_transform(Section{obj, "", file}, key);
+}
+
+namespace {
+
 VolumeSpec parse_volume(const Section& v, const std::string& scene_path) {
     v.only({"file", "phantom", "size", "extent_mm", "frame", "series", "domain", "transform"});
     if (v.has("file") == v.has("phantom")) throw UserError(v.where("file") + ": give either file or phantom");

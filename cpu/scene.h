@@ -162,6 +162,16 @@ struct Scene {
 Scene parse_scene(const nlohmann::json& j, const std::string& path, const std::vector<std::string>& overrides = {});
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
 
+// obj[key] as a rigid 4 x 4 (16 numbers or 4 rows of 4, row-major), the check volume.transform and
+// camera.pose take; errors name "file: key".
+glm::dmat4 parse_rigid_transform(const nlohmann::json& obj, const std::string& key, const std::string& file);
+
+// Moves the volume (volume.transform) and the camera's view of it together, as parsing does.
+inline void set_volume_transform(Scene& s, const glm::dmat4& world_from_volume) {
+    s.volume.transform = world_from_volume;
+    s.camera.volume_transform = world_from_volume;
+}
+
 const char* mode_name(Mode m);
 // render.shading as a scene gives it: what `slicecast info` prints and a sweep's reference takes.
 nlohmann::json shading_json(const Shading& sh);

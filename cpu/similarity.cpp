@@ -32,22 +32,29 @@ std::vector<uint8_t> gradient_mask(int w, int h, const std::vector<uint8_t>& val
     return m;
 }
 
+std::vector<float> sobel(std::span<const float> img, int w, int h, bool vertical) {
+    // Sx = [1 0 -1; 2 0 -2; 1 0 -1] mirrored (right minus left), Sy its transpose (down minus up).
+    std::vector<float> g(img.size(), 0.0f);
+    for (int y = 1; y + 1 < h; ++y)
+        for (int x = 1; x + 1 < w; ++x) {
+            auto at = [&](int dx, int dy) { return double(img[size_t(y + dy) * w + size_t(x + dx)]); };
+            const double d = vertical ? (at(-1, 1) + 2 * at(0, 1) + at(1, 1)) - (at(-1, -1) + 2 * at(0, -1) + at(1, -1))
+                                      : (at(1, -1) + 2 * at(1, 0) + at(1, 1)) - (at(-1, -1) + 2 * at(-1, 0) + at(-1, 1));
+            g[size_t(y) * w + x] = float(d);
+        }
+    return g;
+}
+
 double gradient_correlation(std::span<const float> a, std::span<const float> b, int w, int h, const std::vector<uint8_t>& valid) {
     const std::vector<uint8_t> m = gradient_mask(w, h, valid);
-    // Sobel: Sx = [1 0 -1; 2 0 -2; 1 0 -1] mirrored (right minus left), Sy its transpose (down minus up).
-    auto sobel = [&](std::span<const float> img, bool vertical) {
-        std::vector<float> g(img.size(), 0.0f);
-        for (int y = 1; y + 1 < h; ++y)
-            for (int x = 1; x + 1 < w; ++x) {
-                auto at = [&](int dx, int dy) { return double(img[size_t(y + dy) * w + size_t(x + dx)]); };
-                const double d = vertical ? (at(-1, 1) + 2 * at(0, 1) + at(1, 1)) - (at(-1, -1) + 2 * at(0, -1) + at(1, -1))
-                                          : (at(1, -1) + 2 * at(1, 0) + at(1, 1)) - (at(-1, -1) + 2 * at(-1, 0) + at(-1, 1));
-                g[size_t(y) * w + x] = float(d);
-            }
-        return g;
-    };
-    const std::vector<float> ax = sobel(a, false), bx = sobel(b, false), ay = sobel(a, true), by = sobel(b, true);
+    const std::vector<float> ax = sobel(a, w, h, false), bx = sobel(b, w, h, false), ay = sobel(a, w, h, true), by = sobel(b, w, h, true);
     return 0.5 * (normalized_cross_correlation(ax, bx, m) + normalized_cross_correlation(ay, by, m));
+}
+
+double correlation(const CorrelationSums& s) {
+    if (s.n <= 0) return 0;
+    const double cab = s.ab - s.a * s.b / s.n, caa = s.aa - s.a * s.a / s.n, cbb = s.bb - s.b * s.b / s.n;
+    return caa > 0 && cbb > 0 ? cab / std::sqrt(caa * cbb) : 0;
 }
 
 }  // namespace sc

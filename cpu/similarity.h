@@ -24,4 +24,17 @@ double gradient_correlation(std::span<const float> a, std::span<const float> b, 
 // The pixels gradient_correlation compares: interior, with the whole 3 x 3 neighbourhood valid.
 std::vector<uint8_t> gradient_mask(int w, int h, const std::vector<uint8_t>& valid);
 
+// The 3 x 3 Sobel derivative of a w x h image, right minus left (vertical: down minus up), 0 on
+// the border.
+std::vector<float> sobel(std::span<const float> img, int w, int h, bool vertical);
+
+// A correlation from running sums over n pairs (a, b): sum a, sum a^2, sum b, sum b^2, sum a b,
+// as the device reduces them (renderer/similarity_gpu.h). Exact arithmetic gives the NCC above;
+// in floating point the sums cancel by (sum a^2) / (n var a), so the device shifts a by a guess at
+// its mean first. 0 where either side is constant.
+struct CorrelationSums {
+    double n = 0, a = 0, aa = 0, b = 0, bb = 0, ab = 0;
+};
+double correlation(const CorrelationSums& s);
+
 }  // namespace sc

@@ -102,6 +102,24 @@ struct CameraParams {
     vec3 up;      float unused2;
 };
 
+// Registration (renderer/similarity_gpu.cpp, glsl/similarity.comp): per workgroup, the sums from
+// which the host forms NCC and gradient correlation of a DRR against the target, so the DRR stays
+// on the device.
+SC_CONST kSimilarityBindingParams = 0;
+SC_CONST kSimilarityBindingImage = 1;   // vec4 per pixel: raycast.comp's output (L in x)
+SC_CONST kSimilarityBindingTarget = 2;  // vec4 per pixel: centred target L, its centred Sobel x and y, the masks (bit 0 NCC, bit 1 gradients)
+SC_CONST kSimilarityBindingSums = 3;    // kSimilaritySums floats per workgroup and frame
+SC_CONST kSimilarityWorkgroup = 8;      // 8 x 8 invocations
+// The sums, in this order: over the NCC mask a, a^2, a b; over the gradient mask gx, gx^2, gx hx,
+// gy, gy^2, gy hy (a = L - shift of the DRR, b the target's centred L; g its Sobel, h the target's).
+SC_CONST kSimilaritySums = 9;
+
+struct SimilarityParams {
+    ivec2 image;          // width, height
+    float shift;          // subtracted from the DRR's L before its sums (a guess at its mean: less cancellation)
+    uint frames;          // frames of a batch in the image buffer, one after the other
+};
+
 // Texture slicing (renderer/slicing.cpp, glsl/slice.vert, glsl/slice.frag).
 SC_CONST kSliceBindingParams = 0;
 SC_CONST kSliceBindingVolume = 1;

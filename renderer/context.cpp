@@ -215,10 +215,12 @@ static VkCommandBuffer begin_commands(Context& ctx, VkCommandBufferUsageFlags us
 VkCommandBuffer begin_one_shot(Context& ctx) { return begin_commands(ctx, VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT); }
 VkCommandBuffer begin_reusable(Context& ctx) { return begin_commands(ctx, 0); }
 
-void submit_recorded_and_wait(Context& ctx, VkCommandBuffer cmd) {
+void submit_recorded_and_wait(Context& ctx, VkCommandBuffer cmd) { submit_recorded_and_wait(ctx, {cmd}); }
+
+void submit_recorded_and_wait(Context& ctx, std::initializer_list<VkCommandBuffer> cmds) {
     VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-    si.commandBufferCount = 1;
-    si.pCommandBuffers = &cmd;
+    si.commandBufferCount = uint32_t(cmds.size());
+    si.pCommandBuffers = cmds.begin();
     VK_CHECK(vkQueueSubmit(ctx.queue, 1, &si, VK_NULL_HANDLE));
     VK_CHECK(vkQueueWaitIdle(ctx.queue));
 }

@@ -3,6 +3,7 @@
 // Created once per process; destroyed in reverse order by destroy_context().
 #include "renderer/vk_check.h"
 #include <atomic>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,8 @@ void end_one_shot(Context& ctx, VkCommandBuffer cmd);
 VkCommandBuffer begin_reusable(Context& ctx);
 // Submits a recorded command buffer and waits for the queue to finish.
 void submit_recorded_and_wait(Context& ctx, VkCommandBuffer cmd);
+// Several, in this order, in one submission (a barrier in a later one orders it after the earlier).
+void submit_recorded_and_wait(Context& ctx, std::initializer_list<VkCommandBuffer> cmds);
 
 template <class F>
 void submit_and_wait(Context& ctx, F&& record) {

@@ -196,9 +196,11 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     write_descriptors(ctx, gpu);
 }
 
-// Scenes that differ only in their cameras (at most gpu.batch) in one dispatch.
-std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, std::span<const Scene> scenes, const Volume& vol,
-                                            std::vector<GpuFrameStats>* stats) {
+// Sets up and submits the frames of scenes that differ only in their cameras (at most gpu.batch)
+// in one dispatch, then `after` (recorded commands, or VK_NULL_HANDLE) in the same submission,
+// and waits. Returns the milliseconds from set-up to the fence, and the empty bricks.
+static double submit_frames(Context& ctx, RaycastGpu& gpu, std::span<const Scene> scenes, const Volume& vol, VkCommandBuffer after,
+                            size_t& empty) {
     const size_t n = scenes.size();
     if (n < 1 || n > size_t(gpu.batch)) throw UserError("raycast-gpu: a batch of " + std::to_string(n) + " frames, at most " + std::to_string(gpu.batch));
     const Scene& scene = scenes[0];
@@ -213,7 +215,7 @@ std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, std::
     }
     std::memcpy(gpu.params.data, &params, sizeof params);
     auto start = std::chrono::steady_clock::now();
-    size_t empty = 0;
+    empty = 0;
     if (gpu.flags & shader::kFlagSkipEmpty) {
         // Rebuilt from the ranges when the transfer function or the mapping changes (7 ms for the
         // 135,168 bricks of lidc2 at 4 voxels); the step changes no brick's emptiness. The frames
@@ -231,10 +233,24 @@ std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, std::
         rebuild_pipelines(ctx, gpu);
     const bool skip = (gpu.flags & shader::kFlagSkipEmpty) &&
                       double(gpu.empty_bricks) >= scene.render.skip_min_empty * double(gpu.ranges.range.size());
-    submit_recorded_and_wait(ctx, frame_commands(ctx, gpu, skip || !gpu.pipeline_plain, int(n)));
+    VkCommandBuffer frame = frame_commands(ctx, gpu, skip || !gpu.pipeline_plain, int(n));
+    if (after) submit_recorded_and_wait(ctx, {frame, after});
+    else submit_recorded_and_wait(ctx, {frame});
     auto end = std::chrono::steady_clock::now();
-    const double ms = std::chrono::duration<double, std::milli>(end - start).count();
+    return std::chrono::duration<double, std::milli>(end - start).count();
+}
 
+double render_raycast_gpu_on_device(Context& ctx, RaycastGpu& gpu, std::span<const Scene> scenes, const Volume& vol, VkCommandBuffer after) {
+    size_t empty = 0;
+    return submit_frames(ctx, gpu, scenes, vol, after, empty);
+}
+
+std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, std::span<const Scene> scenes, const Volume& vol,
+                                            std::vector<GpuFrameStats>* stats) {
+    size_t empty = 0;
+    const double ms = submit_frames(ctx, gpu, scenes, vol, VK_NULL_HANDLE, empty);
+    const Scene& scene = scenes[0];
+    const size_t n = scenes.size();
     bool xray = scene.render.mode == Mode::Xray;
     const size_t pixels = size_t(gpu.width) * gpu.height;
     std::vector<Image> images;

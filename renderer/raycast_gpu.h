@@ -57,6 +57,10 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
 // gets one entry per frame, the batch's time shared out evenly.
 std::vector<Image> render_raycast_gpu_batch(Context& ctx, RaycastGpu& gpu, std::span<const Scene> scenes, const Volume& vol,
                                             std::vector<GpuFrameStats>* stats = nullptr);
+// The same frames left on the device (in gpu.output, L in x for X-ray), with `after` (commands
+// that read them, such as the registration's similarity, renderer/similarity_gpu.h) run in the
+// same submission after a barrier of their own. Returns the milliseconds to the fence.
+double render_raycast_gpu_on_device(Context& ctx, RaycastGpu& gpu, std::span<const Scene> scenes, const Volume& vol, VkCommandBuffer after);
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu);
 // Bytes of device memory the path holds.
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu);

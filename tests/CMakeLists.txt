@@ -12,6 +12,8 @@ add_test(NAME cli.fli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fli.sh $<TARGET_FI
 add_test(NAME cli.sequence COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sequence.sh $<TARGET_FILE:slicecast>)
 add_test(NAME cli.sort_last COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sort_last.sh $<TARGET_FILE:slicecast>)
 set_tests_properties(cli.sort_last PROPERTIES ENVIRONMENT "SLICECAST_VALIDATION=1")
+add_test(NAME cli.register COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/register.sh $<TARGET_FILE:slicecast>)
+set_tests_properties(cli.register PROPERTIES ENVIRONMENT "SLICECAST_VALIDATION=1")
 add_test(NAME cli.sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep.sh $<TARGET_FILE:slicecast> ${CMAKE_SOURCE_DIR})
 # tests/python/: the module through pytest, the built module first on the path, the CLI beside it.
 if(SLICECAST_PYTHON)

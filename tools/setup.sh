@@ -10,6 +10,7 @@ packages=(
   python3 python3-matplotlib
   clang-14 libclang-rt-14-dev
   libopenmpi-dev openmpi-bin procps
+  libnlopt-dev
 )
 missing=()
 for p in "${packages[@]}"; do

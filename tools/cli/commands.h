@@ -15,6 +15,7 @@ int cmd_bench(const std::vector<std::string>& args);
 int cmd_conformance(const std::vector<std::string>& args);
 int cmd_fli(const std::vector<std::string>& args);
 int cmd_manifest(const std::vector<std::string>& args);
+int cmd_register(const std::vector<std::string>& args);
 
 // Options shared by render and bench: SCENE.json, -o, --set, --device, --frames, --vary,
 // --no-preview, and render's sequence options.

@@ -16,6 +16,9 @@ static const char* kUsage =
     "  render SCENE.json --sort-last K [-o OUT.exr]  one frame in K sort-last parts (raycast-gpu);\n"
     "         mpirun -n K slicecast render SCENE.json: the same parts, one per rank, composited over MPI\n"
     "  manifest merge MANIFEST.json... -o OUT.json [--partial]  one manifest from a sequence's shards\n"
+    "  register SCENE.json --target IMAGE --init INIT.json -o RESULT.json [--levels 4,2,1] [--steps 2,1,1]\n"
+    "         [--measure ncc|gc] [--max-evaluations N] [--radius-mm R] [--set ...] [--device N]\n"
+    "         the volume's rigid pose (volume.transform) that matches an X-ray image (docs/REGISTRATION.md)\n"
     "  info FILE                      dimensions, spacing, voxel type, value range, memory\n"
     "  info SCENE.json [--set ...]    what the scene resolves to, as JSON (for the peers)\n"
     "  diff A.exr B.exr [--max-abs X] [--rmse X] [--over X]\n"
@@ -37,6 +40,7 @@ static int run(const std::string& command, const std::vector<std::string>& args)
     if (command == "conformance") return sc::cmd_conformance(args);
     if (command == "fli") return sc::cmd_fli(args);
     if (command == "manifest") return sc::cmd_manifest(args);
+    if (command == "register") return sc::cmd_register(args);
     std::fprintf(stderr, "slicecast: unknown command '%s'\n%s", command.c_str(), kUsage);
     return 2;
 }

@@ -7,7 +7,9 @@
 #include "cpu/io.h"
 #include "cpu/phantom.h"
 #include "cpu/poses.h"
+#include "cpu/target.h"
 #include "renderer/context.h"
+#include "renderer/register.h"
 #include "renderer/render.h"
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -199,9 +201,10 @@ std::string file_stamp(const std::string& path) {
 }
 
 // The scene parsed, and the volume it renders: `volume` when given (the scene's "volume" may then
-// hold only how it is rendered, "frame" and "domain"), else the file or phantom the scene names.
-std::pair<Scene, VolumePtr> prepare(PyRenderer& pr, const py::object& scene_arg, const py::object& volume_arg, json& j,
-                                    std::string& where) {
+// hold only how it is rendered, "frame" and "domain"), else the file or phantom the scene names,
+// loaded once while the scene names it.
+std::pair<Scene, VolumePtr> scene_and_volume(PyRenderer& pr, const py::object& scene_arg, const py::object& volume_arg, json& j,
+                                             std::string& where) {
     std::tie(j, where) = scene_json(scene_arg);
     if (!j.is_object()) fail(where, "the scene must be a JSON object");
     VolumePtr vol;
@@ -228,6 +231,13 @@ std::pair<Scene, VolumePtr> prepare(PyRenderer& pr, const py::object& scene_arg,
         }
         vol = pr.loaded;
     }
+    return {s, vol};
+}
+
+// The same, and the renderer set up for them (again only where they changed).
+std::pair<Scene, VolumePtr> prepare(PyRenderer& pr, const py::object& scene_arg, const py::object& volume_arg, json& j,
+                                    std::string& where) {
+    auto [s, vol] = scene_and_volume(pr, scene_arg, volume_arg, j, where);
     std::string key = setup_key(j);
     pr.setup_ms = 0;
     if (!pr.ready || key != pr.key || vol != pr.volume) {
@@ -333,6 +343,72 @@ py::array_t<float> render_poses(PyRenderer& pr, const py::object& scene, const p
     return out;
 }
 
+// The target: a path (EXR, PNG, TIFF; cpu/target.h) or a 2D array of L, valid where finite.
+Target target_from(const py::object& t) {
+    if (!py::isinstance<py::array>(t)) return read_target(py::module_::import("os").attr("fspath")(t).cast<std::string>());
+    py::array_t<float, py::array::c_style | py::array::forcecast> a(t);
+    if (a.ndim() != 2) fail("target", "an array of L must have 2 dimensions [rows, columns], got " + std::to_string(a.ndim()));
+    Target out;
+    out.height = int(a.shape(0)), out.width = int(a.shape(1));
+    const float* p = a.data();
+    for (py::ssize_t i = 0; i < a.size(); ++i) {
+        const bool ok = std::isfinite(p[i]);
+        out.line_integral.push_back(ok ? p[i] : 0.0f);
+        out.valid.push_back(ok);
+        out.valid_count += ok;
+    }
+    if (out.valid_count == 0) fail("target", "no valid pixel (every L is infinite or NaN)");
+    return out;
+}
+
+glm::dmat4 rigid_from(const py::object& m, const std::string& where) {
+    py::array_t<double, py::array::c_style | py::array::forcecast> a(m);
+    if (a.ndim() != 2 || a.shape(0) != 4 || a.shape(1) != 4) fail(where, "must be a 4 x 4 matrix");
+    json rows = json::array();
+    for (int r = 0; r < 4; ++r) rows.push_back({a.at(r, 0), a.at(r, 1), a.at(r, 2), a.at(r, 3)});
+    return parse_rigid_transform(json{{"transform", rows}}, "transform", where);
+}
+
+// renderer/register.h from Python: RESULT.json's dict, its transform a 4 x 4 array.
+py::dict register_pose(PyRenderer& pr, const py::object& scene, const py::object& target_arg, const py::object& init_arg,
+                       const py::object& volume, const py::object& levels, const std::string& measure, int max_evaluations) {
+    auto lock = take(pr);
+    json j;
+    std::string where;
+    auto [s, vol] = scene_and_volume(pr, scene, volume, j, where);
+    const Target target = target_from(target_arg);
+    const glm::dmat4 init = rigid_from(init_arg, "init");
+    RegisterOptions o;
+    if (measure == "ncc") o.measure = SimilarityMeasure::Ncc;
+    else if (measure == "gc" || measure == "gradient-correlation") o.measure = SimilarityMeasure::Gradient;
+    else fail("measure", "'" + measure + "' is not ncc or gc (gradient correlation)");
+    if (max_evaluations < 1) fail("max_evaluations", "must be 1 or more");
+    o.max_evaluations = max_evaluations;
+    if (!levels.is_none()) {
+        o.levels.clear();
+        for (py::handle l : levels) {
+            auto pair = l.cast<std::pair<int, double>>();
+            o.levels.push_back({pair.first, pair.second});
+        }
+    }
+    check_registration(s, target, o);
+    RegistrationResult r;
+    {
+        py::gil_scoped_release unlocked;
+        if (!pr.r.has_context) {
+            create_context(pr.r.ctx, pr.device);
+            pr.r.has_context = true;
+        }
+        r = register_volume(pr.r.ctx, s, *vol, target, init, o);
+    }
+    py::dict out = py::module_::import("json").attr("loads")(registration_json(r, o).dump());
+    py::array_t<double> m({4, 4});
+    for (int row = 0; row < 4; ++row)
+        for (int c = 0; c < 4; ++c) m.mutable_at(row, c) = r.transform[c][row];
+    out["transform"] = m;
+    return out;
+}
+
 }  // namespace
 }  // namespace sc
 
@@ -390,6 +466,11 @@ PYBIND11_MODULE(slicecast, m) {
              "One frame, (height, width, channels) float32: R, G, B, A premultiplied, or L, I for X-ray.")
         .def("render_poses", &render_poses, py::arg("scene"), py::arg("poses"), py::arg("volume") = py::none(),
              "One frame per pose, (N, height, width, channels), the volume set up once.")
+        .def("register", &register_pose, py::arg("scene"), py::arg("target"), py::arg("init"), py::arg("volume") = py::none(),
+             py::arg("levels") = py::none(), py::arg("measure") = "ncc", py::arg("max_evaluations") = 300,
+             "The volume's rigid pose (world from volume) whose DRR best matches `target` (a path, or an array of L, NaN where "
+             "invalid), from the 4 x 4 `init`; levels: [(binning, step), ...] coarse to fine (docs/REGISTRATION.md). Returns "
+             "RESULT.json's fields, the transform a 4 x 4 array.")
         .def_property_readonly("device", [](const PyRenderer& p) { return p.ready ? device_name(p.r) : std::string(); },
                                "the device the last frame was rendered on")
         .def_property_readonly(
@@ -405,6 +486,16 @@ PYBIND11_MODULE(slicecast, m) {
             },
             "what the last call measured in C++: set-up and render times (ms), samples taken and skipped, memory held");
 
+    m.def(
+        "register",
+        [](const py::object& scene, const py::object& target, const py::object& init, const py::object& volume, const py::object& levels,
+           const std::string& measure, int max_evaluations, const py::object& device) {
+            PyRenderer pr(device.is_none() ? -1 : device.cast<int>());
+            return register_pose(pr, scene, target, init, volume, levels, measure, max_evaluations);
+        },
+        py::arg("scene"), py::arg("target"), py::arg("init"), py::arg("volume") = py::none(), py::arg("levels") = py::none(),
+        py::arg("measure") = "ncc", py::arg("max_evaluations") = 300, py::arg("device") = py::none(),
+        "Renderer().register(...) on a device of its own (a Renderer keeps one between registrations).");
     m.def("read_exr", [](const std::string& path) { return to_numpy(read_exr(path)); }, py::arg("path"),
           "An EXR frame as (height, width, channels) float32.");
     m.def("devices", [] {

@@ -373,3 +373,43 @@ def test_the_readme_example_runs(tmp_path, monkeypatch):
     assert names["drr"].shape == (256, 256, 2) and names["drr"][..., 0].max() > 0
     assert names["frame"].shape == (256, 256, 4) and names["frame"][..., 3].max() > 0
     assert names["turntable"].shape == (12, 256, 256, 4)
+
+
+def test_register_recovers_a_known_pose_like_the_cli(renderer, tmp_path):
+    """renderer.register (docs/REGISTRATION.md) on a target rendered at a known pose: near it
+    (the bound of cli.register: rotation entries within 1e-3, translation within 0.2 mm), with a
+    band of invalid rows too; and the transform `slicecast register` gives for the same inputs,
+    bit for bit (the same search on one device)."""
+    s = {"volume": {"phantom": "shepp-logan", "size": [40, 40, 40]}, "xray": {"mu_scale": 0.02},
+         "camera": {"projection": "detector", "source_to_isocenter_mm": 800, "source_to_detector_mm": 1000,
+                    "detector": {"pixels": [48, 32], "spacing_mm": [8, 8]}, "primary_deg": -30},
+         "render": {"method": "raycast-gpu", "mode": "xray", "step": 1}}
+    c, si = np.cos(np.radians(3)), np.sin(np.radians(3))
+    truth = np.array([[1, 0, 0, 4], [0, c, -si, -2], [0, si, c, 3], [0, 0, 0, 1.0]])
+    moved = json.loads(json.dumps(s))
+    moved["volume"]["transform"] = truth.tolist()
+    levels = [(4, 1.0), (2, 1.0), (1, 1.0)]
+    target, moved_path = cli_render(tmp_path, moved, "moved")
+    got = renderer.register(s, target[:, :, 0], np.eye(4), levels=levels)
+    masked = target[:, :, 0].copy()
+    masked[:4, :] = np.nan  # a collimated edge
+    got_masked = renderer.register(s, masked, np.eye(4), levels=levels)
+    for r in (got, got_masked):
+        assert np.abs(r["transform"][:3, :3] - truth[:3, :3]).max() < 1e-3
+        assert np.abs(r["transform"][:3, 3] - truth[:3, 3]).max() < 0.2
+        assert r["drrs"] == sum(level["evaluations"] for level in r["levels"])
+        assert [level["width"] for level in r["levels"]] == [12, 24, 48]
+    (tmp_path / "s.json").write_text(json.dumps(s))
+    (tmp_path / "init.json").write_text(json.dumps(np.eye(4).tolist()))
+    subprocess.run([BIN, "register", str(tmp_path / "s.json"), "--target", str(tmp_path / "moved.exr"), "--init",
+                    str(tmp_path / "init.json"), "-o", str(tmp_path / "result.json"), "--levels", "4,2,1", "--steps", "1,1,1"],
+                   check=True, capture_output=True)
+    cli = json.loads((tmp_path / "result.json").read_text())
+    assert np.array_equal(np.array(cli["transform"]), got["transform"])
+    assert cli["drrs"] == got["drrs"]
+    with pytest.raises(ValueError, match="init: transform: must be rigid"):
+        renderer.register(s, target[:, :, 0], np.diag([1, 1, 2, 1.0]))
+    with pytest.raises(ValueError, match="target: 47 x 32 pixels"):
+        renderer.register(s, target[:, 1:, 0], np.eye(4))
+    with pytest.raises(ValueError, match="target: no valid pixel"):
+        renderer.register(s, np.full((32, 48), np.nan), np.eye(4))

@@ -6,6 +6,7 @@
 #include "cpu/image.h"
 #include "cpu/io.h"
 #include "cpu/phantom.h"
+#include "cpu/camera.h"
 #include "cpu/poses.h"
 #include "cpu/target.h"
 #include "renderer/context.h"
@@ -496,6 +497,64 @@ PYBIND11_MODULE(slicecast, m) {
         py::arg("scene"), py::arg("target"), py::arg("init"), py::arg("volume") = py::none(), py::arg("levels") = py::none(),
         py::arg("measure") = "ncc", py::arg("max_evaluations") = 300, py::arg("device") = py::none(),
         "Renderer().register(...) on a device of its own (a Renderer keeps one between registrations).");
+    m.def(
+        "moved_pose",
+        [](const std::vector<double>& params, const py::object& start, const std::vector<double>& centre) {
+            if (params.size() != 6) fail("params", "needs 6 numbers: a rotation vector in degrees, then a translation in mm");
+            if (centre.size() != 3) fail("centre", "needs 3 numbers");
+            PoseParams p;
+            std::copy(params.begin(), params.end(), p.begin());
+            const glm::dmat4 m = moved_pose(p, rigid_from(start, "start"), {centre[0], centre[1], centre[2]});
+            py::array_t<double> out({4, 4});
+            for (int r = 0; r < 4; ++r)
+                for (int c = 0; c < 4; ++c) out.mutable_at(r, c) = m[c][r];
+            return out;
+        },
+        py::arg("params"), py::arg("start"), py::arg("centre"),
+        "cpu/registration.h: Tr(centre + t) R(r) Tr(-centre) start, params = (r in degrees, t in mm), as register searches");
+    m.def(
+        "camera_matrix",
+        [](const py::object& scene) {
+            PyRenderer pr(-1);
+            json j;
+            std::string where;
+            auto [s, vol] = scene_and_volume(pr, scene, py::none(), j, where);
+            if (s.camera.geometry == Geometry::Orbit) fail(where, "camera.projection: a projection matrix needs a detector or matrix camera");
+            glm::dmat3 M = s.camera.matrix_m;
+            glm::dvec3 p = s.camera.matrix_p;
+            if (s.camera.geometry == Geometry::Detector) {
+                const glm::dmat4x3 P = detector_matrix(s.camera, *vol);
+                M = glm::dmat3(P[0], P[1], P[2]), p = P[3];
+            }
+            py::array_t<double> out({3, 4});
+            for (int r = 0; r < 3; ++r) {
+                for (int c = 0; c < 3; ++c) out.mutable_at(r, c) = M[c][r];
+                out.mutable_at(r, 3) = p[r];
+            }
+            return out;
+        },
+        py::arg("scene"),
+        "The scene's 3 x 4 projection P (world mm to pixel coordinates, pixel (i, j)'s centre at (i + 1/2, j + 1/2); "
+        "docs/CONVENTIONS.md, \"Projection geometry\"), before volume.transform");
+    m.def(
+        "error_points",
+        [](const py::object& scene) {
+            PyRenderer pr(-1);
+            json j;
+            std::string where;
+            auto [s, vol] = scene_and_volume(pr, scene, py::none(), j, where);
+            const std::vector<glm::dvec3> pts = error_points(*vol, s.volume);
+            py::array_t<double> out({py::ssize_t(pts.size()), py::ssize_t(3)});
+            for (size_t i = 0; i < pts.size(); ++i)
+                for (int k = 0; k < 3; ++k) out.mutable_at(py::ssize_t(i), k) = pts[i][k];
+            const glm::dvec3 c = volume_centre(*vol, s.volume);
+            py::dict d;
+            d["points"] = out;
+            d["centre"] = py::make_tuple(c.x, c.y, c.z);
+            return d;
+        },
+        py::arg("scene"),
+        "The points mTRE averages over and the volume's centre, both in the volume's own frame (cpu/registration.h)");
     m.def("read_exr", [](const std::string& path) { return to_numpy(read_exr(path)); }, py::arg("path"),
           "An EXR frame as (height, width, channels) float32.");
     m.def("devices", [] {

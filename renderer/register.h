@@ -17,7 +17,7 @@ const char* measure_name(SimilarityMeasure m);
 
 struct RegisterOptions {
     // Coarse to fine; docs/REGISTRATION.md says how the steps were chosen.
-    std::vector<RegistrationLevel> levels{{4, 2.0}, {2, 1.0}, {1, 1.0}};
+    std::vector<RegistrationLevel> levels{{4, 4.0}, {2, 2.0}, {1, 2.0}};
     SimilarityMeasure measure = SimilarityMeasure::Ncc;
     int max_evaluations = 300;  // per level
     // The search's first step at a level of factor f is radius_mm * f / 4 (mm and degrees), its

@@ -47,6 +47,11 @@ int scene_info(const std::string& path, const std::vector<std::string>& override
                     {"early_termination", s.render.early_termination}}},
         {"output", {{"width", s.output.width}, {"height", s.output.height}}}};
     if (s.render.shading.composite || s.render.mode == Mode::Iso) out["render"]["shading"] = shading_json(s.render.shading);
+    if (s.render.mode == Mode::Xray) {
+        // mu = max(0, mu_scale value + mu_offset), bending at the knee where there is one (cpu/field.h, mu_of).
+        out["xray"] = {{"mu_scale", s.xray.mu_scale}, {"mu_offset", s.xray.mu_offset}};
+        if (std::isfinite(s.xray.knee)) out["xray"]["knee"] = s.xray.knee, out["xray"]["mu_scale_above"] = s.xray.mu_scale_above;
+    }
     std::printf("%s\n", out.dump(1).c_str());
     return 0;
 }

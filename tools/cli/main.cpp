@@ -16,7 +16,7 @@ static const char* kUsage =
     "  render SCENE.json --sort-last K [-o OUT.exr]  one frame in K sort-last parts (raycast-gpu);\n"
     "         mpirun -n K slicecast render SCENE.json: the same parts, one per rank, composited over MPI\n"
     "  manifest merge MANIFEST.json... -o OUT.json [--partial]  one manifest from a sequence's shards\n"
-    "  register SCENE.json --target IMAGE --init INIT.json -o RESULT.json [--levels 4,2,1] [--steps 2,1,1]\n"
+    "  register SCENE.json --target IMAGE --init INIT.json -o RESULT.json [--levels 4,2,1] [--steps 4,2,2]\n"
     "         [--measure ncc|gc] [--max-evaluations N] [--radius-mm R] [--set ...] [--device N]\n"
     "         the volume's rigid pose (volume.transform) that matches an X-ray image (docs/REGISTRATION.md)\n"
     "  info FILE                      dimensions, spacing, voxel type, value range, memory\n"

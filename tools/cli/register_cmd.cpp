@@ -5,6 +5,7 @@
 #include "renderer/register.h"
 #include "tools/cli/args.h"
 #include "tools/cli/commands.h"
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -61,7 +62,9 @@ int cmd_register(const std::vector<std::string>& args) {
     if (!(options.radius_mm > 0)) throw UserError("--radius-mm: must be greater than 0");
     if (!factors.empty() || !steps.empty()) {
         if (factors.empty()) factors.assign(steps.size(), 1);
-        if (steps.empty()) steps.assign(factors.size(), 1.0);
+        // The default levels' rule (docs/REGISTRATION.md): a step of f voxels at binning f, at least 2.
+        if (steps.empty())
+            for (double f : factors) steps.push_back(std::max(2.0, f));
         if (factors.size() != steps.size())
             throw UserError("--steps: " + std::to_string(steps.size()) + " steps for " + std::to_string(factors.size()) + " levels");
         options.levels.clear();

@@ -1,5 +1,6 @@
 #include "cpu/target.h"
 #include "cpu/error.h"
+#include "cpu/formats/loaders.h"
 #include <OpenImageIO/imagebuf.h>
 #include <algorithm>
 #include <cmath>
@@ -7,8 +8,48 @@
 
 namespace sc {
 
+namespace {
+
+// A DICOM radiograph's L, up to a positive gain and an offset where the image is logarithmic
+// (both similarity measures are blind to them): PS3.3 C.8.11.3 (DX image) says how its values
+// follow the X-ray intensity I.
+Target dicom_target(const std::string& path) {
+    const DicomPlane d = load_dicom_plane(path);
+    const std::string& rel = d.intensity_relationship;
+    double sign = 0;  // L = sign * value for logarithmic images
+    bool linear = false;
+    if (rel == "LIN") {
+        if (d.intensity_sign != 1) fail(path, "(0028,1041) Pixel Intensity Relationship Sign: -1 with LIN (values falling as I rises) is not supported");
+        linear = true;  // value proportional to I: L = -ln value, up to an offset
+    } else if (rel == "LOG") {
+        sign = -double(d.intensity_sign);  // sign +1: value grows with I, so L grows as it falls
+    } else if (rel.empty()) {
+        // No relationship given: taken as a logarithmic image for display, attenuation shown
+        // white (MONOCHROME2: higher values whiter) or black (MONOCHROME1).
+        if (d.photometric != "MONOCHROME2" && d.photometric != "MONOCHROME1")
+            fail(path, "(0028,0004) Photometric Interpretation: '" + d.photometric + "', an X-ray target is MONOCHROME1 or MONOCHROME2");
+        sign = d.photometric == "MONOCHROME2" ? 1 : -1;
+    } else {
+        fail(path, "(0028,1040) Pixel Intensity Relationship: '" + rel + "' is not LIN or LOG");
+    }
+    Target t;
+    t.width = d.width, t.height = d.height;
+    t.line_integral.assign(d.values.size(), 0.0f);
+    t.valid.assign(d.values.size(), 0);
+    for (size_t p = 0; p < d.values.size(); ++p) {
+        const double v = d.values[p];
+        const double L = linear ? (v > 0 ? -std::log(v) : NAN) : sign * v;
+        if (std::isfinite(L)) t.line_integral[p] = float(L), t.valid[p] = 1, ++t.valid_count;
+    }
+    if (t.valid_count == 0) fail(path, "no valid pixel (every value of a LIN image 0 or less)");
+    return t;
+}
+
+}  // namespace
+
 Target read_target(const std::string& path) {
     if (!std::filesystem::exists(path)) fail(path, "no such file");
+    if (!std::filesystem::is_directory(path) && is_dicom(path)) return dicom_target(path);
     OIIO::ImageBuf buf(path);
     if (!buf.read(0, 0, true, OIIO::TypeDesc::FLOAT)) fail(path, "cannot read image: " + buf.geterror());
     const OIIO::ImageSpec& spec = buf.spec();

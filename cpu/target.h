@@ -5,6 +5,10 @@
 // - else one with an I channel: L = -ln I;
 // - else a single channel (a 16-bit PNG or TIFF from a detector): the intensity I, an integer
 //   image's full scale being 1 (OpenImageIO's conversion), and L = -ln I.
+// - a DICOM file (a single-frame radiograph, cpu/formats/loaders.h): L from its values by the
+//   Pixel Intensity Relationship, "LIN" (L = -ln value) or "LOG" (L = -sign value, up to a gain
+//   and an offset, to which both similarity measures are blind), or where it is absent by the
+//   photometric interpretation of a display image (MONOCHROME2: L = value; MONOCHROME1: -value).
 // A pixel is valid where its L is finite: I = 0 (no signal, a collimator's shadow) and NaN are not.
 #include <cstdint>
 #include <string>

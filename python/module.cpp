@@ -372,7 +372,8 @@ glm::dmat4 rigid_from(const py::object& m, const std::string& where) {
 
 // renderer/register.h from Python: RESULT.json's dict, its transform a 4 x 4 array.
 py::dict register_pose(PyRenderer& pr, const py::object& scene, const py::object& target_arg, const py::object& init_arg,
-                       const py::object& volume, const py::object& levels, const std::string& measure, int max_evaluations) {
+                       const py::object& volume, const py::object& levels, const std::string& measure, int max_evaluations,
+                       double restart_tilt_deg) {
     auto lock = take(pr);
     json j;
     std::string where;
@@ -385,6 +386,8 @@ py::dict register_pose(PyRenderer& pr, const py::object& scene, const py::object
     else fail("measure", "'" + measure + "' is not ncc or gc (gradient correlation)");
     if (max_evaluations < 1) fail("max_evaluations", "must be 1 or more");
     o.max_evaluations = max_evaluations;
+    if (!(restart_tilt_deg >= 0 && restart_tilt_deg <= 90)) fail("restart_tilt_deg", "must lie in 0..90");
+    o.restart_tilt_deg = restart_tilt_deg;
     if (!levels.is_none()) {
         o.levels.clear();
         for (py::handle l : levels) {
@@ -469,6 +472,7 @@ PYBIND11_MODULE(slicecast, m) {
              "One frame per pose, (N, height, width, channels), the volume set up once.")
         .def("register", &register_pose, py::arg("scene"), py::arg("target"), py::arg("init"), py::arg("volume") = py::none(),
              py::arg("levels") = py::none(), py::arg("measure") = "ncc", py::arg("max_evaluations") = 300,
+             py::arg("restart_tilt_deg") = RegisterOptions{}.restart_tilt_deg,
              "The volume's rigid pose (world from volume) whose DRR best matches `target` (a path, or an array of L, NaN where "
              "invalid), from the 4 x 4 `init`; levels: [(binning, step), ...] coarse to fine (docs/REGISTRATION.md). Returns "
              "RESULT.json's fields, the transform a 4 x 4 array.")
@@ -490,12 +494,13 @@ PYBIND11_MODULE(slicecast, m) {
     m.def(
         "register",
         [](const py::object& scene, const py::object& target, const py::object& init, const py::object& volume, const py::object& levels,
-           const std::string& measure, int max_evaluations, const py::object& device) {
+           const std::string& measure, int max_evaluations, double restart_tilt_deg, const py::object& device) {
             PyRenderer pr(device.is_none() ? -1 : device.cast<int>());
-            return register_pose(pr, scene, target, init, volume, levels, measure, max_evaluations);
+            return register_pose(pr, scene, target, init, volume, levels, measure, max_evaluations, restart_tilt_deg);
         },
         py::arg("scene"), py::arg("target"), py::arg("init"), py::arg("volume") = py::none(), py::arg("levels") = py::none(),
-        py::arg("measure") = "ncc", py::arg("max_evaluations") = 300, py::arg("device") = py::none(),
+        py::arg("measure") = "ncc", py::arg("max_evaluations") = 300, py::arg("restart_tilt_deg") = RegisterOptions{}.restart_tilt_deg,
+        py::arg("device") = py::none(),
         "Renderer().register(...) on a device of its own (a Renderer keeps one between registrations).");
     m.def(
         "moved_pose",

@@ -1,6 +1,7 @@
 #include "renderer/register.h"
 #include "renderer/raycast_gpu.h"
 #include "renderer/similarity_gpu.h"
+#include "cpu/camera.h"
 #include "cpu/error.h"
 #include <nlopt.h>
 #include <chrono>
@@ -97,7 +98,7 @@ void check_scene(const Scene& scene, const Target& target) {
 
 // Every level's scene and target, refused before any search where one cannot be compared.
 void level_inputs(const Scene& scene, const Target& target, const RegisterOptions& options, std::vector<Scene>& scenes,
-                         std::vector<Target>& targets) {
+                  std::vector<Target>& targets) {
     check_scene(scene, target);
     if (options.levels.empty()) throw UserError("registration: no levels");
     for (const RegistrationLevel& lv : options.levels) {
@@ -118,42 +119,119 @@ void check_registration(const Scene& scene, const Target& target, const Register
     level_inputs(scene, target, options, scenes, targets);
 }
 
+namespace {
+
+struct Found {
+    glm::dmat4 pose;
+    double value = -2;
+    nlopt_result stop = NLOPT_SUCCESS;
+};
+
+// One BOBYQA search of a level from `start`, its first trust radius `radius` (mm and degrees).
+Found search(Level& level, const glm::dmat4& start, double radius, double tolerance, int max_evaluations) {
+    level.start = start;
+    level.centre = glm::dvec3(start * glm::dvec4(volume_centre(level.vol, level.scene.volume), 1.0));
+    if (level.opt) nlopt_destroy(level.opt);
+    level.opt = nlopt_create(NLOPT_LN_BOBYQA, 6);
+    double lo[6], hi[6], x[6] = {0, 0, 0, 0, 0, 0};
+    for (int i = 0; i < 6; ++i) lo[i] = -8 * radius, hi[i] = 8 * radius;
+    nlopt_set_lower_bounds(level.opt, lo);
+    nlopt_set_upper_bounds(level.opt, hi);
+    nlopt_set_max_objective(level.opt, objective, &level);
+    nlopt_set_initial_step1(level.opt, radius);
+    nlopt_set_xtol_abs1(level.opt, tolerance);
+    nlopt_set_maxeval(level.opt, max_evaluations);
+    Found f;
+    f.stop = nlopt_optimize(level.opt, x, &f.value);
+    if (level.error) std::rethrow_exception(level.error);
+    if (f.stop < 0) throw UserError(std::string("registration: NLopt BOBYQA failed: ") + nlopt_result_to_string(f.stop));
+    PoseParams p;
+    for (int i = 0; i < 6; ++i) p[size_t(i)] = x[i];
+    f.pose = moved_pose(p, start, level.centre);
+    return f;
+}
+
+// Where the source lies in the world (the scene's camera, before any volume.transform).
+glm::dvec3 source_in_world(const Scene& scene, const Volume& vol) {
+    Camera cam = scene.camera;
+    cam.volume_transform = glm::dmat4(1.0);
+    const CameraFrame f = make_frame(cam, vol, scene.output.width, scene.output.height);
+    // make_frame leaves a patient-frame camera in the centred frame, c = D^T (p - centre).
+    return cam.patient_frame ? vol.direction * f.eye + vol.centre : f.eye;
+}
+
+// Which of the first level's results goes on: the first search's (index 0) unless a restart at
+// least halves its dissimilarity 1 - s, then the best of those. A false maximum is far worse
+// than the true one (lung1: 1 - NCC 0.0097 against 0.0005 at binning 4), while along a direction
+// the images barely tell apart (a smooth phantom tilted out of plane) restarts find poses hardly
+// better, and moving there would only wander.
+size_t clearly_best(const std::vector<double>& values) {
+    size_t pick = 0;
+    double bar = 1 - 0.5 * (1 - values[0]);
+    for (size_t i = 1; i < values.size(); ++i)
+        if (values[i] > bar) bar = values[i], pick = i;
+    return pick;
+}
+
+// Two unit axes across the line from the source to `centre`: the out-of-plane rotations.
+std::array<glm::dvec3, 2> across_view(glm::dvec3 source, glm::dvec3 centre) {
+    const glm::dvec3 d = glm::normalize(centre - source);
+    const glm::dvec3 ref = std::abs(d.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+    const glm::dvec3 a = glm::normalize(glm::cross(d, ref));
+    return {a, glm::cross(d, a)};
+}
+
+}  // namespace
+
 RegistrationResult register_volume(Context& ctx, const Scene& scene, const Volume& vol, const Target& target, const glm::dmat4& init,
                                    const RegisterOptions& options) {
     const auto begin = std::chrono::steady_clock::now();
     std::vector<Scene> scenes;
     std::vector<Target> targets;
     level_inputs(scene, target, options, scenes, targets);
+    const glm::dvec3 source = source_in_world(scene, vol);
     RegistrationResult result;
     glm::dmat4 pose = init;
+    std::vector<Found> candidates;  // the first level's restarts, judged at the next level
     for (size_t k = 0; k < scenes.size(); ++k) {
         const auto t0 = std::chrono::steady_clock::now();
         const RegistrationLevel& lv = options.levels[k];
         Level level(ctx, scenes[k], vol, targets[k], options.measure);
-        level.start = pose;
-        level.centre = glm::dvec3(pose * glm::dvec4(volume_centre(vol, scene.volume), 1.0));
-        const double step = options.radius_mm * lv.factor / 4.0;
-        level.opt = nlopt_create(NLOPT_LN_BOBYQA, 6);
-        double lo[6], hi[6], x[6] = {0, 0, 0, 0, 0, 0};
-        for (int i = 0; i < 6; ++i) lo[i] = -8 * step, hi[i] = 8 * step;
-        nlopt_set_lower_bounds(level.opt, lo);
-        nlopt_set_upper_bounds(level.opt, hi);
-        nlopt_set_max_objective(level.opt, objective, &level);
-        nlopt_set_initial_step1(level.opt, step);
-        nlopt_set_xtol_abs1(level.opt, options.tolerance_mm * lv.factor / 4.0);
-        nlopt_set_maxeval(level.opt, options.max_evaluations);
-        double best = 0;
-        const nlopt_result r = nlopt_optimize(level.opt, x, &best);
-        if (level.error) std::rethrow_exception(level.error);
-        if (r < 0) throw UserError(std::string("registration: NLopt BOBYQA failed: ") + nlopt_result_to_string(r));
-        PoseParams p;
-        for (int i = 0; i < 6; ++i) p[size_t(i)] = x[i];
-        pose = moved_pose(p, level.start, level.centre);
+        const double radius = options.radius_mm * lv.factor / 4.0, tolerance = options.tolerance_mm * lv.factor / 4.0;
+        if (!candidates.empty()) {
+            // The restarts' results judged again at this level's finer resolution.
+            std::vector<double> values;
+            for (const Found& c : candidates) values.push_back(level.value_at(c.pose));
+            pose = candidates[clearly_best(values)].pose;
+            candidates.clear();
+        }
+        Found best = search(level, pose, radius, tolerance, options.max_evaluations);
+        // The first level searches again from the pose it found tilted out of the image plane
+        // both ways about both axes across the view: a single view sees such a tilt only through
+        // the small changes it makes in the projection, and the similarity keeps false maxima
+        // there (docs/REGISTRATION.md, "Where it fails").
+        if (k == 0 && options.restart_tilt_deg > 0) {
+            const glm::dmat4 found = best.pose;
+            const glm::dvec3 c(found * glm::dvec4(volume_centre(vol, scene.volume), 1.0));
+            candidates.push_back(best);  // first: the pose the restarts must clearly beat
+            for (const glm::dvec3& axis : across_view(source, c))
+                for (double sign : {-1.0, 1.0}) {
+                    const glm::dvec3 r = sign * options.restart_tilt_deg * axis;
+                    candidates.push_back(search(level, moved_pose({r.x, r.y, r.z, 0, 0, 0}, found, c), radius, tolerance, options.max_evaluations));
+                }
+            if (scenes.size() == 1) {  // no finer level: judged here
+                std::vector<double> values;
+                for (const Found& f : candidates) values.push_back(f.value);
+                best = candidates[clearly_best(values)];
+                candidates.clear();
+            }
+        }
+        pose = best.pose;
         LevelReport rep;
         rep.level = lv, rep.width = scenes[k].output.width, rep.height = scenes[k].output.height;
-        rep.evaluations = level.evaluations, rep.similarity = best, rep.seconds = seconds_since(t0), rep.stop = stop_reason(r);
+        rep.evaluations = level.evaluations, rep.similarity = best.value, rep.seconds = seconds_since(t0), rep.stop = stop_reason(best.stop);
         result.evaluations += level.evaluations;
-        result.similarity = best;
+        result.similarity = best.value;
         result.levels.push_back(rep);
     }
     result.transform = pose;
@@ -175,13 +253,6 @@ nlohmann::json registration_json(const RegistrationResult& r, const RegisterOpti
             {"seconds", r.seconds},
             {"optimizer", "NLopt BOBYQA"},
             {"levels", levels}};
-}
-
-double similarity_at(Context& ctx, const Scene& scene, const Volume& vol, const Target& target, const glm::dmat4& pose,
-                     SimilarityMeasure measure, double step) {
-    check_scene(scene, target);
-    Level level(ctx, binned_scene(scene, {1, step}), vol, target, measure);
-    return level.value_at(pose);
 }
 
 }  // namespace sc

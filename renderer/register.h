@@ -3,7 +3,8 @@
 // (volume.transform, world from volume) that makes its DRR most like an X-ray target. Each level
 // of a coarse-to-fine scheme renders DRRs with raycast-gpu into a buffer that
 // renderer/similarity_gpu.h reduces where it lies; NLopt's BOBYQA (Powell's derivative-free
-// trust-region method on quadratic models) moves the six parameters of cpu/registration.h.
+// trust-region method on quadratic models) moves the six parameters of cpu/registration.h, and
+// the first level restarts from its result tilted out of the image plane (false maxima lie there).
 #include "cpu/registration.h"
 #include "renderer/context.h"
 #include <nlohmann/json.hpp>
@@ -24,6 +25,10 @@ struct RegisterOptions {
     // end where a step is under tolerance_mm * f / 4; the bounds lie 8 first steps off the start.
     double radius_mm = 8.0;
     double tolerance_mm = 0.1;
+    // The first level searches again from its result tilted by this much (degrees) either way
+    // about the two axes across the view, and keeps the best (0: no restarts). 8 degrees: the
+    // false maxima measured on lung1 lay 7.0 to 8.6 degrees out of plane (docs/REGISTRATION.md).
+    double restart_tilt_deg = 8;
 };
 
 struct LevelReport {
@@ -53,9 +58,5 @@ RegistrationResult register_volume(Context& ctx, const Scene& scene, const Volum
 // RESULT.json (docs/REGISTRATION.md): the transform as 4 rows, the final similarity, evaluations
 // ("iterations": BOBYQA takes one DRR per evaluation), DRRs, seconds, and each level's figures.
 nlohmann::json registration_json(const RegistrationResult& r, const RegisterOptions& options);
-
-// The similarity of the DRR at one pose, at full resolution (what the last level maximises).
-double similarity_at(Context& ctx, const Scene& scene, const Volume& vol, const Target& target, const glm::dmat4& pose,
-                     SimilarityMeasure measure, double step);
 
 }  // namespace sc

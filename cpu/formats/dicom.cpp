@@ -255,6 +255,39 @@ void copy_frame(const ImageFile& f, const uint8_t* bytes, size_t frame, T* out, 
 
 }  // namespace
 
+DicomPlane load_dicom_plane(const std::string& path) {
+    quiet_and_register_codecs();
+    std::vector<ImageFile> files;
+    std::vector<Plane> planes;
+    read_header(path, files, planes);
+    const ImageFile& f = files[0];
+    if (f.frames != 1) fail(path, tag_name(DCM_NumberOfFrames) + ": an X-ray image has one frame, this file " + std::to_string(f.frames));
+    std::unique_ptr<DcmFileFormat> keep;
+    const uint8_t* bytes = decoded_pixels(f, keep);
+    DicomPlane out;
+    out.width = int(f.columns), out.height = int(f.rows);
+    out.values.resize(size_t(f.columns) * f.rows);
+    const Plane& p = planes[0];
+    if (f.bits_allocated == 8) {
+        if (f.is_signed) copy_frame<int8_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
+        else copy_frame<uint8_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
+    } else if (f.bits_allocated == 16) {
+        if (f.is_signed) copy_frame<int16_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
+        else copy_frame<uint16_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
+    } else {
+        if (f.is_signed) copy_frame<int32_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
+        else copy_frame<uint32_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
+    }
+    DcmDataset* ds = keep->getDataset();
+    out.intensity_relationship = text(ds, DCM_PixelIntensityRelationship);
+    out.photometric = text(ds, DCM_PhotometricInterpretation);
+    if (Sint16 sign = 0; ds->findAndGetSint16(DCM_PixelIntensityRelationshipSign, sign).good()) {  // SS, not a number string
+        if (sign != 1 && sign != -1) fail(path, tag_name(DCM_PixelIntensityRelationshipSign) + ": must be 1 or -1");
+        out.intensity_sign = sign;
+    }
+    return out;
+}
+
 bool is_dicom(const std::string& path) {
     std::error_code ec;
     return std::filesystem::is_directory(path, ec) || has_dicm_magic(path);

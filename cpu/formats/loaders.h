@@ -22,6 +22,17 @@ Volume load_metaimage(const std::string& path);
 // Whether `path` is a folder (read as a DICOM series) or a file with the DICOM preamble's "DICM".
 bool is_dicom(const std::string& path);
 Volume load_dicom(const std::string& path, const std::string& series);
+// One single-frame grey DICOM image (a radiograph: DX, CR, XA, RF), its values with Rescale Slope
+// and Intercept applied, row 0 first, and what its header says of them: Pixel Intensity
+// Relationship (0028,1040) "LIN" or "LOG" and its sign (0028,1041), Photometric Interpretation.
+struct DicomPlane {
+    int width = 0, height = 0;
+    std::vector<double> values;
+    std::string intensity_relationship;  // "" where absent
+    int intensity_sign = 1;              // +1: a lower value is less X-ray intensity
+    std::string photometric;
+};
+DicomPlane load_dicom_plane(const std::string& path);
 // `path` is the raw data; its sidecar is `path + ".json"` or the path with its extension
 // replaced by ".json": {"sizes": [nx,ny,nz], "type": "uint16", "spacing": [sx,sy,sz],
 // "endian": "little"|"big", "encoding": "raw"|"gzip", "byte_skip": 0}.

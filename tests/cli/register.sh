@@ -46,6 +46,7 @@ expect_error "raycast-cpu" "render.method: registration renders its DRRs with ra
 expect_error "composite" "render.mode" "$bin" register s.json --set render.mode=composite --target target.exr --init init.json -o bad.json
 expect_error "a level that does not divide" "binning 5 x 5 does not divide the 64 x 48 image" "$bin" register s.json --levels 5,1 --target target.exr --init init.json -o bad.json
 expect_error "steps for other levels" "--steps: 1 steps for 2 levels" "$bin" register s.json --levels 2,1 --steps 1 --target target.exr --init init.json -o bad.json
+expect_error "restart tilt out of range" "--restart-tilt-deg: must lie in 0..90" "$bin" register s.json --restart-tilt-deg 120 --target target.exr --init init.json -o bad.json
 expect_error "unknown measure" "--measure: 'mi'" "$bin" register s.json --measure mi --target target.exr --init init.json -o bad.json
 cp init.json keep.json
 "$bin" register s.json --target target.exr --init keep.json -o keep.json >/dev/null 2>err.txt; rc=$?

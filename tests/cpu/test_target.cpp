@@ -1,9 +1,12 @@
 // The registration's target images (cpu/target.h): L from an L channel, -ln I from an I channel
-// or a single 16-bit channel, invalid where there is no signal, and the refusals.
+// or a single 16-bit channel, DICOM radiographs, invalid where there is no signal, and the refusals.
 #include "cpu/error.h"
 #include "cpu/image.h"
 #include "cpu/target.h"
 #include <OpenImageIO/imageio.h>
+#include <dcmtk/dcmdata/dcdeftag.h>
+#include <dcmtk/dcmdata/dcfilefo.h>
+#include <dcmtk/dcmdata/dcuid.h>
 #include <gtest/gtest.h>
 #include <cmath>
 #include <filesystem>
@@ -67,4 +70,62 @@ TEST(Target, RefusesWhatIsNoTarget) {
     write_exr(dark, scratch("dark.exr"));
     expect_refused(scratch("dark.exr"), "no valid pixel");
     for (const char* f : {"rgb.exr", "dark.exr"}) std::filesystem::remove(scratch(f));
+}
+
+namespace {
+
+// A 4 x 2 DX image of 16-bit values 0, 100, ..., 700 with the given relationship and sign
+// (empty: left out), photometric interpretation and frames.
+std::string dicom_radiograph(const std::string& name, const char* relationship, int sign, const char* photometric = "MONOCHROME2",
+                             int frames = 1) {
+    DcmFileFormat ff;
+    DcmDataset& ds = *ff.getDataset();
+    auto put = [&](const DcmTagKey& t, const std::string& v) { EXPECT_TRUE(ds.putAndInsertString(t, v.c_str()).good()); };
+    put(DCM_SOPClassUID, UID_DigitalXRayImageStorageForPresentation);
+    put(DCM_SOPInstanceUID, "1.2.826.0.1.3680043.9.7777.9.1");
+    put(DCM_Modality, "DX");
+    put(DCM_PhotometricInterpretation, photometric);
+    EXPECT_TRUE(ds.putAndInsertUint16(DCM_SamplesPerPixel, 1).good());
+    EXPECT_TRUE(ds.putAndInsertUint16(DCM_Rows, 2).good());
+    EXPECT_TRUE(ds.putAndInsertUint16(DCM_Columns, 4).good());
+    EXPECT_TRUE(ds.putAndInsertUint16(DCM_BitsAllocated, 16).good());
+    EXPECT_TRUE(ds.putAndInsertUint16(DCM_BitsStored, 16).good());
+    EXPECT_TRUE(ds.putAndInsertUint16(DCM_HighBit, 15).good());
+    EXPECT_TRUE(ds.putAndInsertUint16(DCM_PixelRepresentation, 0).good());
+    if (frames > 1) put(DCM_NumberOfFrames, std::to_string(frames));
+    if (relationship) {
+        put(DCM_PixelIntensityRelationship, relationship);
+        EXPECT_TRUE(ds.putAndInsertSint16(DCM_PixelIntensityRelationshipSign, Sint16(sign)).good());
+    }
+    std::vector<uint16_t> px;
+    for (int f = 0; f < frames; ++f)
+        for (int i = 0; i < 8; ++i) px.push_back(uint16_t(100 * i));
+    EXPECT_TRUE(ds.putAndInsertUint16Array(DCM_PixelData, px.data(), unsigned(px.size())).good());
+    const std::string path = scratch(name + ".dcm");
+    EXPECT_TRUE(ff.saveFile(path.c_str(), EXS_LittleEndianExplicit).good());
+    return path;
+}
+
+std::vector<float> line_integrals(const std::string& path) { return read_target(path).line_integral; }
+
+}  // namespace
+
+// DICOM radiographs (PS3.3 C.8.11.3): LIN values are I (L = -ln value, 0 no signal); LOG values
+// are L up to a gain and an offset, falling as I rises where the sign is +1; without the
+// relationship a display image's attenuation is white (MONOCHROME2) or black (MONOCHROME1).
+TEST(Target, ReadsDicomRadiographs) {
+    const Target lin = read_target(dicom_radiograph("lin", "LIN", 1));
+    ASSERT_EQ(lin.width, 4);
+    ASSERT_EQ(lin.height, 2);
+    EXPECT_EQ(lin.valid[0], 0);
+    EXPECT_EQ(lin.valid_count, 7u);
+    EXPECT_FLOAT_EQ(lin.line_integral[3], -std::log(300.0f));
+    EXPECT_FLOAT_EQ(line_integrals(dicom_radiograph("log", "LOG", 1))[5], -500.0f);
+    EXPECT_FLOAT_EQ(line_integrals(dicom_radiograph("log-minus", "LOG", -1))[5], 500.0f);
+    EXPECT_FLOAT_EQ(line_integrals(dicom_radiograph("mono2", nullptr, 1))[2], 200.0f);
+    EXPECT_FLOAT_EQ(line_integrals(dicom_radiograph("mono1", nullptr, 1, "MONOCHROME1"))[2], -200.0f);
+    expect_refused(dicom_radiograph("lin-minus", "LIN", -1), "-1 with LIN");
+    expect_refused(dicom_radiograph("odd", "SQRT", 1), "'SQRT' is not LIN or LOG");
+    expect_refused(dicom_radiograph("colour", nullptr, 1, "PALETTE COLOR"), "MONOCHROME1 or MONOCHROME2");
+    expect_refused(dicom_radiograph("frames", "LOG", 1, "MONOCHROME2", 2), "an X-ray image has one frame");
 }

@@ -156,7 +156,9 @@ TEST_F(Registration, DeviceSimilarityMatchesTheReference) {
 // its final trust region: the last level's 0.025 mm and degrees per parameter move the error
 // points (within 111 mm of the centre) by at most 0.025 sqrt(3) (1 + 111 pi / 180) = 0.13 mm.
 // Allowed: a tenth of a voxel (0.54 mm; the phantom's voxels are 5.4 mm), for either measure,
-// from a start 8.7 mm off (measured: 0.015 and 0.016 mm).
+// from a start 8.7 mm off (measured: 0.020 and 0.016 mm). This also guards the restarts' bar
+// (renderer/register.cpp, clearly_best): taking the best restart by similarity alone ended 15.7 mm
+// off here, along the tilt the smooth phantom's images barely show.
 TEST_F(Registration, RecoversAKnownPose) {
     json j = drr_scene(64, 48);
     Scene scene = parse_scene(j, "register");

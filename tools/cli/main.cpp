@@ -17,7 +17,7 @@ static const char* kUsage =
     "         mpirun -n K slicecast render SCENE.json: the same parts, one per rank, composited over MPI\n"
     "  manifest merge MANIFEST.json... -o OUT.json [--partial]  one manifest from a sequence's shards\n"
     "  register SCENE.json --target IMAGE --init INIT.json -o RESULT.json [--levels 4,2,1] [--steps 4,2,2]\n"
-    "         [--measure ncc|gc] [--max-evaluations N] [--radius-mm R] [--set ...] [--device N]\n"
+    "         [--measure ncc|gc] [--max-evaluations N] [--radius-mm R] [--restart-tilt-deg D] [--set ...] [--device N]\n"
     "         the volume's rigid pose (volume.transform) that matches an X-ray image (docs/REGISTRATION.md)\n"
     "  info FILE                      dimensions, spacing, voxel type, value range, memory\n"
     "  info SCENE.json [--set ...]    what the scene resolves to, as JSON (for the peers)\n"

@@ -48,6 +48,10 @@ int cmd_register(const std::vector<std::string>& args) {
         else if (x == "--steps") steps = number_list(x, value());
         else if (x == "--max-evaluations") options.max_evaluations = int(parse_integer(x, value(), 1, 1000000));
         else if (x == "--radius-mm") options.radius_mm = parse_number(x, value());
+        else if (x == "--restart-tilt-deg") {
+            options.restart_tilt_deg = parse_number(x, value());
+            if (options.restart_tilt_deg < 0 || options.restart_tilt_deg > 90) throw UserError("--restart-tilt-deg: must lie in 0..90");
+        }
         else if (x == "--measure") {
             const std::string& m = value();
             if (m == "ncc") options.measure = SimilarityMeasure::Ncc;

@@ -362,6 +362,14 @@ Target target_from(const py::object& t) {
     return out;
 }
 
+// A 4 x 4 as numpy writes it, rows first (glm keeps columns).
+py::array_t<double> to_numpy(const glm::dmat4& m) {
+    py::array_t<double> out({4, 4});
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) out.mutable_at(r, c) = m[c][r];
+    return out;
+}
+
 glm::dmat4 rigid_from(const py::object& m, const std::string& where) {
     py::array_t<double, py::array::c_style | py::array::forcecast> a(m);
     if (a.ndim() != 2 || a.shape(0) != 4 || a.shape(1) != 4) fail(where, "must be a 4 x 4 matrix");
@@ -406,10 +414,7 @@ py::dict register_pose(PyRenderer& pr, const py::object& scene, const py::object
         r = register_volume(pr.r.ctx, s, *vol, target, init, o);
     }
     py::dict out = py::module_::import("json").attr("loads")(registration_json(r, o).dump());
-    py::array_t<double> m({4, 4});
-    for (int row = 0; row < 4; ++row)
-        for (int c = 0; c < 4; ++c) m.mutable_at(row, c) = r.transform[c][row];
-    out["transform"] = m;
+    out["transform"] = to_numpy(r.transform);
     return out;
 }
 
@@ -510,10 +515,7 @@ PYBIND11_MODULE(slicecast, m) {
             PoseParams p;
             std::copy(params.begin(), params.end(), p.begin());
             const glm::dmat4 m = moved_pose(p, rigid_from(start, "start"), {centre[0], centre[1], centre[2]});
-            py::array_t<double> out({4, 4});
-            for (int r = 0; r < 4; ++r)
-                for (int c = 0; c < 4; ++c) out.mutable_at(r, c) = m[c][r];
-            return out;
+            return to_numpy(m);
         },
         py::arg("params"), py::arg("start"), py::arg("centre"),
         "cpu/registration.h: Tr(centre + t) R(r) Tr(-centre) start, params = (r in degrees, t in mm), as register searches");

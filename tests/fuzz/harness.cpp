@@ -4,6 +4,7 @@
 #include "cpu/formats/loaders.h"
 #include "cpu/poses.h"
 #include "cpu/scene.h"
+#include "cpu/target.h"
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -132,6 +133,14 @@ void dicom(const uint8_t* d, size_t n) {
     expecting_user_errors([&] { load_volume(series.string()); });
 }
 
+// A DICOM radiograph as registration reads its target (cpu/target.cpp, load_dicom_plane). Inputs
+// without the preamble's "DICM" are left out: read_target hands those to OpenImageIO.
+void xray_target(const uint8_t* d, size_t n) {
+    if (n < 132 || std::memcmp(d + 128, "DICM", 4) != 0) return;
+    std::string path = write("target.dcm", std::string(reinterpret_cast<const char*>(d), n));
+    expecting_user_errors([&] { read_target(path); });
+}
+
 void fli(const uint8_t* d, size_t n) {
     std::string path = write("database.fli", std::string(reinterpret_cast<const char*>(d), n));
     expecting_user_errors([&] { read_fli(path); });
@@ -142,7 +151,7 @@ void fli(const uint8_t* d, size_t n) {
 const std::vector<NamedTarget>& targets() {
     static const std::vector<NamedTarget> all = {{"nrrd", nrrd}, {"nrrd_detached", nrrd_detached}, {"nifti", nifti}, {"raw", raw},
                                                  {"metaimage", metaimage}, {"scene", scene}, {"poses", poses},         {"fli", fli},
-                                                 {"dicom", dicom}};
+                                                 {"dicom", dicom}, {"xray_target", xray_target}};
     return all;
 }
 

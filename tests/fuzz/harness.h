@@ -18,7 +18,7 @@ struct NamedTarget {
     const char* name;
     Target run;
 };
-// Every target: nrrd, nrrd_detached, nifti, raw, scene, poses, fli.
+// Every target: nrrd, nrrd_detached, nifti, raw, metaimage, scene, poses, fli, dicom, xray_target.
 const std::vector<NamedTarget>& targets();
 Target find_target(const std::string& name);
 

@@ -8,6 +8,19 @@
 
 namespace sc {
 
+Target target_from_line_integrals(int w, int h, std::vector<float> line_integral, const std::string& where) {
+    Target t;
+    t.width = w, t.height = h;
+    t.line_integral = std::move(line_integral);
+    t.valid.assign(t.line_integral.size(), 0);
+    for (size_t p = 0; p < t.line_integral.size(); ++p) {
+        if (std::isfinite(t.line_integral[p])) t.valid[p] = 1, ++t.valid_count;
+        else t.line_integral[p] = 0;
+    }
+    if (t.valid_count == 0) fail(where, "no valid pixel (every L is infinite or NaN, every intensity 0, or every value of a LIN image 0 or less)");
+    return t;
+}
+
 namespace {
 
 // A DICOM radiograph's L, up to a positive gain and an offset where the image is logarithmic
@@ -32,17 +45,12 @@ Target dicom_target(const std::string& path) {
     } else {
         fail(path, "(0028,1040) Pixel Intensity Relationship: '" + rel + "' is not LIN or LOG");
     }
-    Target t;
-    t.width = d.width, t.height = d.height;
-    t.line_integral.assign(d.values.size(), 0.0f);
-    t.valid.assign(d.values.size(), 0);
+    std::vector<float> L(d.values.size());
     for (size_t p = 0; p < d.values.size(); ++p) {
         const double v = d.values[p];
-        const double L = linear ? (v > 0 ? -std::log(v) : NAN) : sign * v;
-        if (std::isfinite(L)) t.line_integral[p] = float(L), t.valid[p] = 1, ++t.valid_count;
+        L[p] = float(linear ? (v > 0 ? -std::log(v) : NAN) : sign * v);
     }
-    if (t.valid_count == 0) fail(path, "no valid pixel (every value of a LIN image 0 or less)");
-    return t;
+    return target_from_line_integrals(d.width, d.height, std::move(L), path);
 }
 
 }  // namespace
@@ -65,18 +73,12 @@ Target read_target(const std::string& path) {
     }
     std::vector<float> all(size_t(spec.width) * size_t(spec.height) * size_t(spec.nchannels));
     buf.get_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, all.data());
-    Target t;
-    t.width = spec.width, t.height = spec.height;
-    const size_t n = size_t(t.width) * size_t(t.height);
-    t.line_integral.assign(n, 0.0f);
-    t.valid.assign(n, 0);
-    for (size_t p = 0; p < n; ++p) {
+    std::vector<float> L(size_t(spec.width) * size_t(spec.height));
+    for (size_t p = 0; p < L.size(); ++p) {
         const float v = all[p * size_t(spec.nchannels) + size_t(channel)];
-        const float L = line ? v : (v > 0 ? -std::log(v) : NAN);
-        if (std::isfinite(L)) t.line_integral[p] = L, t.valid[p] = 1, ++t.valid_count;
+        L[p] = line ? v : (v > 0 ? -std::log(v) : NAN);
     }
-    if (t.valid_count == 0) fail(path, "no valid pixel (every L is infinite or NaN, or every intensity 0)");
-    return t;
+    return target_from_line_integrals(spec.width, spec.height, std::move(L), path);
 }
 
 }  // namespace sc

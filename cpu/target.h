@@ -23,6 +23,10 @@ struct Target {
     size_t valid_count = 0;
 };
 
+// A w x h target from per-pixel L (row 0 at the top): valid where L is finite, 0 elsewhere.
+// Refused with one line naming `where` where no pixel is valid.
+Target target_from_line_integrals(int w, int h, std::vector<float> line_integral, const std::string& where);
+
 // Throws UserError naming the file: unreadable, no L or I channel and more than one channel, or
 // no valid pixel.
 Target read_target(const std::string& path);

@@ -108,7 +108,7 @@ struct CameraParams {
 SC_CONST kSimilarityBindingParams = 0;
 SC_CONST kSimilarityBindingImage = 1;   // vec4 per pixel: raycast.comp's output (L in x)
 SC_CONST kSimilarityBindingTarget = 2;  // vec4 per pixel: centred target L, its centred Sobel x and y, the masks (bit 0 NCC, bit 1 gradients)
-SC_CONST kSimilarityBindingSums = 3;    // kSimilaritySums floats per workgroup and frame
+SC_CONST kSimilarityBindingSums = 3;    // kSimilaritySums floats per workgroup
 SC_CONST kSimilarityWorkgroup = 8;      // 8 x 8 invocations
 // The sums, in this order: over the NCC mask a, a^2, a b; over the gradient mask gx, gx^2, gx hx,
 // gy, gy^2, gy hy (a = L - shift of the DRR, b the target's centred L; g its Sobel, h the target's).
@@ -117,7 +117,7 @@ SC_CONST kSimilaritySums = 9;
 struct SimilarityParams {
     ivec2 image;          // width, height
     float shift;          // subtracted from the DRR's L before its sums (a guess at its mean: less cancellation)
-    uint frames;          // frames of a batch in the image buffer, one after the other
+    float unused;
 };
 
 // Texture slicing (renderer/slicing.cpp, glsl/slice.vert, glsl/slice.frag).
@@ -182,6 +182,7 @@ static_assert(offsetof(FrameParams, shading) == 208 && offsetof(FrameParams, vox
 static_assert(offsetof(FrameParams, brick_grid) == 256 && sizeof(FrameParams) == 22 * 16, "FrameParams std140 size");
 static_assert(offsetof(SliceParams, normal) == 64 && offsetof(SliceParams, reach) == 112, "SliceParams std140 offsets");
 static_assert(offsetof(SliceParams, clip_centre) == 128 && offsetof(SliceParams, clip_half) == 144, "SliceParams std140 offsets");
+static_assert(offsetof(SimilarityParams, shift) == 8 && sizeof(SimilarityParams) == 16, "SimilarityParams std140 layout");
 static_assert(sizeof(SliceParams) == 10 * 16 && offsetof(SliceBlock, slice) == 22 * 16, "SliceBlock std140 layout");
 static_assert(sizeof(SliceVertex) == 32, "SliceVertex is two vec4 vertex attributes");
 }  // namespace sc::shader

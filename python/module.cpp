@@ -349,17 +349,7 @@ Target target_from(const py::object& t) {
     if (!py::isinstance<py::array>(t)) return read_target(py::module_::import("os").attr("fspath")(t).cast<std::string>());
     py::array_t<float, py::array::c_style | py::array::forcecast> a(t);
     if (a.ndim() != 2) fail("target", "an array of L must have 2 dimensions [rows, columns], got " + std::to_string(a.ndim()));
-    Target out;
-    out.height = int(a.shape(0)), out.width = int(a.shape(1));
-    const float* p = a.data();
-    for (py::ssize_t i = 0; i < a.size(); ++i) {
-        const bool ok = std::isfinite(p[i]);
-        out.line_integral.push_back(ok ? p[i] : 0.0f);
-        out.valid.push_back(ok);
-        out.valid_count += ok;
-    }
-    if (out.valid_count == 0) fail("target", "no valid pixel (every L is infinite or NaN)");
-    return out;
+    return target_from_line_integrals(int(a.shape(1)), int(a.shape(0)), std::vector<float>(a.data(), a.data() + a.size()), "target");
 }
 
 // A 4 x 4 as numpy writes it, rows first (glm keeps columns).

@@ -41,7 +41,7 @@ struct Level {
     Level(Context& c, const Scene& s, const Volume& v, const Target& target, SimilarityMeasure m) : ctx(c), scene(s), vol(v), measure(m) {
         scene.render.batch = 1;
         init_raycast_gpu(ctx, gpu, scene, vol);
-        init_similarity_gpu(ctx, sim, target, gpu.output, 1);
+        init_similarity_gpu(ctx, sim, target, gpu.output);
         set_similarity_shift(sim, mean_valid(target));
     }
     ~Level() {
@@ -55,7 +55,7 @@ struct Level {
         set_volume_transform(scene, pose);
         render_raycast_gpu_on_device(ctx, gpu, std::span<const Scene>(&scene, 1), vol, sim.commands);
         double mean = 0;
-        const SimilarityValues v = read_similarity(sim, 0, &mean);
+        const SimilarityValues v = read_similarity(sim, &mean);
         set_similarity_shift(sim, mean);  // the next DRR is much like this one
         ++evaluations;
         return measure == SimilarityMeasure::Ncc ? v.ncc : v.gradient;

@@ -38,7 +38,7 @@ void record_commands(Context& ctx, SimilarityGpu& sim) {
     vkCmdBindPipeline(sim.commands, VK_PIPELINE_BIND_POINT_COMPUTE, sim.pipeline);
     vkCmdBindDescriptorSets(sim.commands, VK_PIPELINE_BIND_POINT_COMPUTE, sim.pipeline_layout, 0, 1, &sim.set, 0, nullptr);
     const uint32_t w = uint32_t(shader::kSimilarityWorkgroup);
-    vkCmdDispatch(sim.commands, (uint32_t(sim.width) + w - 1) / w, (uint32_t(sim.height) + w - 1) / w, uint32_t(sim.frames));
+    vkCmdDispatch(sim.commands, (uint32_t(sim.width) + w - 1) / w, (uint32_t(sim.height) + w - 1) / w, 1);
     VkMemoryBarrier after{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     after.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     after.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
@@ -48,11 +48,10 @@ void record_commands(Context& ctx, SimilarityGpu& sim) {
 
 }  // namespace
 
-void init_similarity_gpu(Context& ctx, SimilarityGpu& sim, const Target& target, const Buffer& image, int frames) {
-    sim.width = target.width, sim.height = target.height, sim.frames = frames;
+void init_similarity_gpu(Context& ctx, SimilarityGpu& sim, const Target& target, const Buffer& image) {
+    sim.width = target.width, sim.height = target.height;
     const size_t pixels = size_t(sim.width) * size_t(sim.height);
-    if (image.size < VkDeviceSize(pixels * frames * sizeof(glm::vec4)))
-        throw UserError("registration: the DRR buffer is smaller than " + std::to_string(frames) + " frames of the target's size");
+    if (image.size < VkDeviceSize(pixels * sizeof(glm::vec4))) throw UserError("registration: the DRR buffer is smaller than the target");
     const std::vector<uint8_t> grad = gradient_mask(sim.width, sim.height, target.valid);
     const std::vector<float> b = centred(target.line_integral, target.valid, sim.ncc);
     const std::vector<float> hx = centred(sobel(target.line_integral, sim.width, sim.height, false), grad, sim.gx);
@@ -66,7 +65,7 @@ void init_similarity_gpu(Context& ctx, SimilarityGpu& sim, const Target& target,
     });
     const uint32_t w = uint32_t(shader::kSimilarityWorkgroup);
     sim.groups = ((uint32_t(sim.width) + w - 1) / w) * ((uint32_t(sim.height) + w - 1) / w);
-    sim.sums = create_host_buffer(ctx, size_t(sim.groups) * size_t(frames) * shader::kSimilaritySums * sizeof(float),
+    sim.sums = create_host_buffer(ctx, size_t(sim.groups) * shader::kSimilaritySums * sizeof(float),
                                   VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     sim.params = create_host_buffer(ctx, sizeof(shader::SimilarityParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     set_similarity_shift(sim, 0);
@@ -94,13 +93,12 @@ void set_similarity_shift(SimilarityGpu& sim, double shift) {
     shader::SimilarityParams p{};
     p.image = glm::ivec2(sim.width, sim.height);
     p.shift = float(shift);
-    p.frames = uint32_t(sim.frames);
     std::memcpy(sim.params.data, &p, sizeof p);
 }
 
-SimilarityValues read_similarity(const SimilarityGpu& sim, int frame, double* mean) {
+SimilarityValues read_similarity(const SimilarityGpu& sim, double* mean) {
     const float shift = static_cast<const shader::SimilarityParams*>(sim.params.data)->shift;
-    const float* s = static_cast<const float*>(sim.sums.data) + size_t(frame) * sim.groups * shader::kSimilaritySums;
+    const float* s = static_cast<const float*>(sim.sums.data);
     double t[shader::kSimilaritySums] = {};
     for (uint32_t g = 0; g < sim.groups; ++g)
         for (int k = 0; k < shader::kSimilaritySums; ++k) t[k] += s[size_t(g) * shader::kSimilaritySums + size_t(k)];

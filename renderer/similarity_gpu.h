@@ -19,7 +19,7 @@ struct SimilarityGpu {
     VkDescriptorSet set = VK_NULL_HANDLE;
     Buffer params, target, sums;
     VkCommandBuffer commands = VK_NULL_HANDLE;  // recorded once: barrier, dispatch, barrier to the host
-    int width = 0, height = 0, frames = 1;
+    int width = 0, height = 0;
     uint32_t groups = 0;  // workgroups per frame
     // The target's half of each correlation: n, sum b and sum b^2 over its mask.
     CorrelationSums ncc, gx, gy;
@@ -30,14 +30,13 @@ struct SimilarityValues {
     double gradient = 0;  // gradient correlation (the mean of the two Sobel NCCs)
 };
 
-// `image`: the buffer the DRRs are rendered into (RaycastGpu::output), `frames` of the target's
-// size after one another.
-void init_similarity_gpu(Context& ctx, SimilarityGpu& sim, const Target& target, const Buffer& image, int frames);
+// `image`: the buffer the DRR is rendered into (RaycastGpu::output, one frame of the target's size).
+void init_similarity_gpu(Context& ctx, SimilarityGpu& sim, const Target& target, const Buffer& image);
 // Sets the shift subtracted from the DRR's L before its sums: a guess at the DRR's mean over the
 // mask (the last DRR's is a good one), so that sum a^2 does not swamp n var a in float.
 void set_similarity_shift(SimilarityGpu& sim, double shift);
-// After a submission of sim.commands: the measures of `frame`, and the DRR's mean L over the mask.
-SimilarityValues read_similarity(const SimilarityGpu& sim, int frame, double* mean = nullptr);
+// After a submission of sim.commands: the measures, and the DRR's mean L over the mask.
+SimilarityValues read_similarity(const SimilarityGpu& sim, double* mean = nullptr);
 void destroy_similarity_gpu(Context& ctx, SimilarityGpu& sim);
 
 }  // namespace sc

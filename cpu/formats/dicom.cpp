@@ -253,6 +253,20 @@ void copy_frame(const ImageFile& f, const uint8_t* bytes, size_t frame, T* out, 
     }
 }
 
+// Calls use.template operator()<Stored>() with the type the file's samples are stored in (Bits
+// Allocated 8, 16 or 32, as read_header checks, and Pixel Representation).
+template <class F>
+void with_stored_type(const ImageFile& f, F&& use) {
+    switch (int(f.bits_allocated) * (f.is_signed ? -1 : 1)) {
+        case 8: use.template operator()<uint8_t>(); break;
+        case -8: use.template operator()<int8_t>(); break;
+        case 16: use.template operator()<uint16_t>(); break;
+        case -16: use.template operator()<int16_t>(); break;
+        case 32: use.template operator()<uint32_t>(); break;
+        default: use.template operator()<int32_t>(); break;
+    }
+}
+
 }  // namespace
 
 DicomPlane load_dicom_plane(const std::string& path) {
@@ -268,16 +282,7 @@ DicomPlane load_dicom_plane(const std::string& path) {
     out.width = int(f.columns), out.height = int(f.rows);
     out.values.resize(size_t(f.columns) * f.rows);
     const Plane& p = planes[0];
-    if (f.bits_allocated == 8) {
-        if (f.is_signed) copy_frame<int8_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
-        else copy_frame<uint8_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
-    } else if (f.bits_allocated == 16) {
-        if (f.is_signed) copy_frame<int16_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
-        else copy_frame<uint16_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
-    } else {
-        if (f.is_signed) copy_frame<int32_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
-        else copy_frame<uint32_t>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true);
-    }
+    with_stored_type(f, [&]<class Stored>() { copy_frame<Stored>(f, bytes, 0, out.values.data(), p.slope, p.intercept, true); });
     DcmDataset* ds = keep->getDataset();
     out.intensity_relationship = text(ds, DCM_PixelIntensityRelationship);
     out.photometric = text(ds, DCM_PhotometricInterpretation);
@@ -423,23 +428,20 @@ Volume load_dicom(const std::string& path, const std::string& series) {
         v.voxels = std::move(out);
         v.voxel_type = "float32";
     };
-    auto as_stored = [&]<class Stored>(const char* name) {
+    auto as_stored = [&]<class Stored>() {
         if (!uniform) return as_float.template operator()<Stored>();
         std::vector<Stored> out;
         fill.template operator()<Stored>(out, false);
         v.voxels = std::move(out);
-        v.voxel_type = name;
+        v.voxel_type = kept_type_name(voxel_type(v));
         v.scale = planes[0].slope;
         v.offset = planes[0].intercept;
     };
-    switch (int(first.bits_allocated) * (first.is_signed ? -1 : 1)) {
-        case 8: as_stored.template operator()<uint8_t>("uint8"); break;
-        case -8: as_stored.template operator()<int8_t>("int8"); break;
-        case 16: as_stored.template operator()<uint16_t>("uint16"); break;
-        case -16: as_stored.template operator()<int16_t>("int16"); break;
-        case 32: as_float.template operator()<uint32_t>(); break;
-        default: as_float.template operator()<int32_t>(); break;
-    }
+    // 32-bit samples become float32 (the volume keeps no 32-bit integers; docs/FORMATS.md).
+    with_stored_type(first, [&]<class Stored>() {
+        if constexpr (sizeof(Stored) == 4) as_float.template operator()<Stored>();
+        else as_stored.template operator()<Stored>();
+    });
     if (!uniform) v.warnings.push_back("Rescale Slope/Intercept differ between slices; voxels rescaled to float32");
     return v;
 }

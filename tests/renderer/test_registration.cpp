@@ -41,12 +41,9 @@ glm::dmat4 turned(double deg, glm::dvec3 axis, glm::dvec3 t) {
 }
 
 Target target_of(const Image& img) {
-    Target t;
-    t.width = img.width, t.height = img.height;
-    for (int i = 0; i < img.width * img.height; ++i) t.line_integral.push_back(img.pixels[size_t(i) * img.channels.size()]);
-    t.valid.assign(t.line_integral.size(), 1);
-    t.valid_count = t.valid.size();
-    return t;
+    std::vector<float> L;
+    for (int i = 0; i < img.width * img.height; ++i) L.push_back(img.pixels[size_t(i) * img.channels.size()]);
+    return target_from_line_integrals(img.width, img.height, std::move(L), "drr");
 }
 
 // First-order bound on |device - reference| for one correlation (cpu/similarity.h,
@@ -98,7 +95,7 @@ TEST_F(Registration, DeviceSimilarityMatchesTheReference) {
     ASSERT_LT(want_ncc, 0.999);  // a pose apart: not trivially 1
 
     SimilarityGpu sim;
-    init_similarity_gpu(ctx, sim, target, gpu.output, 1);
+    init_similarity_gpu(ctx, sim, target, gpu.output);
     const double eps = std::ldexp(1.0, -24);
     // The bound's inputs: the target's centred L and Sobel gradients, the DRR's as the device forms them.
     auto centred = [&](const std::vector<float>& v, const std::vector<uint8_t>& mask) {
@@ -116,13 +113,13 @@ TEST_F(Registration, DeviceSimilarityMatchesTheReference) {
         set_similarity_shift(sim, shift);
         render_raycast_gpu_on_device(ctx, gpu, std::span<const Scene>(&scene, 1), vol, sim.commands);
         double mean = 0;
-        const SimilarityValues got = read_similarity(sim, 0, &mean);
+        const SimilarityValues got = read_similarity(sim, &mean);
         std::vector<double> sa, da;
         for (size_t i = 0; i < a.size(); ++i)
             if (target.valid[i]) sa.push_back(double(a[i]) - shift), da.push_back(eps * std::abs(double(a[i]) - shift));
         const double ncc_bound = correlation_bound(sa, da, centred(target.line_integral, target.valid));
-        // Sobel on the device: eight weighted terms of magnitude sum 8 max|L|, summed in float
-        // (at most 4 roundings deep), so |dg| <= 4 eps sum |w L|.
+        // Sobel on the device: two sums of three weighted terms (the weights 1 and 2 exact), then
+        // their difference, in float: 3 roundings deep, so |dg| <= 3 eps sum |w L|.
         double gc_bound = 0;
         for (bool vertical : {false, true}) {
             const std::vector<float> ga = sobel(a, w, h, vertical), gb = sobel(target.line_integral, w, h, vertical);
@@ -134,16 +131,18 @@ TEST_F(Registration, DeviceSimilarityMatchesTheReference) {
                     double mag = 0;
                     for (int dy = -1; dy <= 1; ++dy)
                         for (int dx = -1; dx <= 1; ++dx) mag += (2 - std::abs(dx == 0 ? dy : dx)) * std::abs(a[size_t((y + dy) * w + x + dx)]);
-                    g.push_back(ga[i]), dg.push_back(4 * eps * mag + eps * std::abs(ga[i]));  // the reference's own float rounding
+                    g.push_back(ga[i]), dg.push_back(3 * eps * mag + eps * std::abs(ga[i]));  // the reference's own float rounding
                 }
             gc_bound += 0.5 * correlation_bound(g, dg, centred(gb, gmask));
         }
         EXPECT_NEAR(got.ncc, want_ncc, ncc_bound) << "shift " << shift;
         EXPECT_NEAR(got.gradient, want_gc, gc_bound) << "shift " << shift;
-        double want_mean = 0;
-        for (size_t i = 0; i < a.size(); ++i) want_mean += target.valid[i] ? a[i] : 0;
-        want_mean /= double(target.valid_count);
-        EXPECT_NEAR(mean, want_mean, 1e-5 * want_mean);
+        // The mean: sum a over the mask on the device (each a rounded once, then the tree's 6
+        // roundings) over n, plus the shift: within 7 eps sum |a| / n.
+        double want_mean = 0, abs_sum = 0;
+        for (double x : sa) want_mean += x + shift, abs_sum += std::abs(x);
+        want_mean /= double(sa.size());
+        EXPECT_NEAR(mean, want_mean, 7 * eps * abs_sum / double(sa.size()));
         std::printf("shift %g: ncc %.9f (reference %.9f, bound %.2e), gc %.9f (reference %.9f, bound %.2e)\n", shift, got.ncc, want_ncc,
                     ncc_bound, got.gradient, want_gc, gc_bound);
     }

@@ -15,12 +15,12 @@ namespace sc {
 
 namespace {
 
-// "4,2,1" -> {4, 2, 1}
-std::vector<double> number_list(const std::string& option, const std::string& text) {
-    std::vector<double> out;
+// "4,2,1" -> {"4", "2", "1"}
+std::vector<std::string> comma_items(const std::string& option, const std::string& text) {
+    std::vector<std::string> out;
     std::stringstream ss(text);
     std::string item;
-    while (std::getline(ss, item, ',')) out.push_back(parse_number(option, item));
+    while (std::getline(ss, item, ',')) out.push_back(item);
     if (out.empty()) throw UserError(option + ": needs a comma-separated list");
     return out;
 }
@@ -30,7 +30,8 @@ std::vector<double> number_list(const std::string& option, const std::string& te
 int cmd_register(const std::vector<std::string>& args) {
     std::string scene_path, target_path, init_path, output;
     std::vector<std::string> overrides;
-    std::vector<double> factors, steps;
+    std::vector<int> factors;
+    std::vector<double> steps;
     int device = -1;
     RegisterOptions options;
     for (size_t i = 0; i < args.size(); ++i) {
@@ -44,8 +45,11 @@ int cmd_register(const std::vector<std::string>& args) {
         else if (x == "-o" || x == "--output") output = value();
         else if (x == "--set") overrides.push_back(value());
         else if (x == "--device") device = int(parse_integer(x, value(), 0, 1000));
-        else if (x == "--levels") factors = number_list(x, value());
-        else if (x == "--steps") steps = number_list(x, value());
+        else if (x == "--levels") {
+            for (const std::string& f : comma_items(x, value())) factors.push_back(int(parse_integer(x, f, 1, 64)));
+        } else if (x == "--steps") {
+            for (const std::string& st : comma_items(x, value())) steps.push_back(parse_number(x, st));
+        }
         else if (x == "--max-evaluations") options.max_evaluations = int(parse_integer(x, value(), 1, 1000000));
         else if (x == "--radius-mm") options.radius_mm = parse_number(x, value());
         else if (x == "--restart-tilt-deg") {
@@ -68,15 +72,13 @@ int cmd_register(const std::vector<std::string>& args) {
         if (factors.empty()) factors.assign(steps.size(), 1);
         // The default levels' rule (docs/REGISTRATION.md): a step of f voxels at binning f, at least 2.
         if (steps.empty())
-            for (double f : factors) steps.push_back(std::max(2.0, f));
+            for (int f : factors) steps.push_back(std::max(2.0, double(f)));
         if (factors.size() != steps.size())
             throw UserError("--steps: " + std::to_string(steps.size()) + " steps for " + std::to_string(factors.size()) + " levels");
         options.levels.clear();
         for (size_t k = 0; k < factors.size(); ++k) {
-            if (factors[k] != std::floor(factors[k]) || factors[k] < 1 || factors[k] > 64)
-                throw UserError("--levels: each must be an integer from 1 to 64");
             if (!(steps[k] > 0)) throw UserError("--steps: each must be greater than 0");
-            options.levels.push_back({int(factors[k]), steps[k]});
+            options.levels.push_back({factors[k], steps[k]});
         }
     }
     namespace fs = std::filesystem;

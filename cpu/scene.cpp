@@ -340,10 +340,9 @@ RenderSettings parse_render(const Section& r) {
     if (out.pre_integrated && out.mode != Mode::Composite && out.mode != Mode::Xray)
         throw UserError(r.where("classification") + ": pre-integrated: modes composite and xray (a maximum or an iso crossing "
                         "of a linear segment lies at a sample already)");
-    if (out.pre_integrated && out.method != "raycast-cpu" && out.method != "raycast-gpu" && out.method != "slices-va3d" &&
-        out.method != "slices-va3d-clip" && out.method != "shells")
-        throw UserError(r.where("classification") + ": pre-integrated: the ray casters, slices-va3d, slices-va3d-clip and shells "
-                        "only so far (the object-aligned stacks do not take the ray caster's samples)");
+    if (out.pre_integrated && (out.method == "fli" || out.method == "analytic"))
+        throw UserError(r.where("classification") + ": pre-integrated: the ray casters and the slicing methods only (" + out.method +
+                        " takes no samples to make segments of)");
     out.isovalue = r.number("isovalue", out.isovalue);
     out.early_termination = r.boolean("early_termination", out.early_termination);
     out.jitter = r.boolean("jitter", out.jitter);

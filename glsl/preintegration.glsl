@@ -47,13 +47,23 @@ vec4 preint_segment(float front, float back) {
     return preint_lookup(front, back);
 }
 
+// A segment of another length than delta from `front` to `back` (the object-aligned stacks', whose
+// samples lie spacing / cos apart): X-ray exactly, the mean of mu times the length; composite
+// from the table's entry for delta with its opacity taken to the length, 1 - (1 - a)^(len / delta),
+// which is exact (the value runs linearly over the fraction of the segment, so its optical depth
+// is proportional to its length), and the colour per opacity kept, exact where the colour is
+// constant along the segment (docs/CONVENTIONS.md, "Pre-integration").
+vec4 preint_segment_over(float front, float back, float len) {
+    if (kMode == kModeXray) return vec4(mu_segment_mean(front, back) * len, 0.0, 0.0, 0.0);
+    vec4 d = preint_lookup(front, back);
+    if (!(d.a > 0.0)) return vec4(0.0);
+    float a = d.a >= 1.0 ? 1.0 : 1.0 - exp(log(1.0 - d.a) * len / frame.delta);
+    return vec4(d.rgb * (a / d.a), a);
+}
+
 // The pieces between the box faces and the first and last samples (cpu/preintegration.h,
 // end_piece): X-ray's from the field's value at the face, `face`, linearly to the sample's;
 // composite's at the sample's value as a constant segment of its own length.
 vec4 end_piece(float v, float len, float face) {
-    if (kMode == kModeXray) return vec4(mu_segment_mean(face, v) * len, 0.0, 0.0, 0.0);
-    vec4 d = preint_lookup(v, v);
-    if (!(d.a > 0.0)) return vec4(0.0);
-    float a = d.a >= 1.0 ? 1.0 : 1.0 - exp(log(1.0 - d.a) * len / frame.delta);
-    return vec4(d.rgb * (a / d.a), a);
+    return kMode == kModeXray ? preint_segment_over(face, v, len) : preint_segment_over(v, v, len);
 }

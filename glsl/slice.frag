@@ -10,12 +10,55 @@
 
 layout(location = 0) out vec4 out_colour;
 
+// Pre-integration on the object-aligned stacks: their samples lie on the layers, `spacing` apart
+// along the ray, so this fragment takes the segment from the layer before it (nearer the eye) to
+// its own; where that layer lies outside the box (past the stack's ends, or off the box in the
+// layer's plane) the piece from where the ray enters the box instead, and where the layer after
+// it lies outside, also the piece to where the ray leaves (docs/CONVENTIONS.md, "Pre-integration").
+// Whether a neighbour lies on the stack is decided by its layer index (v_attr.z, the same at every
+// vertex of a slice), not by its position, which for the outermost layers lies on the box faces up
+// to rounding.
+vec4 stack_segment(vec3 world, vec3 tc, vec3 dir, float spacing) {
+    const int a = slice.stack_axis, b = (a + 1) % 3, c = (a + 2) % 3;
+    const float top = float(frame.voxels[a] - 1);
+    // Layers per slice (1, or fewer slices than layers for slices-oa2d-trilinear with
+    // render.slices) and the way the index runs toward the eye.
+    const float per = slice.spacing / frame.spacing[a];
+    const float toward_eye = dir[a] > 0.0 ? -per : per;
+    vec3 front = world - spacing * dir, back = world + spacing * dir;
+    const float layer = v_attr.z;
+    bool has_front = layer + toward_eye >= -0.5 * per && layer + toward_eye <= top + 0.5 * per &&
+                     abs(front[b]) <= frame.box_half[b] && abs(front[c]) <= frame.box_half[c];
+    bool has_back = layer - toward_eye >= -0.5 * per && layer - toward_eye <= top + 0.5 * per &&
+                    abs(back[b]) <= frame.box_half[b] && abs(back[c]) <= frame.box_half[c];
+    float v = scalar_at(tc);
+    vec4 col;
+    Ray ray = camera_ray(ivec2(gl_FragCoord.xy));
+    vec2 span = (has_front && has_back) ? vec2(0.0) : ray_span(ray);
+    float t = dot(world - ray.origin, ray.dir);
+    if (has_front) {
+        col = lit(preint_segment_over(scalar_at(sample_texcoord(front)), v, spacing), tc, dir);
+    } else {
+        float face = kMode == kModeXray ? scalar_at(sample_texcoord(ray.origin + span.x * ray.dir)) : v;
+        col = lit(end_piece(v, clamp(t - span.x, 0.0, spacing), face), tc, dir);
+    }
+    if (!has_back) {
+        float face = kMode == kModeXray ? scalar_at(sample_texcoord(ray.origin + span.y * ray.dir)) : v;
+        col += (1.0 - col.a) * lit(end_piece(v, clamp(span.y - t, 0.0, spacing), face), tc, dir);
+    }
+    return col;
+}
+
 void main() {
     vec3 world, tc;
     fragment_sample(world, tc);
     if (!takes_sample(world)) discard;
     vec3 dir = ray_dir(world);
     float spacing = sample_spacing(dir);
+    if (kPreIntegrated && kObjectAligned) {
+        out_colour = stack_segment(world, tc, dir, spacing);
+        return;
+    }
     if (kPreIntegrated) {
         // The segment from the sample before this one to this one (the ray caster's sample k - 1
         // and k: these paths take its samples); at the ray's first sample the piece from the box

@@ -128,6 +128,7 @@ static int geometry_constant(SliceGeometry g) {
 static bool samples_as_ray_caster(SliceGeometry g, bool perspective) {
     return g == SliceGeometry::Shells || (!perspective && (g == SliceGeometry::Va3d || g == SliceGeometry::Va3dClip));
 }
+static bool object_aligned(SliceGeometry g) { return g == SliceGeometry::Oa2d || g == SliceGeometry::Oa2dTrilinear; }
 static bool samples_as_ray_caster(const SlicingGpu& gpu) { return gpu.flags & shader::kFlagRayCasterSamples; }
 
 static void create_pipelines(Context& ctx, SlicingGpu& gpu) {
@@ -175,10 +176,10 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     gpu.width = scene.output.width, gpu.height = scene.output.height;
     gpu.mode = mode_constant(scene.render.mode);
     gpu.flags = flag_constants(scene) | (samples_as_ray_caster(gpu.geometry, scene.camera.perspective) ? shader::kFlagRayCasterSamples : 0);
-    bool object_aligned = gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear;
-    create_volume_textures(ctx, gpu.tex, scene, vol, !object_aligned);
+    const bool stacks = object_aligned(gpu.geometry);
+    create_volume_textures(ctx, gpu.tex, scene, vol, !stacks);
     if (gpu.tex.atlas.bricked()) gpu.flags |= shader::kFlagBricked;
-    if (object_aligned) {
+    if (stacks) {
         const VkPhysicalDeviceLimits& lim = ctx.properties.limits;
         for (int a = 0; a < 3; ++a) {
             const glm::ivec2 layer(vol.dims[(a + 1) % 3], vol.dims[(a + 2) % 3]);
@@ -200,10 +201,12 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     gpu.ranges = create_device_buffer(ctx, samples_as_ray_caster(gpu) ? VkDeviceSize(gpu.width) * gpu.height * sizeof(glm::vec2) : 256,
                                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     // Pre-integration: each fragment takes the segment from the sample before it to its own
-    // (glsl/slice.frag), so only the paths whose fragments are the ray caster's samples can.
-    if (scene.render.pre_integrated && !samples_as_ray_caster(gpu))
-        throw UserError(scene.path + ": render.classification: pre-integrated slicing needs the ray caster's samples: slices-va3d or "
-                        "slices-va3d-clip under orthographic projection, or shells");
+    // (glsl/slice.frag): the ray caster's previous sample, or on the stacks the previous layer.
+    // Planar view-aligned slices under perspective have neither along their rays.
+    if (scene.render.pre_integrated && !samples_as_ray_caster(gpu) && !stacks)
+        throw UserError(scene.path + ": render.classification: pre-integrated slicing needs the ray caster's samples or the "
+                        "object-aligned stacks: slices-va3d or slices-va3d-clip under orthographic projection, shells, slices-oa2d or "
+                        "slices-oa2d-trilinear");
     std::vector<glm::vec4> preint = preint_entries(scene, vol, gpu.preint_layout);
     if (preint.empty()) preint.assign(1, glm::vec4(0));  // a stand-in the descriptor can bind
     gpu.preint = create_host_buffer(ctx, preint.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -211,7 +214,7 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     create_descriptors(ctx, gpu, mip);
     write_descriptors(ctx, gpu, mip);
     create_pipelines(ctx, gpu);
-    bool clips = gpu.geometry == SliceGeometry::Va3d || gpu.geometry == SliceGeometry::Va3dClip || object_aligned;  // not shells (yet)
+    bool clips = gpu.geometry == SliceGeometry::Va3d || gpu.geometry == SliceGeometry::Va3dClip || stacks;  // not shells (yet)
     if (clips && skips_empty_space(scene)) gpu.bricks = brick_ranges(vol, scene.render.skip_brick);
 }
 
@@ -273,8 +276,9 @@ static shader::SliceBlock make_params(const SlicingGpu& gpu, const Scene& s, con
 // same length of ray, spacing / |cos|, so the table is corrected for it once per frame, as the
 // thesis does (section 3.2.2), instead of per fragment. (Pre-classified stacks keep delta.)
 static void retune_table(Context& ctx, SlicingGpu& gpu, const Scene& s, const CameraFrame& f, const SliceMesh& mesh) {
-    bool object_aligned = gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear;
-    if (!object_aligned || f.perspective || s.render.pre_classification || s.render.mode != Mode::Composite) return;
+    if (!object_aligned(gpu.geometry) || f.perspective || s.render.pre_classification || s.render.pre_integrated ||
+        s.render.mode != Mode::Composite)
+        return;
     double length = mesh.spacing_mm / std::abs(glm::dot(f.forward, mesh.normal));
     if (float(length) == float(gpu.table_delta)) return;
     TfTable table = resample(s.tf, kTransferTableSize, Classified::Composite, length);
@@ -285,8 +289,7 @@ static void retune_table(Context& ctx, SlicingGpu& gpu, const Scene& s, const Ca
 // The stack a frame draws, built if this is the first frame that needs it; the descriptor set is
 // rewritten between frames (each frame records its command buffer afresh).
 static void ensure_stack(Context& ctx, SlicingGpu& gpu, const Scene& s, const Volume& vol, int axis) {
-    bool object_aligned = gpu.geometry == SliceGeometry::Oa2d || gpu.geometry == SliceGeometry::Oa2dTrilinear;
-    if (!object_aligned || axis < 0 || gpu.stack_built[axis]) return;
+    if (!object_aligned(gpu.geometry) || axis < 0 || gpu.stack_built[axis]) return;
     build_stack(ctx, gpu, s, vol, axis);
     write_descriptors(ctx, gpu, gpu.mode == shader::kModeMip);
 }
@@ -335,6 +338,7 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
     // View- and object-aligned slices cover only the part of the box that may contribute; the
     // samples they leave out would add exactly zero (docs/CONVENTIONS.md, "Empty space").
     const Box* region = nullptr;
+    Box grown;
     if (!gpu.bricks.range.empty()) {
         std::string key = occupancy_key(scene);
         if (key != gpu.region_key) {
@@ -343,6 +347,12 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
             if (scene.render.pre_integrated) gpu.region.half += sample_distance(scene, vol);
         }
         region = &gpu.region;
+        if (scene.render.pre_integrated && object_aligned(gpu.geometry)) {
+            // The stacks' segments are longer than a step and change with the view.
+            grown = gpu.region;
+            grown.half += longest_stack_segment(scene, vol, f, gpu.geometry == SliceGeometry::Oa2dTrilinear);
+            region = &grown;
+        }
     }
     SliceMesh mesh = build_slice_mesh(gpu.geometry, scene, vol, f, region);
     if (mesh.instances == 0) mesh.vertices.clear(), mesh.indices.clear();

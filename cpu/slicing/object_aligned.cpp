@@ -1,5 +1,6 @@
 // slices-oa2d and slices-oa2d-trilinear: the stack of voxel layers most parallel to the view.
 #include "cpu/slicing/mesh.h"
+#include "cpu/field.h"
 #include <algorithm>
 #include <cmath>
 
@@ -9,6 +10,25 @@ StackChoice choose_stack(glm::dvec3 view_dir) {
     glm::dvec3 a = glm::abs(view_dir);
     int axis = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
     return {axis, view_dir[axis] > 0};
+}
+
+double stack_spacing(const Scene& s, const Volume& vol, int axis, bool trilinear) {
+    int layers = vol.dims[axis];
+    long long count = trilinear && s.render.slices > 0 ? s.render.slices : layers;
+    return count > 1 ? (layers - 1) * vol.spacing[axis] / double(count - 1) : vol.spacing[axis];
+}
+
+double longest_stack_segment(const Scene& s, const Volume& vol, const CameraFrame& f, bool trilinear) {
+    int a = choose_stack(f.forward).axis;
+    double spacing = stack_spacing(s, vol, a, trilinear), lo = 1, hi = -1;
+    for (int corner = 0; corner < 4; ++corner) {
+        Ray r = pixel_ray(f, corner & 1 ? f.width - 1 : 0, corner & 2 ? f.height - 1 : 0);
+        lo = std::min(lo, r.dir[a]), hi = std::max(hi, r.dir[a]);
+    }
+    const double cap = 2 * glm::length(domain_half_extent(s, vol));
+    // Rays on both sides of the layers' plane: some pixel's ray runs along the layers.
+    if (lo <= 0 && hi >= 0) return cap;
+    return std::min(spacing / std::min(std::abs(lo), std::abs(hi)), cap);
 }
 
 // Object-aligned rectangles at the layers of the stack most parallel to the view (section 3.2.2),
@@ -23,7 +43,7 @@ void build_object_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const
     m.stack_axis = a;
     m.normal = glm::dvec3(0);
     m.normal[a] = 1;
-    m.spacing_mm = count > 1 ? (layers - 1) * vol.spacing[a] / double(count - 1) : vol.spacing[a];
+    m.spacing_mm = stack_spacing(s, vol, a, trilinear);
     for (long long j = 0; j < count; ++j) {
         long long i = stack.descending ? count - 1 - j : j;  // far layers first
         double layer = count > 1 ? double(i) * (layers - 1) / double(count - 1) : 0.0;

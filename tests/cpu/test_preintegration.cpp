@@ -160,6 +160,7 @@ TEST(Preintegration, BadSettingsAreRefused) {
     };
     EXPECT_EQ(refusal({}), "(accepted)");
     EXPECT_EQ(refusal({"render.mode=\"mip\""}).rfind("s.json: render.classification: pre-integrated: modes composite and xray", 0), 0u);
-    EXPECT_EQ(refusal({"render.method=\"slices-oa2d\""}).rfind("s.json: render.classification: pre-integrated: the ray casters, slices-va3d", 0), 0u);
+    EXPECT_EQ(refusal({"render.method=\"fli\""}).rfind("s.json: render.classification: pre-integrated: the ray casters and the slicing", 0), 0u);
+    EXPECT_EQ(refusal({"render.method=\"slices-oa2d\""}), "(accepted)");
     EXPECT_EQ(refusal({"render.mode=\"xray\"", "render.integration=\"siddon\""}).rfind("s.json: render.classification: pre-integrated belongs", 0), 0u);
 }

@@ -1,9 +1,12 @@
 // Texture slicing where it departs from the ray caster's sample points: planar slices under
 // perspective, object-aligned stacks, and the stack switch. Validation layers on.
+#include "cpu/camera.h"
 #include "cpu/error.h"
 #include "cpu/field.h"
 #include "cpu/formats/loaders.h"
+#include "cpu/geometry.h"
 #include "cpu/reference/raycast.h"
+#include "cpu/slicing/mesh.h"
 #include "renderer/render.h"
 #include <gtest/gtest.h>
 #include <algorithm>
@@ -156,6 +159,160 @@ TEST_F(SlicingPaths, ObjectAlignedStacksAreShaded) {
     EXPECT_LT(tri, 1.25 * 6.64e-2);
     EXPECT_LT(va3d, 1.25 * 1.41e-4);
     EXPECT_LT(oa2d, flat) << "the stacks must be lit";
+}
+
+// Pixels whose ray meets a layer of the stack inside the box, none within `margin` mm of the
+// box's faces in the layer's plane (where the fragment's own test and its neighbour's may round
+// apart), and takes a sample of the ray caster's: a chord shorter than a segment (at silhouette
+// edges parallel to the layers) may meet no layer, and the stacks miss it, as the ray caster
+// misses a chord between two of its samples, each on chords the other draws.
+static std::vector<bool> rays_meeting_layers(const Scene& s, const Volume& vol, double margin) {
+    const CameraFrame f = make_frame(s.camera, vol, s.output.width, s.output.height);
+    const int a = choose_stack(f.forward).axis, b = (a + 1) % 3, c = (a + 2) % 3;
+    const glm::dvec3 half = domain_half_extent(s, vol);
+    std::vector<bool> clean(size_t(f.width) * size_t(f.height));
+    for (int v = 0; v < f.height; ++v)
+        for (int u = 0; u < f.width; ++u) {
+            const Ray r = pixel_ray(f, u, v);
+            int inside = 0;
+            bool ambiguous = false;
+            for (int i = 0; i < vol.dims[a]; ++i) {
+                double t = ((i - (vol.dims[a] - 1) / 2.0) * vol.spacing[a] - r.origin[a]) / r.dir[a];
+                if (f.perspective && t <= 0) continue;
+                glm::dvec3 p = r.origin + t * r.dir;
+                double db = half[b] - std::abs(p[b]), dc = half[c] - std::abs(p[c]);
+                if (std::abs(db) < margin || std::abs(dc) < margin) ambiguous = true;
+                else if (db > 0 && dc > 0) ++inside;
+            }
+            const SampleRange k = ray_samples(r, half, sample_distance(s, vol), 0, f.perspective);
+            clean[size_t(v) * size_t(f.width) + size_t(u)] = inside > 0 && !ambiguous && k.first <= k.last;
+        }
+    return clean;
+}
+
+// Pre-integration on the object-aligned stacks (glsl/slice.frag, stack_segment): segments from
+// layer to layer, spacing / cos long, and end pieces to the box faces. With a classification that
+// is the same at every value (one colour c, opacity a per mm) every segment is constant, so the
+// image is exactly c (1 - (1 - a)^chord) with the chord of each pixel's ray through the box, as the
+// pre-integrated CPU ray caster gives it whatever its samples: the stacks must match it up to their
+// float arithmetic on every pixel whose ray meets a layer in the box (rays_meeting_layers, with a
+// margin of 1e-3 mm, far above the positions' float rounding). Bound: the opacity carried to a
+// segment's length goes through log and exp (Vulkan 1.3 section 51.2: log absolutely within 2^-21
+// on [0.5, 2], where 1 - a of one segment lies; exp within 3 + 2|x| ulp), so the optical depth
+// along a ray errs by at most 2^-21 per segment times its length in steps (the chord over delta,
+// plus the two end pieces), and each layer's exp and the blender's float over (2 roundings) add
+// 2^-24 (5 + 2) per layer; c at most 1. The pixels left out may miss their chord (at most one
+// segment, at the silhouette): there the difference is at most the reference's value. The
+// post-classified stacks, whose samples stand for spacing / cos each and know no faces, must fail
+// the bound. Also slices-oa2d-trilinear with 127 slices over the 64 layers (segments half as
+// long). Measured on lavapipe (64^3 phantom, 64 x 64): largest difference 2.1e-6 orthographic and
+// 3.8e-6 perspective (4.6e-6 with 127 slices) against a bound of 1.3e-4, 6 and 14 of the 4096
+// pixels left out; the post-classified stacks 0.082 and 0.111.
+TEST_F(SlicingPaths, ObjectAlignedPreIntegrationIsExactOnAConstantClassification) {
+    nlohmann::json flat = {{"transfer_function", {{"points", {{-10, 0.8, 0.6, 0.4, 0.02}, {10, 0.8, 0.6, 0.4, 0.02}}}}},
+                           {"render", {{"classification", "pre-integrated"}}}};
+    for (const char* projection : {"orthographic", "perspective"}) {
+        nlohmann::json x = flat;
+        x["camera"] = {{"projection", projection}};
+        Scene ref = scene("raycast-cpu", x);
+        Volume vol = load_scene_volume(ref.volume);
+        Image cpu = raycast_cpu(ref, vol);
+        const std::vector<bool> clean = rays_meeting_layers(ref, vol, 1e-3);
+        const double delta = sample_distance(ref, vol);
+        const double chord = 2 * glm::length(domain_half_extent(ref, vol));
+        const int most_layers = std::max({vol.dims.x, vol.dims.y, vol.dims.z});
+        const size_t n = cpu.channels.size();
+        const CameraFrame f = make_frame(ref.camera, vol, ref.output.width, ref.output.height);
+        const glm::dvec3 half = domain_half_extent(ref, vol);
+        for (const char* method : {"slices-oa2d", "slices-oa2d-trilinear", "slices-oa2d-trilinear/127"}) {
+            double worst = 0, worst_post = 0;
+            size_t left_out = 0;
+            // The trilinear stack with 127 slices over 64 layers: slices half a layer apart.
+            const bool halves = std::string(method).find("/127") != std::string::npos;
+            if (halves) x["render"]["slices"] = 127;
+            const Scene ms = scene(halves ? "slices-oa2d-trilinear" : method, x);
+            const double segment = std::max(longest_stack_segment(ms, vol, f, halves), delta);
+            const double slices = (halves ? 127 : most_layers) + 2.0;  // and the two end pieces
+            const double bound = std::ldexp(1.0, -21) * (chord / delta + 2) + std::ldexp(1.0, -24) * 7 * slices;
+            Image pre = render_on(ctx, ms, vol);
+            nlohmann::json post_scene = x;
+            post_scene["render"]["classification"] = "post";
+            Image post = render_on(ctx, scene(halves ? "slices-oa2d-trilinear" : method, post_scene), vol);
+            for (size_t i = 0; i < cpu.pixels.size(); ++i) {
+                const double d = std::abs(pre.pixels[i] - cpu.pixels[i]);
+                if (clean[i / n]) {
+                    worst = std::max(worst, d);
+                    worst_post = std::max(worst_post, double(std::abs(post.pixels[i] - cpu.pixels[i])));
+                } else if (!ray_path(pixel_ray(f, int(i / n) % f.width, int(i / n) / f.width), half, f.perspective).empty()) {
+                    // The chord one of the two misses is shorter than a segment: at most 1 - (1 - a)^segment.
+                    left_out += i % n == 0;
+                    EXPECT_LE(d, 1 - std::pow(1 - 0.02, segment) + bound) << method << " " << projection << " pixel " << i / n;
+                }
+            }
+            std::printf("%s, %s, constant classification: largest difference from the exact image %.3g (post-classified %.3g), "
+                        "bound %.3g; %zu pixels left out\n", method, projection, worst, worst_post, bound, left_out);
+            EXPECT_LE(worst, bound) << method << " " << projection;
+            EXPECT_GT(worst_post, 10 * bound) << "the bound must tell the segments from the samples";
+            EXPECT_LT(left_out, cpu.pixels.size() / n / 200) << "the rays left out lie at the silhouette only";
+        }
+    }
+}
+
+// Where pre-integration pays on the stacks: their samples are fixed at the layers, which the
+// phantom preset's narrow opacity peaks fall between; the segments integrate the transfer function
+// between the layers instead. Against the converged reference (raycast-cpu pre-integrated at step
+// 0.125), orthographic, 64^3 phantom, 64 x 64, RMSE over RGBA. And X-ray on lung1 (128 x 128,
+// against the exact integral of the trilinear field), which the box cuts through tissue: the post-
+// classified stacks' samples stand for spacing / cos each and know no faces, the segments end at
+// the faces. Measured on lavapipe: composite post 8.15e-2, pre-integrated 5.24e-2 (both stacks'
+// methods); lit (head light) 5.81e-2 and 4.08e-2; lung1 X-ray slices-oa2d 1.67e-3 and 1.37e-4,
+// slices-oa2d-trilinear 1.67e-3 and 1.35e-4. (On the phantom, which vanishes at the faces, X-ray
+// gains nothing: 3.02e-3 either way.) What is left is the stacks' own field, bilinear in a layer
+// and linear between layers along the ray, not the classification's sampling. Asserted: each below
+// 1.25 x its measurement, and pre-integrated below post-classified.
+TEST_F(SlicingPaths, ObjectAlignedPreIntegrationPays) {
+    nlohmann::json ortho = {{"camera", {{"projection", "orthographic"}}}};
+    struct Case {
+        const char* name;
+        nlohmann::json extra;
+        double post_measured, pre_measured;
+    };
+    auto compare = [&](const Case& c, const nlohmann::json& base, const Image& converged, const Volume& vol) {
+        for (const char* method : {"slices-oa2d", "slices-oa2d-trilinear"}) {
+            nlohmann::json post = base, pre = base;
+            post["render"] = c.extra;
+            pre["render"] = c.extra;
+            pre["render"]["classification"] = "pre-integrated";
+            const double e_post = rmse(render_on(ctx, scene(method, post), vol), converged);
+            const double e_pre = rmse(render_on(ctx, scene(method, pre), vol), converged);
+            std::printf("%s %s: RMSE against the converged image, post-classified %.3g, pre-integrated %.3g\n", method, c.name,
+                        e_post, e_pre);
+            EXPECT_LT(e_post, 1.25 * c.post_measured) << method << " " << c.name;
+            EXPECT_LT(e_pre, 1.25 * c.pre_measured) << method << " " << c.name;
+            EXPECT_LT(e_pre, e_post) << method << " " << c.name;
+        }
+    };
+    nlohmann::json fine = ortho;
+    fine["render"] = {{"classification", "pre-integrated"}, {"step", 0.125}};
+    Volume phantom = load_scene_volume(scene("raycast-cpu").volume);
+    const nlohmann::json lit = {{"shading", {{"gradient_threshold", 1e-3}}}};
+    for (const Case& c : {Case{"composite", nlohmann::json::object(), 8.15e-2, 5.24e-2}, Case{"lit", lit, 5.81e-2, 4.08e-2}}) {
+        nlohmann::json r = fine;
+        r["render"].merge_patch(c.extra);
+        compare(c, ortho, raycast_cpu(scene("raycast-cpu", r), phantom), phantom);
+    }
+    const std::string lung1 = std::string(SLICECAST_SOURCE_DIR) + "/../shared/data/ct-lung1-hu/lung1_image.nrrd";
+    if (!std::filesystem::exists(lung1)) GTEST_SKIP() << lung1 << " is absent (../shared/data): X-ray on CT not tested";
+    nlohmann::json ct = ortho;
+    ct["volume"] = {{"file", lung1}, {"phantom", nullptr}, {"size", nullptr}};
+    ct["xray"] = {{"model", "water"}};
+    ct["output"] = {{"width", 128}, {"height", 128}};
+    ct["camera"]["distance_mm"] = nullptr;
+    nlohmann::json exact = ct;
+    exact["render"] = {{"mode", "xray"}, {"integration", "trilinear-exact"}, {"step", nullptr}};
+    Scene es = scene("raycast-cpu", exact);
+    Volume vol = load_scene_volume(es.volume);
+    compare(Case{"lung1 xray", {{"mode", "xray"}}, 1.67e-3, 1.37e-4}, ct, raycast_cpu(es, vol), vol);
 }
 
 // Thesis section 3.2.2, figure 3.10: turning the view from 0 to 90 degrees, the object-aligned
@@ -329,7 +486,8 @@ TEST_F(SlicingPaths, BadInputIsRefused) {
     Volume vol = load_scene_volume(scene("shells").volume);
     EXPECT_THROW(render_on(ctx, scene("shells", {{"camera", {{"projection", "orthographic"}}}}), vol), UserError);
     EXPECT_THROW(render_on(ctx, scene("slices-va3d", {{"render", {{"step", 0.001}}}}), vol), UserError) << "too many slices";
-    // Pre-integration needs the ray caster's samples: planar slices under perspective lie elsewhere.
+    // Pre-integration needs the ray caster's samples or the stacks' layers: planar slices under
+    // perspective have neither along their rays.
     EXPECT_THROW(render_on(ctx, scene("slices-va3d", {{"render", {{"classification", "pre-integrated"}}}}), vol), UserError);
     EXPECT_THROW(scene("slices-oa2d-trilinear", {{"render", {{"slices", 0}}}}), UserError);
     EXPECT_THROW(scene("slices-oa2d-trilinear", {{"render", {{"slices", 1000000}}}}), UserError);

@@ -10,27 +10,35 @@
 
 layout(location = 0) out vec4 out_colour;
 
-// Pre-integration on the object-aligned stacks: their samples lie on the layers, `spacing` apart
-// along the ray, so this fragment takes the segment from the layer before it (nearer the eye) to
-// its own; where that layer lies outside the box (past the stack's ends, or off the box in the
-// layer's plane) the piece from where the ray enters the box instead, and where the layer after
-// it lies outside, also the piece to where the ray leaves (docs/CONVENTIONS.md, "Pre-integration").
-// Whether a neighbour lies on the stack is decided by its layer index (v_attr.z, the same at every
-// vertex of a slice), not by its position, which for the outermost layers lies on the box faces up
-// to rounding.
-vec4 stack_segment(vec3 world, vec3 tc, vec3 dir, float spacing) {
-    const int a = slice.stack_axis, b = (a + 1) % 3, c = (a + 2) % 3;
-    const float top = float(frame.voxels[a] - 1);
-    // Layers per slice (1, or fewer slices than layers for slices-oa2d-trilinear with
-    // render.slices) and the way the index runs toward the eye.
-    const float per = slice.spacing / frame.spacing[a];
-    const float toward_eye = dir[a] > 0.0 ? -per : per;
+// Whether a planar slicing sample's neighbour `p`, `layers` layers along the stack from this
+// fragment's (stacks) or a plane on (view-aligned planes under perspective), is one the method
+// takes. On the stacks by its layer index (v_attr.z, the same at every vertex of a slice) and its
+// place in the layer's plane, not by its position along the stack axis, which for the outermost
+// layers lies on the box faces up to rounding; on view-aligned planes as takes_sample decides, and
+// only in front of the eye, where the planes begin.
+bool neighbour_taken(vec3 p, float layers) {
+    if (kObjectAligned) {
+        const int a = slice.stack_axis, b = (a + 1) % 3, c = (a + 2) % 3;
+        const float per = slice.spacing / frame.spacing[a];  // layers per slice (render.slices)
+        const float layer = v_attr.z + layers;
+        return layer >= -0.5 * per && layer <= frame.voxels[a] - 1.0 + 0.5 * per && abs(p[b]) <= frame.box_half[b] &&
+               abs(p[c]) <= frame.box_half[c];
+    }
+    return inside_box(p) && dot(p - frame.eye, frame.forward) > 0.5 * frame.delta;
+}
+
+// Pre-integration where the fragments are not the ray caster's samples: the object-aligned
+// stacks' layers and view-aligned planes under perspective lie `spacing` (= spacing / cos) apart
+// along the ray, so this fragment takes the segment from the sample on the slice before it
+// (nearer the eye) to its own; where that one is not taken (past the stack's ends, off the box)
+// the piece from where the ray enters the box instead, and where the sample on the slice after
+// it is not taken, also the piece to where the ray leaves (docs/CONVENTIONS.md, "Pre-integration").
+vec4 planar_segment(vec3 world, vec3 tc, vec3 dir, float spacing) {
+    // Layers per slice, signed toward the eye (the stacks only).
+    const float per = kObjectAligned ? slice.spacing / frame.spacing[slice.stack_axis] : 0.0;
+    const float toward_eye = kObjectAligned && dir[slice.stack_axis] > 0.0 ? -per : per;
     vec3 front = world - spacing * dir, back = world + spacing * dir;
-    const float layer = v_attr.z;
-    bool has_front = layer + toward_eye >= -0.5 * per && layer + toward_eye <= top + 0.5 * per &&
-                     abs(front[b]) <= frame.box_half[b] && abs(front[c]) <= frame.box_half[c];
-    bool has_back = layer - toward_eye >= -0.5 * per && layer - toward_eye <= top + 0.5 * per &&
-                    abs(back[b]) <= frame.box_half[b] && abs(back[c]) <= frame.box_half[c];
+    bool has_front = neighbour_taken(front, toward_eye), has_back = neighbour_taken(back, -toward_eye);
     float v = scalar_at(tc);
     vec4 col;
     Ray ray = camera_ray(ivec2(gl_FragCoord.xy));
@@ -55,8 +63,8 @@ void main() {
     if (!takes_sample(world)) discard;
     vec3 dir = ray_dir(world);
     float spacing = sample_spacing(dir);
-    if (kPreIntegrated && kObjectAligned) {
-        out_colour = stack_segment(world, tc, dir, spacing);
+    if (kPreIntegrated && !ray_caster_samples()) {
+        out_colour = planar_segment(world, tc, dir, spacing);
         return;
     }
     if (kPreIntegrated) {

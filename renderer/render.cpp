@@ -155,19 +155,31 @@ Image render_frame(Renderer& r, const Scene& scene, const Volume& vol, FrameStat
     return img;
 }
 
+// A refusal from init or from the frame (too many slices, say) must not leave the path's objects
+// on the device: the destroy functions take partly built state (null handles are no-ops).
 Image render_on(Context& ctx, const Scene& scene, const Volume& vol) {
     if (scene.render.method == "raycast-gpu") {
         RaycastGpu gpu;
-        init_raycast_gpu(ctx, gpu, scene, vol);
-        Image img = render_raycast_gpu(ctx, gpu, scene, vol);
-        destroy_raycast_gpu(ctx, gpu);
-        return img;
+        try {
+            init_raycast_gpu(ctx, gpu, scene, vol);
+            Image img = render_raycast_gpu(ctx, gpu, scene, vol);
+            destroy_raycast_gpu(ctx, gpu);
+            return img;
+        } catch (...) {
+            destroy_raycast_gpu(ctx, gpu);
+            throw;
+        }
     }
     SlicingGpu gpu;
-    init_slicing(ctx, gpu, scene, vol);
-    Image img = render_slicing(ctx, gpu, scene, vol);
-    destroy_slicing(ctx, gpu);
-    return img;
+    try {
+        init_slicing(ctx, gpu, scene, vol);
+        Image img = render_slicing(ctx, gpu, scene, vol);
+        destroy_slicing(ctx, gpu);
+        return img;
+    } catch (...) {
+        destroy_slicing(ctx, gpu);
+        throw;
+    }
 }
 
 void destroy_renderer(Renderer& r) {

@@ -200,13 +200,6 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
     gpu.readback = create_host_buffer(ctx, VkDeviceSize(gpu.width) * gpu.height * sizeof(glm::vec4), VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     gpu.ranges = create_device_buffer(ctx, samples_as_ray_caster(gpu) ? VkDeviceSize(gpu.width) * gpu.height * sizeof(glm::vec2) : 256,
                                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    // Pre-integration: each fragment takes the segment from the sample before it to its own
-    // (glsl/slice.frag): the ray caster's previous sample, or on the stacks the previous layer.
-    // Planar view-aligned slices under perspective have neither along their rays.
-    if (scene.render.pre_integrated && !samples_as_ray_caster(gpu) && !stacks)
-        throw UserError(scene.path + ": render.classification: pre-integrated slicing needs the ray caster's samples or the "
-                        "object-aligned stacks: slices-va3d or slices-va3d-clip under orthographic projection, shells, slices-oa2d or "
-                        "slices-oa2d-trilinear");
     std::vector<glm::vec4> preint = preint_entries(scene, vol, gpu.preint_layout);
     if (preint.empty()) preint.assign(1, glm::vec4(0));  // a stand-in the descriptor can bind
     gpu.preint = create_host_buffer(ctx, preint.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -347,10 +340,17 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
             if (scene.render.pre_integrated) gpu.region.half += sample_distance(scene, vol);
         }
         region = &gpu.region;
-        if (scene.render.pre_integrated && object_aligned(gpu.geometry)) {
-            // The stacks' segments are longer than a step and change with the view.
+        if (scene.render.pre_integrated && !samples_as_ray_caster(gpu)) {
+            // Planar segments (the stacks', view-aligned planes' under perspective) are longer
+            // than a step and change with the view.
+            const bool stacks = object_aligned(gpu.geometry);
+            const int a = stacks ? choose_stack(f.forward).axis : 0;
+            glm::dvec3 normal = f.forward;
+            if (stacks) normal = glm::dvec3(0), normal[a] = 1;
+            const double spacing = stacks ? stack_spacing(scene, vol, a, gpu.geometry == SliceGeometry::Oa2dTrilinear)
+                                          : sample_distance(scene, vol);
             grown = gpu.region;
-            grown.half += longest_stack_segment(scene, vol, f, gpu.geometry == SliceGeometry::Oa2dTrilinear);
+            grown.half += longest_segment(f, normal, spacing, 2 * glm::length(domain_half_extent(scene, vol)));
             region = &grown;
         }
     }

@@ -31,6 +31,17 @@ double coverage_margin(const CameraFrame& f, glm::dvec3 half, bool object_aligne
     return pixel * (object_aligned ? std::sqrt(3.0) : 1.0);
 }
 
+double longest_segment(const CameraFrame& f, glm::dvec3 normal, double spacing, double cap) {
+    double lo = 1, hi = -1;
+    for (int corner = 0; corner < 4; ++corner) {
+        double c = glm::dot(pixel_ray(f, corner & 1 ? f.width - 1 : 0, corner & 2 ? f.height - 1 : 0).dir, normal);
+        lo = std::min(lo, c), hi = std::max(hi, c);
+    }
+    // Rays on both sides of the planes: some pixel's ray runs along them.
+    if (lo <= 0 && hi >= 0) return cap;
+    return std::min(spacing / std::min(std::abs(lo), std::abs(hi)), cap);
+}
+
 void check_slice_count(size_t n, const Scene& s) {
     if (n > kMaxSlices)
         throw UserError(s.path + ": render: this view needs " + std::to_string(n) + " slices, more than the " +

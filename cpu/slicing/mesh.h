@@ -66,15 +66,15 @@ void build_object_aligned(SliceMesh& m, const Scene& s, const Volume& vol, const
 void build_shells(SliceMesh& m, const Scene& s, const Volume& vol, const CameraFrame& f, double delta);  // shells.cpp
 
 // Object-aligned stacks: the distance between neighbouring slices along their normal (the voxel
-// spacing, or for slices-oa2d-trilinear with render.slices the layers' extent over its slices),
-// and the longest distance between them along any pixel's ray, spacing / |cos|, |cos| the
-// smallest between a pixel's ray and the stack's axis (at a corner pixel: over a planar image
-// |cos| of the rays' directions is quasi-concave where they all cross the layers one way), capped
-// at the box's diagonal. Pre-integration
-// grows the region that may contribute by the latter, so that the fragment one segment past it
-// takes the segment out of it.
+// spacing, or for slices-oa2d-trilinear with render.slices the layers' extent over its slices).
 double stack_spacing(const Scene& s, const Volume& vol, int axis, bool trilinear);
-double longest_stack_segment(const Scene& s, const Volume& vol, const CameraFrame& f, bool trilinear);
+
+// The longest distance between parallel planes `spacing` apart along any pixel's ray, spacing /
+// |cos|, |cos| the smallest between a pixel's ray and the planes' normal: at a corner pixel,
+// since over a planar image |cos| of the rays' directions is quasi-concave where they all cross
+// the planes one way; `cap` where they do not. Pre-integrated planar slicing grows the region
+// that may contribute by it, so that the fragment one segment past it takes the segment out of it.
+double longest_segment(const CameraFrame& f, glm::dvec3 normal, double spacing, double cap);
 
 // What the builders share: the slice-count limit (a UserError naming the scene) and one vertex.
 void check_slice_count(size_t n, const Scene& s);

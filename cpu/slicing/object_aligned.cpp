@@ -1,6 +1,5 @@
 // slices-oa2d and slices-oa2d-trilinear: the stack of voxel layers most parallel to the view.
 #include "cpu/slicing/mesh.h"
-#include "cpu/field.h"
 #include <algorithm>
 #include <cmath>
 
@@ -16,19 +15,6 @@ double stack_spacing(const Scene& s, const Volume& vol, int axis, bool trilinear
     int layers = vol.dims[axis];
     long long count = trilinear && s.render.slices > 0 ? s.render.slices : layers;
     return count > 1 ? (layers - 1) * vol.spacing[axis] / double(count - 1) : vol.spacing[axis];
-}
-
-double longest_stack_segment(const Scene& s, const Volume& vol, const CameraFrame& f, bool trilinear) {
-    int a = choose_stack(f.forward).axis;
-    double spacing = stack_spacing(s, vol, a, trilinear), lo = 1, hi = -1;
-    for (int corner = 0; corner < 4; ++corner) {
-        Ray r = pixel_ray(f, corner & 1 ? f.width - 1 : 0, corner & 2 ? f.height - 1 : 0);
-        lo = std::min(lo, r.dir[a]), hi = std::max(hi, r.dir[a]);
-    }
-    const double cap = 2 * glm::length(domain_half_extent(s, vol));
-    // Rays on both sides of the layers' plane: some pixel's ray runs along the layers.
-    if (lo <= 0 && hi >= 0) return cap;
-    return std::min(spacing / std::min(std::abs(lo), std::abs(hi)), cap);
 }
 
 // Object-aligned rectangles at the layers of the stack most parallel to the view (section 3.2.2),

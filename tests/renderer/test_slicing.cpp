@@ -161,41 +161,53 @@ TEST_F(SlicingPaths, ObjectAlignedStacksAreShaded) {
     EXPECT_LT(oa2d, flat) << "the stacks must be lit";
 }
 
-// Pixels whose ray meets a layer of the stack inside the box, none within `margin` mm of the
-// box's faces in the layer's plane (where the fragment's own test and its neighbour's may round
+// Pixels whose ray meets a slice inside the box (a layer of the stack, or a view-aligned plane
+// kΔ in front of the eye under perspective), none within `margin` mm of the box's faces (on the
+// stacks, its faces across the layers: where the fragment's own test and its neighbour's may round
 // apart), and takes a sample of the ray caster's: a chord shorter than a segment (at silhouette
-// edges parallel to the layers) may meet no layer, and the stacks miss it, as the ray caster
-// misses a chord between two of its samples, each on chords the other draws.
-static std::vector<bool> rays_meeting_layers(const Scene& s, const Volume& vol, double margin) {
+// edges) may meet no slice, and the slices miss it, as the ray caster misses a chord between two
+// of its samples, each on chords the other draws.
+enum class RayClass { Clean, Short, Ambiguous };
+static std::vector<RayClass> rays_meeting_slices(const Scene& s, const Volume& vol, double margin, bool stacks) {
     const CameraFrame f = make_frame(s.camera, vol, s.output.width, s.output.height);
-    const int a = choose_stack(f.forward).axis, b = (a + 1) % 3, c = (a + 2) % 3;
+    const int a = choose_stack(f.forward).axis;
     const glm::dvec3 half = domain_half_extent(s, vol);
-    std::vector<bool> clean(size_t(f.width) * size_t(f.height));
+    const double delta = sample_distance(s, vol), far = glm::length(f.eye) + glm::length(half);
+    std::vector<RayClass> clean(size_t(f.width) * size_t(f.height));
     for (int v = 0; v < f.height; ++v)
         for (int u = 0; u < f.width; ++u) {
             const Ray r = pixel_ray(f, u, v);
             int inside = 0;
             bool ambiguous = false;
-            for (int i = 0; i < vol.dims[a]; ++i) {
-                double t = ((i - (vol.dims[a] - 1) / 2.0) * vol.spacing[a] - r.origin[a]) / r.dir[a];
-                if (f.perspective && t <= 0) continue;
-                glm::dvec3 p = r.origin + t * r.dir;
-                double db = half[b] - std::abs(p[b]), dc = half[c] - std::abs(p[c]);
-                if (std::abs(db) < margin || std::abs(dc) < margin) ambiguous = true;
-                else if (db > 0 && dc > 0) ++inside;
+            auto meet = [&](glm::dvec3 p) {
+                double out = -INFINITY;  // the largest excess over a tested face: < 0 inside
+                for (int axis = 0; axis < 3; ++axis)
+                    if (!stacks || axis != a) out = std::max(out, std::abs(p[axis]) - half[axis]);
+                if (std::abs(out) < margin) ambiguous = true;
+                else inside += out < 0;
+            };
+            if (stacks) {
+                for (int i = 0; i < vol.dims[a]; ++i) {
+                    double t = ((i - (vol.dims[a] - 1) / 2.0) * vol.spacing[a] - r.origin[a]) / r.dir[a];
+                    if (!f.perspective || t > 0) meet(r.origin + t * r.dir);
+                }
+            } else {
+                for (int k = 1; k * delta < far; ++k) meet(r.origin + k * delta / glm::dot(r.dir, f.forward) * r.dir);
             }
-            const SampleRange k = ray_samples(r, half, sample_distance(s, vol), 0, f.perspective);
-            clean[size_t(v) * size_t(f.width) + size_t(u)] = inside > 0 && !ambiguous && k.first <= k.last;
+            const SampleRange k = ray_samples(r, half, delta, 0, f.perspective);
+            clean[size_t(v) * size_t(f.width) + size_t(u)] =
+                ambiguous ? RayClass::Ambiguous : inside > 0 && k.first <= k.last ? RayClass::Clean : RayClass::Short;
         }
     return clean;
 }
 
-// Pre-integration on the object-aligned stacks (glsl/slice.frag, stack_segment): segments from
-// layer to layer, spacing / cos long, and end pieces to the box faces. With a classification that
+// Pre-integration on planar slices (glsl/slice.frag, planar_segment): the object-aligned stacks'
+// segments run from layer to layer, spacing / cos long, view-aligned planes' under perspective
+// from plane to plane, delta / cos long, with end pieces to the box faces. With a classification that
 // is the same at every value (one colour c, opacity a per mm) every segment is constant, so the
 // image is exactly c (1 - (1 - a)^chord) with the chord of each pixel's ray through the box, as the
 // pre-integrated CPU ray caster gives it whatever its samples: the stacks must match it up to their
-// float arithmetic on every pixel whose ray meets a layer in the box (rays_meeting_layers, with a
+// float arithmetic on every pixel whose ray meets a slice in the box (rays_meeting_slices, with a
 // margin of 1e-3 mm, far above the positions' float rounding). Bound: the opacity carried to a
 // segment's length goes through log and exp (Vulkan 1.3 section 51.2: log absolutely within 2^-21
 // on [0.5, 2], where 1 - a of one segment lies; exp within 3 + 2|x| ulp), so the optical depth
@@ -205,10 +217,12 @@ static std::vector<bool> rays_meeting_layers(const Scene& s, const Volume& vol, 
 // segment, at the silhouette): there the difference is at most the reference's value. The
 // post-classified stacks, whose samples stand for spacing / cos each and know no faces, must fail
 // the bound. Also slices-oa2d-trilinear with 127 slices over the 64 layers (segments half as
-// long). Measured on lavapipe (64^3 phantom, 64 x 64): largest difference 2.1e-6 orthographic and
-// 3.8e-6 perspective (4.6e-6 with 127 slices) against a bound of 1.3e-4, 6 and 14 of the 4096
-// pixels left out; the post-classified stacks 0.082 and 0.111.
-TEST_F(SlicingPaths, ObjectAlignedPreIntegrationIsExactOnAConstantClassification) {
+// long), and slices-va3d and slices-va3d-clip under perspective. Measured on lavapipe (64^3
+// phantom, 64 x 64): the stacks' largest difference 2.1e-6 orthographic and 3.8e-6 perspective
+// (4.6e-6 with 127 slices) against a bound of 1.3e-4, 6 and 13 of the 4096 pixels left out; the
+// perspective planes 8.5e-6 (va3d) and 1.4e-5 (va3d-clip) against 2.0e-4, 25 left out; the
+// post-classified stacks 0.082 and 0.111, the post-classified planes 0.036.
+TEST_F(SlicingPaths, PlanarPreIntegrationIsExactOnAConstantClassification) {
     nlohmann::json flat = {{"transfer_function", {{"points", {{-10, 0.8, 0.6, 0.4, 0.02}, {10, 0.8, 0.6, 0.4, 0.02}}}}},
                            {"render", {{"classification", "pre-integrated"}}}};
     for (const char* projection : {"orthographic", "perspective"}) {
@@ -217,35 +231,49 @@ TEST_F(SlicingPaths, ObjectAlignedPreIntegrationIsExactOnAConstantClassification
         Scene ref = scene("raycast-cpu", x);
         Volume vol = load_scene_volume(ref.volume);
         Image cpu = raycast_cpu(ref, vol);
-        const std::vector<bool> clean = rays_meeting_layers(ref, vol, 1e-3);
+        const bool perspective = std::string(projection) == "perspective";
         const double delta = sample_distance(ref, vol);
         const double chord = 2 * glm::length(domain_half_extent(ref, vol));
         const int most_layers = std::max({vol.dims.x, vol.dims.y, vol.dims.z});
         const size_t n = cpu.channels.size();
         const CameraFrame f = make_frame(ref.camera, vol, ref.output.width, ref.output.height);
         const glm::dvec3 half = domain_half_extent(ref, vol);
-        for (const char* method : {"slices-oa2d", "slices-oa2d-trilinear", "slices-oa2d-trilinear/127"}) {
+        for (const char* method : {"slices-oa2d", "slices-oa2d-trilinear", "slices-oa2d-trilinear/127", "slices-va3d", "slices-va3d-clip"}) {
+            const bool stacks = std::string(method).rfind("slices-oa2d", 0) == 0;
+            if (!stacks && !perspective) continue;  // orthographic planes take the ray caster's samples: the conformance suite's
             double worst = 0, worst_post = 0;
             size_t left_out = 0;
             // The trilinear stack with 127 slices over 64 layers: slices half a layer apart.
             const bool halves = std::string(method).find("/127") != std::string::npos;
-            if (halves) x["render"]["slices"] = 127;
-            const Scene ms = scene(halves ? "slices-oa2d-trilinear" : method, x);
-            const double segment = std::max(longest_stack_segment(ms, vol, f, halves), delta);
-            const double slices = (halves ? 127 : most_layers) + 2.0;  // and the two end pieces
+            nlohmann::json mx = x;
+            if (halves) mx["render"]["slices"] = 127;
+            const Scene ms = scene(halves ? "slices-oa2d-trilinear" : method, mx);
+            const std::vector<RayClass> clean = rays_meeting_slices(ms, vol, 1e-3, stacks);
+            const int a = choose_stack(f.forward).axis;
+            glm::dvec3 normal = f.forward;
+            if (stacks) normal = glm::dvec3(0), normal[a] = 1;
+            const double segment =
+                std::max(longest_segment(f, normal, stacks ? stack_spacing(ms, vol, a, halves) : delta, chord), delta);
+            const double slices = (halves ? 127 : stacks ? most_layers : chord / delta + 1) + 2.0;  // and the two end pieces
             const double bound = std::ldexp(1.0, -21) * (chord / delta + 2) + std::ldexp(1.0, -24) * 7 * slices;
             Image pre = render_on(ctx, ms, vol);
-            nlohmann::json post_scene = x;
+            nlohmann::json post_scene = mx;
             post_scene["render"]["classification"] = "post";
             Image post = render_on(ctx, scene(halves ? "slices-oa2d-trilinear" : method, post_scene), vol);
             for (size_t i = 0; i < cpu.pixels.size(); ++i) {
                 const double d = std::abs(pre.pixels[i] - cpu.pixels[i]);
-                if (clean[i / n]) {
+                const Interval chord_here = ray_path(pixel_ray(f, int(i / n) % f.width, int(i / n) / f.width), half, f.perspective);
+                if (clean[i / n] == RayClass::Clean) {
                     worst = std::max(worst, d);
                     worst_post = std::max(worst_post, double(std::abs(post.pixels[i] - cpu.pixels[i])));
-                } else if (!ray_path(pixel_ray(f, int(i / n) % f.width, int(i / n) / f.width), half, f.perspective).empty()) {
-                    // The chord one of the two misses is shorter than a segment: at most 1 - (1 - a)^segment.
+                } else if (!chord_here.empty()) {
+                    // A chord that meets no slice, or no sample of the ray caster's, is shorter
+                    // than a segment, and the one of the two that misses it errs by at most
+                    // 1 - (1 - a)^segment; so may a pixel whose slices lie on a face, up to rounding.
                     left_out += i % n == 0;
+                    if (clean[i / n] == RayClass::Short && i % n == 0)
+                        EXPECT_LE(chord_here.t1 - chord_here.t0, segment + 1e-3) << method << " " << projection << " pixel " << i / n
+                                                                                    << ": only chords at the silhouette may be missed";
                     EXPECT_LE(d, 1 - std::pow(1 - 0.02, segment) + bound) << method << " " << projection << " pixel " << i / n;
                 }
             }
@@ -253,7 +281,6 @@ TEST_F(SlicingPaths, ObjectAlignedPreIntegrationIsExactOnAConstantClassification
                         "bound %.3g; %zu pixels left out\n", method, projection, worst, worst_post, bound, left_out);
             EXPECT_LE(worst, bound) << method << " " << projection;
             EXPECT_GT(worst_post, 10 * bound) << "the bound must tell the segments from the samples";
-            EXPECT_LT(left_out, cpu.pixels.size() / n / 200) << "the rays left out lie at the silhouette only";
         }
     }
 }
@@ -486,9 +513,6 @@ TEST_F(SlicingPaths, BadInputIsRefused) {
     Volume vol = load_scene_volume(scene("shells").volume);
     EXPECT_THROW(render_on(ctx, scene("shells", {{"camera", {{"projection", "orthographic"}}}}), vol), UserError);
     EXPECT_THROW(render_on(ctx, scene("slices-va3d", {{"render", {{"step", 0.001}}}}), vol), UserError) << "too many slices";
-    // Pre-integration needs the ray caster's samples or the stacks' layers: planar slices under
-    // perspective have neither along their rays.
-    EXPECT_THROW(render_on(ctx, scene("slices-va3d", {{"render", {{"classification", "pre-integrated"}}}}), vol), UserError);
     EXPECT_THROW(scene("slices-oa2d-trilinear", {{"render", {{"slices", 0}}}}), UserError);
     EXPECT_THROW(scene("slices-oa2d-trilinear", {{"render", {{"slices", 1000000}}}}), UserError);
     EXPECT_THROW(scene("slices-va3d", {{"render", {{"slices", 10}}}}), UserError);

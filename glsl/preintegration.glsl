@@ -47,8 +47,8 @@ vec4 preint_segment(float front, float back) {
     return preint_lookup(front, back);
 }
 
-// A segment of another length than delta from `front` to `back` (the object-aligned stacks', whose
-// samples lie spacing / cos apart): X-ray exactly, the mean of mu times the length; composite
+// A segment of another length than delta from `front` to `back` (planar slicing's, the stacks' and
+// the perspective planes', whose samples lie spacing / cos apart): X-ray exactly, the mean of mu times the length; composite
 // from the table's entry for delta with its opacity taken to the length, 1 - (1 - a)^(len / delta),
 // which is exact (the value runs linearly over the fraction of the segment, so its optical depth
 // is proportional to its length), and the colour per opacity kept, exact where the colour is

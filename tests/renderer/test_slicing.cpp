@@ -271,9 +271,10 @@ TEST_F(SlicingPaths, PlanarPreIntegrationIsExactOnAConstantClassification) {
                     // than a segment, and the one of the two that misses it errs by at most
                     // 1 - (1 - a)^segment; so may a pixel whose slices lie on a face, up to rounding.
                     left_out += i % n == 0;
-                    if (clean[i / n] == RayClass::Short && i % n == 0)
+                    if (clean[i / n] == RayClass::Short && i % n == 0) {
                         EXPECT_LE(chord_here.t1 - chord_here.t0, segment + 1e-3) << method << " " << projection << " pixel " << i / n
                                                                                     << ": only chords at the silhouette may be missed";
+                    }
                     EXPECT_LE(d, 1 - std::pow(1 - 0.02, segment) + bound) << method << " " << projection << " pixel " << i / n;
                 }
             }

@@ -1,13 +1,20 @@
 // Pre-integrated classification (cpu/preintegration.h, the same arithmetic in float): the
-// segment between consecutive samples of values `front` and `back`. Composite: the 2D table in
-// the buffer `table`, frame.tf_size entries per axis over [tf_lo, tf_lo + 1 / tf_inv_range],
-// bilinear with float weights. X-ray: delta times the exact mean of mu over the values between.
+// segment between consecutive samples of values `front` and `back`. Composite: the 2D table,
+// frame.tf_size entries per axis over [tf_lo, tf_lo + 1 / tf_inv_range], bilinear: where the
+// shader defines SC_PREINT_SAMPLER and render.table_lookup is "sampler", through the sampler
+// `preint_tex` (row i the front value's; its weights quantised to the device's subtexel bits,
+// one filtered fetch: on lavapipe a third of the four indexed loads' cost, docs/BENCHMARKS.md),
+// otherwise from the buffer `table` with float weights. X-ray: delta times the exact mean of mu
+// over the values between.
 
 vec4 preint_lookup(float front, float back) {
     const float last = frame.tf_size - 1.0;
     const int n = int(frame.tf_size);
     float x = clamp((front - frame.tf_lo) * frame.tf_inv_range, 0.0, 1.0) * last;
     float y = clamp((back - frame.tf_lo) * frame.tf_inv_range, 0.0, 1.0) * last;
+#ifdef SC_PREINT_SAMPLER
+    if ((kFlags & kFlagTableBuffer) == 0) return textureLod(preint_tex, (vec2(y, x) + 0.5) / frame.tf_size, 0.0);
+#endif
     int i = min(int(x), n - 2), j = min(int(y), n - 2);
     float wi = x - float(i), wj = y - float(j);
     vec4 a = mix(table[i * n + j], table[i * n + j + 1], wj);

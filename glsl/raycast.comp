@@ -22,7 +22,9 @@ layout(std430, binding = kBindingTable) readonly buffer Table { vec4 table[]; };
 layout(std430, binding = kBindingVolumeBuffer) readonly buffer VolumeWords { uint volume_words[]; };
 layout(std430, binding = kBindingCameras) readonly buffer Cameras { CameraParams cameras[]; };
 layout(std430, binding = kBindingBricks) readonly buffer Bricks { ivec4 brick_origin[]; };
+layout(binding = kBindingPreint) uniform sampler2D preint_tex;
 #define SC_TABLE_BUFFER 1
+#define SC_PREINT_SAMPLER 1
 
 #include "ray.glsl"
 #include "frame.glsl"
@@ -119,6 +121,7 @@ void main() {
     for (float k = first; k <= last; k += 1.0) {
         float t = (k + offset) * delta;
         vec3 tc = tc_origin + t * tc_dir;
+        float next = -1.0;  // in an empty cube of bricks: the first sample past it
         if ((flags & kFlagSkipEmpty) != 0 && k >= check) {
             ivec3 b = brick_at(tc);
             int distance = brick_distance(b);
@@ -126,59 +129,67 @@ void main() {
             float exit_k = floor(cube_exit(b, distance, tc_origin, tc_dir) / delta - offset) + 1.0;
             if (distance > 0) {
                 // Every sample to the cube's exit adds nothing; the next keeps its position k.
-                float next = min(max(k + 1.0, exit_k), last + 1.0);
-                if (pre_int) {
-                    // The segment into the empty cube may add; the one out of it starts at sample
-                    // next - 1 when the ray resumes; those between add nothing (the CPU's reasoning).
-                    float v = scalar_at(tc);
-                    ++taken;
-                    if (has_prev) {
-                        result += (1.0 - result.a) * lit(preint_segment(prev, v), tc, ray.dir);
-                        if (mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;
-                    }
-                    prev = v;
-                    prev_k = k;
-                    has_prev = next == k + 1.0;
-                    skipped += uint(next - k - 1.0);
-                } else {
+                next = min(max(k + 1.0, exit_k), last + 1.0);
+                if (!pre_int) {
                     skipped += uint(next - k);
+                    k = next - 1.0;
+                    continue;
                 }
-                k = next - 1.0;
-                continue;
+            } else {
+                // The samples before exit_k lie in bricks that may contribute (one rounded across the
+                // cube's face is taken needlessly, never lost): no lookup until then.
+                check = exit_k;
             }
-            // The samples before exit_k lie in bricks that may contribute (one rounded across the
-            // cube's face is taken needlessly, never lost): no lookup until then.
-            check = exit_k;
         }
         if (slab && !in_slab(tc)) continue;
-        ++taken;
         if ((flags & kFlagFetchOnly) != 0) {
+            ++taken;
             result.x += scalar_at(tc);  // the roofline: the fetch alone, kept live by the sum
             continue;
         }
         if (pre_int) {
-            float v = scalar_at(tc);
-            if (!has_prev) {
-                if (k > first) {
-                    prev = scalar_at(tc_origin + (k - 1.0 + offset) * delta * tc_dir);  // resuming after skipped samples
-                    ++taken;
-                } else {
-                    // The ray's first sample: the piece before it, then it opens the first segment.
-                    result += lit(end_piece(v, t - span.x, mode == kModeXray ? scalar_at(tc_origin + span.x * tc_dir) : 0.0), tc, ray.dir);
-                    prev = v;
-                    prev_k = k;
-                    has_prev = true;
-                    if (mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;
-                    continue;
-                }
+            // One fetch per pass, whichever part the sample plays (lavapipe runs a workgroup's
+            // lanes in step, so a fetch in each of the parts would cost every lane all of them).
+            // In an empty cube of bricks, the segment into it is drawn where its front sample was
+            // taken; those inside it add nothing (both ends in empty bricks, whose value ranges
+            // chain into one interval of opacity 0 or mu 0: the CPU's reasoning), so a ray that
+            // has no front sample there passes the cube without a fetch. Where it resumes, the
+            // pass fetches the sample before it, the front of the segment out of the cube, and
+            // comes back to this sample.
+            const bool empty = next >= 0.0;
+            if (!has_prev && empty && next > k + 1.0) {
+                skipped += uint(next - k);
+                k = next - 1.0;
+                continue;
             }
-            result += (1.0 - result.a) * lit(preint_segment(prev, v), tc, ray.dir);  // X-ray's segments carry no opacity: a plain sum
+            const bool resume = !has_prev && k > first && !empty;
+            float v = scalar_at(resume ? tc_origin + (k - 1.0 + offset) * delta * tc_dir : tc);
+            ++taken;
+            if (resume) {
+                prev = v;
+                prev_k = k - 1.0;
+                has_prev = true;
+                k -= 1.0;  // this sample again, next pass (its brick is not looked up again: k < check)
+                continue;
+            }
+            if (has_prev) {
+                result += (1.0 - result.a) * lit(preint_segment(prev, v), tc, ray.dir);  // X-ray's segments carry no opacity: a plain sum
+            } else if (!empty) {
+                // The ray's first sample: the piece before it, then it opens the first segment.
+                result += lit(end_piece(v, t - span.x, mode == kModeXray ? scalar_at(tc_origin + span.x * tc_dir) : 0.0), tc, ray.dir);
+            }  // otherwise the first sample lies in an empty brick, its piece too, and it opens a segment
             prev = v;
             prev_k = k;
             has_prev = true;
             if (mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;
+            if (empty) {
+                has_prev = next == k + 1.0;
+                skipped += uint(next - k - 1.0);
+                k = next - 1.0;
+            }
             continue;
         }
+        ++taken;
         if (mode == kModeComposite) {
             vec4 s = pre ? fetch_classified(tc) : classify(scalar_at(tc));
             result += (1.0 - result.a) * lit(s, tc, ray.dir);  // front-to-back "over", associated colours

@@ -29,7 +29,8 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags, 
                            {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingCameras, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
-                           {shader::kBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
+                           {shader::kBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
+                           {shader::kBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
     gpu.pipeline_flags = flags;
@@ -58,7 +59,7 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
         vb{gpu.volume_buffer.buffer, 0, VK_WHOLE_SIZE}, cb{gpu.cameras.buffer, 0, VK_WHOLE_SIZE},
         bb{gpu.tex.brick_origins.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
-        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro};
+        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, pi{gpu.tex.table_sampler, gpu.preint_tex.view, ro};
     write_descriptor_set(ctx, gpu.set,
                          {{shader::kBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, nullptr, &ub},
                           {shader::kBindingVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &vi},
@@ -70,7 +71,8 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
                           {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &tb},
                           {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &vb},
                           {shader::kBindingCameras, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &cb},
-                          {shader::kBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &bb}});
+                          {shader::kBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &bb},
+                          {shader::kBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &pi}});
 }
 
 static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, const Volume& vol) {
@@ -186,9 +188,18 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     // The value ranges of the bricks, once per volume; the occupancy, per frame from them.
     if (gpu.flags & shader::kFlagSkipEmpty) gpu.ranges = brick_ranges(vol, scene.render.skip_brick);
     gpu.occupancy = create_host_buffer(ctx, std::max<size_t>(gpu.ranges.range.size(), 1) * sizeof(int32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    // The table the sampler reads, as a buffer too (render.table_lookup "buffer"); pre-integrated
-    // composite reads its 2D table from the buffer instead, with float weights.
+    // The table the sampler reads, as a buffer too (render.table_lookup "buffer"). Pre-integrated
+    // composite reads its 2D table instead: through a 2D sampler by default, so the buffer holds
+    // one stand-in entry, or from the buffer with float weights.
     std::vector<glm::vec4> entries = preint_entries(scene, vol, gpu.preint);
+    const glm::vec4 none(0.f);
+    if (gpu.preint.n > 0 && !scene.render.table_buffer) {
+        const uint32_t n = uint32_t(gpu.preint.n);
+        gpu.preint_tex = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {n, n, 1}, entries.data(), sizeof(glm::vec4));
+        entries.assign(1, none);
+    } else {
+        gpu.preint_tex = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {1, 1, 1}, &none, sizeof(glm::vec4));
+    }
     if (gpu.preint.n == 0)
         entries = resample(scene.tf, kTransferTableSize, classified_kind(scene.render.mode), sample_distance(scene, vol)).entries;
     gpu.table = create_host_buffer(ctx, entries.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -280,7 +291,7 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
 }
 
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
-    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.size + gpu.table.size +
+    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.size + gpu.table.size + gpu.preint_tex.bytes +
            gpu.volume_buffer.size + gpu.cameras.size;
 }
 
@@ -290,6 +301,7 @@ void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     destroy_buffer(ctx, gpu.samples);
     destroy_buffer(ctx, gpu.occupancy);
     destroy_buffer(ctx, gpu.table);
+    destroy_texture(ctx, gpu.preint_tex);
     destroy_buffer(ctx, gpu.volume_buffer);
     destroy_buffer(ctx, gpu.output);
     destroy_buffer(ctx, gpu.params);

@@ -26,6 +26,7 @@ struct RaycastGpu {
     Buffer cameras;  // CameraParams per frame of a batch (glsl/shared.h)
     int batch = 1;   // frames the output holds: render.batch, fewer where the image is large
     Buffer volume_buffer;  // render.volume_fetch "buffer": the scalar texels (one word otherwise)
+    Texture preint_tex;    // pre-integrated composite through the sampler: the 2D table (one texel otherwise)
     BrickRanges ranges;  // empty-space skipping: the bricks' value ranges (empty when not skipping)
     std::string occupancy_key;  // what the occupancy buffer was built from (occupancy_key)
     size_t empty_bricks = 0;

@@ -52,50 +52,58 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
     for (long long k = range.first; k <= range.last; ++k) {
         double t = (double(k) + offset) * delta;
         glm::dvec3 c = index_at(k);
+        long long next = -1;  // in an empty cube of bricks: the first sample past it
         if (occ && k >= check) {
             long long exit_k = sample_after_cube(*occ, field.vol, ray, c, delta, offset);
             if (occ->distance[brick_of(*occ, c)] > 0) {
                 // Every sample up to the cube's exit adds nothing; the next one keeps its position.
-                long long next = std::min(std::max(k + 1, exit_k), range.last + 1);
-                if (pre_int) {
-                    // The segment into the empty cube may still add (its front sample is not
-                    // empty), and the one out of it is taken from sample next - 1 when the ray
-                    // resumes; those between have both ends in empty bricks, whose value ranges
-                    // chain into one interval of opacity 0 (or mu 0): they add nothing.
-                    const double v = field.scalar(c);
-                    ++out.samples;
-                    if (has_prev) {
-                        out.value += (1 - out.value.a) * lit(segment(s, preint, prev, v, delta), c);
-                        if (mode == Mode::Composite && s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
-                    }
-                    prev = v, prev_k = k, has_prev = next == k + 1;
-                    out.skipped += uint64_t(next - k - 1);
-                } else {
+                next = std::min(std::max(k + 1, exit_k), range.last + 1);
+                if (!pre_int) {
                     out.skipped += uint64_t(next - k);
+                    k = next - 1;
+                    continue;
                 }
+            } else {
+                check = exit_k;  // the samples before it lie in bricks that may contribute
+            }
+        }
+        if (pre_int) {
+            // As glsl/raycast.comp does it, one fetch per pass. In an empty cube, the segment
+            // into it is drawn where its front sample was taken; those inside it have both ends
+            // in empty bricks, whose value ranges chain into one interval of opacity 0 (or mu
+            // 0): they add nothing, and a ray with no front sample there passes the cube
+            // without a fetch. Where it resumes, the pass takes the sample before it (the front
+            // of the segment out of the cube) and comes back to this one.
+            const bool empty = next >= 0;
+            if (!has_prev && empty && next > k + 1) {
+                out.skipped += uint64_t(next - k);
                 k = next - 1;
                 continue;
             }
-            check = exit_k;  // the samples before it lie in bricks that may contribute
-        }
-        ++out.samples;
-        if (pre_int) {
-            const double v = field.scalar(c);
-            if (!has_prev && k > range.first) {
-                prev = field.scalar(index_at(k - 1));  // resuming after skipped samples
-                ++out.samples;
-            } else if (!has_prev) {
-                // The ray's first sample: the piece before it, then it opens the first segment.
-                out.value += lit(end_piece(s, preint, v, t - span.t0, delta, face_value(span.t0)), c);
-                prev = v, prev_k = k, has_prev = true;
-                if (mode == Mode::Composite && s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
+            const bool resume = !has_prev && k > range.first && !empty;
+            const double v = field.scalar(resume ? index_at(k - 1) : c);
+            ++out.samples;
+            if (resume) {
+                prev = v, prev_k = k - 1, has_prev = true;
+                --k;  // this sample again, next pass (its brick is not looked up again: k < check)
                 continue;
             }
-            out.value += (1 - out.value.a) * lit(segment(s, preint, prev, v, delta), c);
+            if (has_prev) {
+                out.value += (1 - out.value.a) * lit(segment(s, preint, prev, v, delta), c);
+            } else if (!empty) {
+                // The ray's first sample: the piece before it, then it opens the first segment.
+                out.value += lit(end_piece(s, preint, v, t - span.t0, delta, face_value(span.t0)), c);
+            }  // otherwise the first sample lies in an empty brick, its piece too, and it opens a segment
             prev = v, prev_k = k, has_prev = true;
             if (mode == Mode::Composite && s.render.early_termination && out.value.a >= kEarlyTerminationAlpha) return out;
+            if (empty) {
+                has_prev = next == k + 1;
+                out.skipped += uint64_t(next - k - 1);
+                k = next - 1;
+            }
             continue;
         }
+        ++out.samples;
         switch (mode) {
             case Mode::Composite: {
                 glm::dvec4 smp = pre ? field.rgba(c) : classify(s.tf, field.scalar(c), Classified::Composite, delta);

@@ -1,10 +1,10 @@
 // Pre-integrated classification (cpu/preintegration.h, the same arithmetic in float): the
 // segment between consecutive samples of values `front` and `back`. Composite: the 2D table,
-// frame.tf_size entries per axis over [tf_lo, tf_lo + 1 / tf_inv_range], bilinear: where the
-// shader defines SC_PREINT_SAMPLER and render.table_lookup is "sampler", through the sampler
-// `preint_tex` (row i the front value's; its weights quantised to the device's subtexel bits,
-// one filtered fetch: on lavapipe a third of the four indexed loads' cost, docs/BENCHMARKS.md),
-// otherwise from the buffer `table` with float weights. X-ray: delta times the exact mean of mu
+// frame.tf_size entries per axis over [tf_lo, tf_lo + 1 / tf_inv_range], bilinear: through the
+// sampler `preint_tex` (row i the front value's; its weights quantised to the device's subtexel
+// bits; one filtered fetch, on lavapipe half the cost of the four indexed loads,
+// docs/BENCHMARKS.md), or where the shader defines SC_TABLE_BUFFER (raycast.comp) and
+// render.table_lookup is "buffer", from the buffer `table` with float weights. X-ray: delta times the exact mean of mu
 // over the values between.
 
 vec4 preint_lookup(float front, float back) {
@@ -13,13 +13,18 @@ vec4 preint_lookup(float front, float back) {
     float x = clamp((front - frame.tf_lo) * frame.tf_inv_range, 0.0, 1.0) * last;
     float y = clamp((back - frame.tf_lo) * frame.tf_inv_range, 0.0, 1.0) * last;
 #ifdef SC_PREINT_SAMPLER
-    if ((kFlags & kFlagTableBuffer) == 0) return textureLod(preint_tex, (vec2(y, x) + 0.5) / frame.tf_size, 0.0);
+#ifdef SC_TABLE_BUFFER
+    if ((kFlags & kFlagTableBuffer) == 0)
 #endif
+        return textureLod(preint_tex, (vec2(y, x) + 0.5) / frame.tf_size, 0.0);
+#endif
+#ifdef SC_TABLE_BUFFER
     int i = min(int(x), n - 2), j = min(int(y), n - 2);
     float wi = x - float(i), wj = y - float(j);
     vec4 a = mix(table[i * n + j], table[i * n + j + 1], wj);
     vec4 b = mix(table[(i + 1) * n + j], table[(i + 1) * n + j + 1], wj);
     return mix(a, b, wi);
+#endif
 }
 
 // mu is linear between its breakpoints (the knee; where either of its lines crosses 0), so the

@@ -130,7 +130,7 @@ SC_CONST kSliceBindingStack = 4;            // 3 sampler2DArray: the object-alig
 SC_CONST kSliceBindingClassifiedStack = 5;  // 3 sampler2DArray: their pre-classified copies
 SC_CONST kSliceBindingMax = 6;              // input attachment: the maximum of MIP's first subpass
 SC_CONST kSliceBindingRanges = 7;           // vec2 per pixel: the ray caster's first and last sample index (slice_range.comp)
-SC_CONST kSliceBindingTable = 8;            // vec4 per entry: the pre-integration table (cpu/preintegration.h), or one stand-in entry
+SC_CONST kSliceBindingPreint = 8;           // sampler2D: the pre-integration table (cpu/preintegration.h), or one stand-in texel
 SC_CONST kSliceBindingBricks = 9;           // ivec4 per brick: its atlas origin, as kBindingBricks
 
 // Which proxy geometry the shaders handle (specialisation constant 2).

@@ -8,7 +8,8 @@ layout(binding = kSliceBindingClassifiedStack) uniform sampler2DArray classified
 
 #include "frame.glsl"
 #include "classify.glsl"
-layout(std430, binding = kSliceBindingTable) readonly buffer Table { vec4 table[]; };
+layout(binding = kSliceBindingPreint) uniform sampler2D preint_tex;
+#define SC_PREINT_SAMPLER 1
 #include "preintegration.glsl"
 #include "ray.glsl"
 layout(std430, binding = kSliceBindingBricks) readonly buffer Bricks { ivec4 brick_origin[]; };

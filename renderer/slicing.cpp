@@ -72,10 +72,10 @@ static void create_dummy_stacks(Context& ctx, SlicingGpu& gpu) {
 
 static void write_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
     VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, rb{gpu.ranges.buffer, 0, VK_WHOLE_SIZE},
-        pb{gpu.preint.buffer, 0, VK_WHOLE_SIZE}, bb{gpu.tex.brick_origins.buffer, 0, VK_WHOLE_SIZE};
+        bb{gpu.tex.brick_origins.buffer, 0, VK_WHOLE_SIZE};
     const VkImageLayout ro = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
-        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, mi{VK_NULL_HANDLE, gpu.max_value.view, ro}, si[3], csi[3];
+        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, pi{gpu.tex.table_sampler, gpu.preint.view, ro}, mi{VK_NULL_HANDLE, gpu.max_value.view, ro}, si[3], csi[3];
     for (int a = 0; a < 3; ++a) {
         si[a] = {gpu.tex.volume_sampler, gpu.stacks[a].view, ro};
         csi[a] = {gpu.tex.volume_sampler, gpu.classified_stacks[a].view, ro};
@@ -88,7 +88,7 @@ static void write_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
         {shader::kSliceBindingStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, si},
         {shader::kSliceBindingClassifiedStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, csi},
         {shader::kSliceBindingRanges, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &rb},
-        {shader::kSliceBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &pb},
+        {shader::kSliceBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &pi},
         {shader::kSliceBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &bb}};
     if (mip) w.push_back({shader::kSliceBindingMax, VK_DESCRIPTOR_TYPE_INPUT_ATTACHMENT, 1, &mi});
     write_descriptor_set(ctx, gpu.set, w);
@@ -104,7 +104,7 @@ static void create_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
         {shader::kSliceBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
         {shader::kSliceBindingStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, VK_SHADER_STAGE_FRAGMENT_BIT},
         {shader::kSliceBindingClassifiedStack, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 3, VK_SHADER_STAGE_FRAGMENT_BIT},
-        {shader::kSliceBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
+        {shader::kSliceBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT},
         {shader::kSliceBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT}};
     if (mip) bindings.push_back({shader::kSliceBindingMax, VK_DESCRIPTOR_TYPE_INPUT_ATTACHMENT, 1, VK_SHADER_STAGE_FRAGMENT_BIT});
     create_descriptor_set(ctx, bindings, gpu.set_layout, gpu.pool, gpu.set);
@@ -202,8 +202,8 @@ void init_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Volum
                                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     std::vector<glm::vec4> preint = preint_entries(scene, vol, gpu.preint_layout);
     if (preint.empty()) preint.assign(1, glm::vec4(0));  // a stand-in the descriptor can bind
-    gpu.preint = create_host_buffer(ctx, preint.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-    std::memcpy(gpu.preint.data, preint.data(), preint.size() * sizeof(glm::vec4));
+    const uint32_t n = uint32_t(std::max(gpu.preint_layout.n, 1));
+    gpu.preint = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {n, n, 1}, preint.data(), sizeof(glm::vec4));
     create_descriptors(ctx, gpu, mip);
     write_descriptors(ctx, gpu, mip);
     create_pipelines(ctx, gpu);
@@ -440,7 +440,7 @@ uint64_t slicing_stack_memory(const SlicingGpu& gpu) {
 
 uint64_t slicing_memory(const SlicingGpu& gpu) {
     return volume_textures_memory(gpu.tex) + slicing_stack_memory(gpu) + gpu.colour.bytes + gpu.max_value.bytes + gpu.params.size +
-           gpu.vertices.size + gpu.indices.size + gpu.readback.size + gpu.ranges.size + gpu.preint.size;
+           gpu.vertices.size + gpu.indices.size + gpu.readback.size + gpu.ranges.size + gpu.preint.bytes;
 }
 
 void destroy_slicing(Context& ctx, SlicingGpu& gpu) {
@@ -453,7 +453,8 @@ void destroy_slicing(Context& ctx, SlicingGpu& gpu) {
     if (gpu.set_layout) vkDestroyDescriptorSetLayout(ctx.device, gpu.set_layout, nullptr);
     if (gpu.framebuffer) vkDestroyFramebuffer(ctx.device, gpu.framebuffer, nullptr);
     if (gpu.render_pass) vkDestroyRenderPass(ctx.device, gpu.render_pass, nullptr);
-    for (Buffer* b : {&gpu.params, &gpu.vertices, &gpu.indices, &gpu.readback, &gpu.ranges, &gpu.preint}) destroy_buffer(ctx, *b);
+    for (Buffer* b : {&gpu.params, &gpu.vertices, &gpu.indices, &gpu.readback, &gpu.ranges}) destroy_buffer(ctx, *b);
+    destroy_texture(ctx, gpu.preint);
     destroy_texture(ctx, gpu.colour);
     destroy_texture(ctx, gpu.max_value);
     for (int a = 0; a < 3; ++a) destroy_texture(ctx, gpu.stacks[a]), destroy_texture(ctx, gpu.classified_stacks[a]);

@@ -30,7 +30,7 @@ struct SlicingGpu {
     VkPipeline pipeline = VK_NULL_HANDLE, mip_colour_pipeline = VK_NULL_HANDLE;
     VkPipeline range_pipeline = VK_NULL_HANDLE;  // where the slices sample the ray caster's points
     Buffer ranges;                               // vec2 per pixel, glsl/slice_range.comp
-    Buffer preint;                               // pre-integrated composite: the 2D table (one entry otherwise)
+    Texture preint;                              // pre-integrated composite: the 2D table, sampled (one texel otherwise)
     PreintLayout preint_layout;
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkDescriptorSet set = VK_NULL_HANDLE;

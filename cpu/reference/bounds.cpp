@@ -99,11 +99,11 @@ double classified_error(const BoundContext& k, double v, double eps_v) {
 // Pre-integrated composite: the GPU reads the same float table, so its segment errs by the
 // table's slopes times the errors of its two values (the bilinear interpolant's partial
 // derivative in a cell is at most the larger entry difference along that axis over the cell's
-// two edges, per table cell), the weights and the three mixes. With float weights (the slicing
-// paths, render.table_lookup "buffer") the coordinate x in [0, n - 1] rounds at 4 ulps of n;
-// raycast-gpu's sampler (glsl/preintegration.glsl) quantises each weight to the subtexel bits
-// (2^-b per axis, each times that axis's slope) after its coordinate went through (x + 0.5) / n
-// and back, 4 ulps of n more.
+// two edges, per table cell), the weights and the three mixes. The sampler every GPU path reads
+// it through (glsl/preintegration.glsl) quantises each weight to the subtexel bits (2^-b per
+// axis, each times that axis's slope) after its coordinate x in [0, n - 1] went through
+// (x + 0.5) / n and back (8 ulps of n); raycast-gpu's render.table_lookup "buffer" takes float
+// weights, the coordinate's 4 ulps of n only.
 double preint_error(const BoundContext& k, double vf, double ef, double vb, double eb) {
     const PreintTable& t = k.preint;
     const double cell = (t.hi - t.lo) / (t.n - 1);
@@ -116,7 +116,7 @@ double preint_error(const BoundContext& k, double vf, double ef, double vb, doub
             sf = std::max({sf, diff(e(i + 1, j), e(i, j)), diff(e(i + 1, j + 1), e(i, j + 1))});
             sb = std::max({sb, diff(e(i, j + 1), e(i, j)), diff(e(i + 1, j + 1), e(i + 1, j))});
         }
-    const bool sampler = k.s.render.method == "raycast-gpu" && !k.s.render.table_buffer;
+    const bool sampler = !k.s.render.table_buffer;  // a raycast-gpu variant only
     const double weights = sampler ? k.w_quant + 8 * kUlp * t.n : 4 * kUlp * t.n;
     return sf * ef / cell + sb * eb / cell + weights * (sf + sb) + 6 * kUlp;
 }

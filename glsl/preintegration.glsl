@@ -4,8 +4,8 @@
 // sampler `preint_tex` (row i the front value's; its weights quantised to the device's subtexel
 // bits; one filtered fetch, on lavapipe half the cost of the four indexed loads,
 // docs/BENCHMARKS.md), or where the shader defines SC_TABLE_BUFFER (raycast.comp) and
-// render.table_lookup is "buffer", from the buffer `table` with float weights. X-ray: delta times the exact mean of mu
-// over the values between.
+// render.table_lookup is "buffer", from the buffer `table` with float weights. X-ray: delta
+// times the exact mean of mu over the values between.
 
 vec4 preint_lookup(float front, float back) {
     const float last = frame.tf_size - 1.0;
@@ -59,9 +59,9 @@ vec4 preint_segment(float front, float back) {
     return preint_lookup(front, back);
 }
 
-// A segment of another length than delta from `front` to `back` (planar slicing's, the stacks' and
-// the perspective planes', whose samples lie spacing / cos apart): X-ray exactly, the mean of mu times the length; composite
-// from the table's entry for delta with its opacity taken to the length, 1 - (1 - a)^(len / delta),
+// A segment of another length than delta from `front` to `back` (planar slicing's, the stacks'
+// and the perspective planes', whose samples lie spacing / cos apart): X-ray exactly, the mean of
+// mu times the length; composite from the table's entry for delta with its opacity taken to the length, 1 - (1 - a)^(len / delta),
 // which is exact (the value runs linearly over the fraction of the segment, so its optical depth
 // is proportional to its length), and the colour per opacity kept, exact where the colour is
 // constant along the segment (docs/CONVENTIONS.md, "Pre-integration").

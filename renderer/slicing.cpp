@@ -343,14 +343,8 @@ Image render_slicing(Context& ctx, SlicingGpu& gpu, const Scene& scene, const Vo
         if (scene.render.pre_integrated && !samples_as_ray_caster(gpu)) {
             // Planar segments (the stacks', view-aligned planes' under perspective) are longer
             // than a step and change with the view.
-            const bool stacks = object_aligned(gpu.geometry);
-            const int a = stacks ? choose_stack(f.forward).axis : 0;
-            glm::dvec3 normal = f.forward;
-            if (stacks) normal = glm::dvec3(0), normal[a] = 1;
-            const double spacing = stacks ? stack_spacing(scene, vol, a, gpu.geometry == SliceGeometry::Oa2dTrilinear)
-                                          : sample_distance(scene, vol);
             grown = gpu.region;
-            grown.half += longest_segment(f, normal, spacing, 2 * glm::length(domain_half_extent(scene, vol)));
+            grown.half += longest_segment(scene, vol, f, 2 * glm::length(domain_half_extent(scene, vol)));
             region = &grown;
         }
     }

@@ -31,7 +31,13 @@ double coverage_margin(const CameraFrame& f, glm::dvec3 half, bool object_aligne
     return pixel * (object_aligned ? std::sqrt(3.0) : 1.0);
 }
 
-double longest_segment(const CameraFrame& f, glm::dvec3 normal, double spacing, double cap) {
+double longest_segment(const Scene& s, const Volume& vol, const CameraFrame& f, double cap) {
+    const SliceGeometry g = slice_geometry(s.render.method);
+    const bool stacks = g == SliceGeometry::Oa2d || g == SliceGeometry::Oa2dTrilinear;
+    const int a = choose_stack(f.forward).axis;
+    glm::dvec3 normal = f.forward;
+    if (stacks) normal = glm::dvec3(0), normal[a] = 1;
+    const double spacing = stacks ? stack_spacing(s, vol, a, g == SliceGeometry::Oa2dTrilinear) : sample_distance(s, vol);
     double lo = 1, hi = -1;
     for (int corner = 0; corner < 4; ++corner) {
         double c = glm::dot(pixel_ray(f, corner & 1 ? f.width - 1 : 0, corner & 2 ? f.height - 1 : 0).dir, normal);

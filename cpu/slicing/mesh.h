@@ -69,12 +69,14 @@ void build_shells(SliceMesh& m, const Scene& s, const Volume& vol, const CameraF
 // spacing, or for slices-oa2d-trilinear with render.slices the layers' extent over its slices).
 double stack_spacing(const Scene& s, const Volume& vol, int axis, bool trilinear);
 
-// The longest distance between parallel planes `spacing` apart along any pixel's ray, spacing /
-// |cos|, |cos| the smallest between a pixel's ray and the planes' normal: at a corner pixel,
-// since over a planar image |cos| of the rays' directions is quasi-concave where they all cross
-// the planes one way; `cap` where they do not. Pre-integrated planar slicing grows the region
-// that may contribute by it, so that the fragment one segment past it takes the segment out of it.
-double longest_segment(const CameraFrame& f, glm::dvec3 normal, double spacing, double cap);
+// Planar slicing's longest segment: the longest distance between its neighbouring slices (the
+// stack's layers, spacing apart along their axis; view-aligned planes, delta apart along the view)
+// along any pixel's ray, spacing / |cos|, |cos| the smallest between a pixel's ray and the slices'
+// normal: at a corner pixel, since over a planar image |cos| of the rays' directions is
+// quasi-concave where they all cross the slices one way; `cap` where they do not.
+// Pre-integrated planar slicing grows the region that may contribute by it, so that the fragment
+// one segment past it takes the segment out of it.
+double longest_segment(const Scene& s, const Volume& vol, const CameraFrame& f, double cap);
 
 // What the builders share: the slice-count limit (a UserError naming the scene) and one vertex.
 void check_slice_count(size_t n, const Scene& s);

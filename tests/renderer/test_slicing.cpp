@@ -249,11 +249,7 @@ TEST_F(SlicingPaths, PlanarPreIntegrationIsExactOnAConstantClassification) {
             if (halves) mx["render"]["slices"] = 127;
             const Scene ms = scene(halves ? "slices-oa2d-trilinear" : method, mx);
             const std::vector<RayClass> clean = rays_meeting_slices(ms, vol, 1e-3, stacks);
-            const int a = choose_stack(f.forward).axis;
-            glm::dvec3 normal = f.forward;
-            if (stacks) normal = glm::dvec3(0), normal[a] = 1;
-            const double segment =
-                std::max(longest_segment(f, normal, stacks ? stack_spacing(ms, vol, a, halves) : delta, chord), delta);
+            const double segment = std::max(longest_segment(ms, vol, f, chord), delta);
             const double slices = (halves ? 127 : stacks ? most_layers : chord / delta + 1) + 2.0;  // and the two end pieces
             const double bound = std::ldexp(1.0, -21) * (chord / delta + 2) + std::ldexp(1.0, -24) * 7 * slices;
             Image pre = render_on(ctx, ms, vol);

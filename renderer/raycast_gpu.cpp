@@ -13,10 +13,9 @@
 
 namespace sc {
 
-static void create_compute_pipelines(Context& ctx, RaycastGpu& gpu, int mode, int flags, glm::ivec2 workgroup);
-
-// The bindings of glsl/raycast.comp, named by glsl/shared.h.
-static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags, glm::ivec2 workgroup) {
+// The bindings of glsl/raycast.comp, named by glsl/shared.h, and the flags constant of the
+// pipelines (frame_pipeline builds them).
+static void create_layout(Context& ctx, RaycastGpu& gpu, int flags) {
     const VkShaderStageFlags c = VK_SHADER_STAGE_COMPUTE_BIT;
     create_descriptor_set(ctx,
                           {{shader::kBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, c},
@@ -34,22 +33,25 @@ static void create_pipeline(Context& ctx, RaycastGpu& gpu, int mode, int flags, 
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
     gpu.pipeline_flags = flags;
-    create_compute_pipelines(ctx, gpu, mode, flags, workgroup);
 }
 
-static void create_compute_pipelines(Context& ctx, RaycastGpu& gpu, int mode, int flags, glm::ivec2 workgroup) {
+// The frame's pipeline, built on first use. A skipping scene has two: the loop with the
+// occupancy lookups, and the plain one without them (the same constants less kFlagSkipEmpty) for
+// frames where fewer than render.skip_min_empty (default half) of the bricks are empty: on a SIMD
+// device a lane that jumps waits for the lanes that sample, so skipping gains little at 60% empty
+// bricks (lidc2 X-ray, 12%) and cost 30% at 0.015% (lung1's noisy air), docs/BENCHMARKS.md. The
+// images are the same either way. Most renderers only ever take one of the two, and on lavapipe a
+// build is most of a small frame's set-up (0.2 to 0.4 s of shader compilation), so neither is
+// built before a frame asks for it.
+static VkPipeline frame_pipeline(Context& ctx, RaycastGpu& gpu, bool plain) {
+    VkPipeline& pipeline = plain ? gpu.pipeline_plain : gpu.pipeline;
+    if (pipeline) return pipeline;
     std::vector<int> constants(5);  // id 2 (the slicing geometry) unused here
-    constants[shader::kSpecMode] = mode, constants[shader::kSpecFlags] = flags;
-    constants[shader::kSpecWorkgroupX] = workgroup.x, constants[shader::kSpecWorkgroupY] = workgroup.y;
-    gpu.pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, constants);
-    if (flags & shader::kFlagSkipEmpty) {
-        // The loop without the lookups, for frames where fewer than render.skip_min_empty (default
-        // half) of the bricks are empty: on a SIMD device a lane that jumps waits for the lanes
-        // that sample, so skipping gains little at 60% empty bricks (lidc2 X-ray, 12%) and cost
-        // 30% at 0.015% (lung1's noisy air), docs/BENCHMARKS.md. The images are the same either way.
-        constants[shader::kSpecFlags] = flags & ~shader::kFlagSkipEmpty;
-        gpu.pipeline_plain = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, constants);
-    }
+    constants[shader::kSpecMode] = gpu.mode;
+    constants[shader::kSpecFlags] = plain ? gpu.pipeline_flags & ~shader::kFlagSkipEmpty : gpu.pipeline_flags;
+    constants[shader::kSpecWorkgroupX] = gpu.workgroup.x, constants[shader::kSpecWorkgroupY] = gpu.workgroup.y;
+    pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, constants);
+    return pipeline;
 }
 
 static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
@@ -104,11 +106,12 @@ static shader::CameraParams camera_params(const shader::FrameParams& p) {
 // submitted again for every frame. Recording them anew per frame, as this path once did, also
 // grew lavapipe's heap (0.29 MB a frame against 0.20 resubmitted, before the pipeline rebuilds
 // below; docs/PYTHON.md, "Memory").
-static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool skipping, int frames) {
-    VkCommandBuffer& cmd = gpu.frame_commands[{skipping, frames}];
+static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool plain, int frames) {
+    VkCommandBuffer& cmd = gpu.frame_commands[{plain, frames}];
     if (cmd) return cmd;
+    const VkPipeline pipeline = frame_pipeline(ctx, gpu, plain);
     cmd = begin_reusable(ctx);
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, skipping ? gpu.pipeline : gpu.pipeline_plain);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
     uint32_t gx = (uint32_t(gpu.width) + uint32_t(gpu.workgroup.x) - 1) / uint32_t(gpu.workgroup.x);
     uint32_t gy = (uint32_t(gpu.height) + uint32_t(gpu.workgroup.y) - 1) / uint32_t(gpu.workgroup.y);
@@ -139,8 +142,7 @@ static void rebuild_pipelines(Context& ctx, RaycastGpu& gpu) {
     free_frame_commands(ctx, gpu);
     vkDestroyPipeline(ctx.device, gpu.pipeline, nullptr);
     if (gpu.pipeline_plain) vkDestroyPipeline(ctx.device, gpu.pipeline_plain, nullptr);
-    gpu.pipeline = gpu.pipeline_plain = VK_NULL_HANDLE;
-    create_compute_pipelines(ctx, gpu, gpu.mode, gpu.pipeline_flags, gpu.workgroup);
+    gpu.pipeline = gpu.pipeline_plain = VK_NULL_HANDLE;  // built again as frames ask (frame_pipeline)
     gpu.frames_on_pipelines = 0;
     ++gpu.pipeline_builds;
 }
@@ -171,9 +173,9 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     } else {
         gpu.volume_buffer = create_filled_buffer(ctx, 1, 4, [](void* dst, size_t, size_t) { std::memset(dst, 0, 4); });
     }
-    create_pipeline(ctx, gpu, gpu.mode,
-                    gpu.flags | (words16 ? shader::kFlagVolumeWords16 : 0) | (gpu.tex.atlas.bricked() ? shader::kFlagBricked : 0) |
-                        (gpu.slab.axis >= 0 ? shader::kFlagSlab : 0), gpu.workgroup);
+    create_layout(ctx, gpu,
+                  gpu.flags | (words16 ? shader::kFlagVolumeWords16 : 0) | (gpu.tex.atlas.bricked() ? shader::kFlagBricked : 0) |
+                      (gpu.slab.axis >= 0 ? shader::kFlagSlab : 0));
     size_t pixels = size_t(gpu.width) * gpu.height;
     // A batch's images, and their sample counts, in host-visible memory: at most kBatchBytes, so
     // a large image batches fewer frames (512 x 512: 42), and at least one frame.
@@ -244,7 +246,7 @@ static double submit_frames(Context& ctx, RaycastGpu& gpu, std::span<const Scene
         rebuild_pipelines(ctx, gpu);
     const bool skip = (gpu.flags & shader::kFlagSkipEmpty) &&
                       double(gpu.empty_bricks) >= scene.render.skip_min_empty * double(gpu.ranges.range.size());
-    VkCommandBuffer frame = frame_commands(ctx, gpu, skip || !gpu.pipeline_plain, int(n));
+    VkCommandBuffer frame = frame_commands(ctx, gpu, (gpu.flags & shader::kFlagSkipEmpty) && !skip, int(n));
     if (after) submit_recorded_and_wait(ctx, {frame, after});
     else submit_recorded_and_wait(ctx, {frame});
     auto end = std::chrono::steady_clock::now();

@@ -5,7 +5,7 @@ add_executable(slicecast_tests ${TEST_SOURCES})
 target_link_libraries(slicecast_tests PRIVATE slicecast_renderer GTest::gtest_main)
 target_compile_definitions(slicecast_tests PRIVATE SLICECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # Validation layers on in every test; any error-severity message fails the test that caused it.
-gtest_discover_tests(slicecast_tests PROPERTIES ENVIRONMENT "SLICECAST_VALIDATION=1" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(slicecast_tests NO_PRETTY_VALUES PROPERTIES ENVIRONMENT "SLICECAST_VALIDATION=1" DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.bad_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh $<TARGET_FILE:slicecast> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.bad_input PROPERTIES ENVIRONMENT "SLICECAST_VALIDATION=1")
 add_test(NAME cli.fli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/fli.sh $<TARGET_FILE:slicecast>)

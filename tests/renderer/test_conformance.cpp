@@ -8,6 +8,7 @@
 #include "renderer/render.h"
 #include <gtest/gtest.h>
 #include <glm/gtc/matrix_transform.hpp>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -40,7 +41,18 @@ TEST_P(Conformance, GpuWithinBoundOfCpu) {
     EXPECT_GT(r.max_abs, 0.0) << c.name << ": identical images suggest the GPU path did not run";
 }
 
-INSTANTIATE_TEST_SUITE_P(AllCases, Conformance, ::testing::Range(0, int(conformance_cases(8, kData).size())));
+// Each case is named by its index and what it renders (ctest -R selects by method, mode or volume).
+static std::string case_name(const ::testing::TestParamInfo<int>& info) {
+    static const std::vector<ConformanceCase> cases = conformance_cases(8, kData);
+    std::string name = std::to_string(info.param) + "_";
+    for (char ch : cases.at(size_t(info.param)).name) {
+        const char c = std::isalnum((unsigned char)ch) ? ch : '_';
+        if (c != '_' || name.back() != '_') name += c;
+    }
+    if (name.back() == '_') name.pop_back();
+    return name;
+}
+INSTANTIATE_TEST_SUITE_P(AllCases, Conformance, ::testing::Range(0, int(conformance_cases(8, kData).size())), case_name);
 
 // The check can fail: a GPU image of a view turned by a quarter of a degree, or (ray casting)
 // with every ray's samples moved by a random fraction of a step (jitter), must not pass as the

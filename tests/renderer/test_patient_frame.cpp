@@ -49,10 +49,16 @@ Volume permuted(const Volume& aligned, const SignedPermutation& p) {
     return v;
 }
 
+// One frame through the renderer the CLI uses; `r` keeps its Vulkan context from one method to
+// the next (init_renderer frees the last method's objects), as `bench --vary` does.
+Image render(Renderer& r, const Scene& s, const Volume& vol) {
+    init_renderer(r, s, vol, -1);
+    return render_frame(r, s, vol);
+}
+
 Image render(const Scene& s, const Volume& vol) {
     Renderer r;
-    init_renderer(r, s, vol, -1);
-    Image img = render_frame(r, s, vol);
+    Image img = render(r, s, vol);
     destroy_renderer(r);
     return img;
 }
@@ -79,6 +85,7 @@ TEST(PatientFrame, RotatedVolumeRendersLikeTheAlignedOne) {
     const SignedPermutation reflection{{2, 0, 1}, {-1, 1, 1}};  // det -1: a rotation and a reflection
     Context ctx;
     create_context(ctx, -1, true);
+    Renderer r;
     for (int turn = 0; turn < 2; ++turn) {
         const Volume stored = permuted(aligned, turn == 0 ? rotation : reflection);
         const std::string which = turn == 0 ? "rotation" : "reflection";
@@ -95,7 +102,7 @@ TEST(PatientFrame, RotatedVolumeRendersLikeTheAlignedOne) {
                     if (m == "shells" && ortho) continue;  // shells need a perspective camera
                     j["render"]["method"] = method;
                     const Scene s = parse_scene(j, what);
-                    const Image image = render(s, stored), same = render(s, aligned);
+                    const Image image = render(r, s, stored), same = render(r, s, aligned);
                     const double differs = max_difference(image, same);
                     std::printf("%s: max difference %.3g\n", what.c_str(), differs);
                     if (m == "raycast-cpu") {
@@ -111,10 +118,10 @@ TEST(PatientFrame, RotatedVolumeRendersLikeTheAlignedOne) {
                         // The paths that take the ray caster's samples: within the conformance bound
                         // of the aligned volume's reference, as in the conformance suite.
                         const Image ref = raycast_cpu(s, aligned);
-                        ConformanceResult r;
-                        compare_with_bound(image, ref, conformance_bound(s, aligned, device_precision(ctx, s, aligned)), r);
-                        EXPECT_TRUE(r.passed) << what << ": " << r.failing_pixels << " pixels beyond the bound, bias " << r.bias << " of "
-                                              << r.bias_bound << ", worst err/bound " << r.worst_ratio;
+                        ConformanceResult result;
+                        compare_with_bound(image, ref, conformance_bound(s, aligned, device_precision(ctx, s, aligned)), result);
+                        EXPECT_TRUE(result.passed) << what << ": " << result.failing_pixels << " pixels beyond the bound, bias " << result.bias
+                                                   << " of " << result.bias_bound << ", worst err/bound " << result.worst_ratio;
                         continue;
                     }
                     // The object-aligned stacks (voxel layers) and view-aligned planes under
@@ -125,12 +132,13 @@ TEST(PatientFrame, RotatedVolumeRendersLikeTheAlignedOne) {
                     // Measured: RMSE 7e-6 to 2.5e-5 (composite) and 1.4e-7 to 3e-7 (X-ray) against 0.10 to 0.17.
                     Scene centred = s;
                     centred.volume.patient_frame = centred.camera.patient_frame = false;
-                    const double wrong = rmse(render(centred, stored), render(centred, aligned));
+                    const double wrong = rmse(render(r, centred, stored), render(r, centred, aligned));
                     std::printf("%s: RMSE %.3g, without the frame %.3g\n", what.c_str(), rmse(image, same), wrong);
                     EXPECT_LT(20 * rmse(image, same), wrong) << what << ": RMSE " << rmse(image, same) << " against " << wrong;
                 }
             }
     }
+    destroy_renderer(r);
     destroy_context(ctx);
 }
 

@@ -404,40 +404,69 @@ void compare_with_bound(const Image& g, const Image& ref, const ConformanceBound
     r.passed = std::abs(r.bias) <= r.bias_bound && r.failing_pixels == 0 && r.flagged_fraction <= kMaxFlaggedFraction;
 }
 
-ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, const std::string& failure_dir,
-                                       const Scene* gpu_scene) {
+// What every GPU image of a case is compared with: its volume, the reference and the bound. The
+// reference takes every sample; sort-last parts' atlases round at their own sizes, and the bound
+// takes the largest.
+struct PreparedCase {
+    Volume vol;
+    Image ref;
+    ConformanceBound bound;
+};
+
+static PreparedCase prepare_case(Context& ctx, const ConformanceCase& c) {
+    PreparedCase p;
+    p.vol = load_scene_volume(c.scene.volume);
+    DevicePrecision precision = device_precision(ctx, c.scene, p.vol);
+    for (int k = 0; c.parts > 1 && k < c.parts; ++k)
+        precision.atlas_extent = std::max(precision.atlas_extent, device_precision(ctx, c.scene, p.vol, slab_of(c.scene, p.vol, k, c.parts)).atlas_extent);
+    Scene reference = c.scene;
+    reference.render.skip_empty = false;
+    p.ref = raycast_cpu(reference, p.vol);
+    p.bound = conformance_bound(c.scene, p.vol, precision);
+    return p;
+}
+
+// The case's own method (raycast-gpu or a slicing path) rendering `gs` against the prepared case.
+static ConformanceResult compare_rendering(Context& ctx, const ConformanceCase& c, const PreparedCase& p, const Scene& gs,
+                                           const std::string& failure_dir) {
     ConformanceResult r;
     r.name = c.name;
-    if (!c.data_file.empty() && !std::filesystem::exists(c.data_file)) {
-        r.skipped = true;
-        return r;
-    }
-    Volume vol = load_scene_volume(c.scene.volume);
-    int errors_before = ctx.validation_errors;
-    // The case's own method: raycast-gpu or a slicing path.
-    const Scene& gs = gpu_scene ? *gpu_scene : c.scene;
-    Image g = c.parts > 1 ? render_sort_last(ctx, gs, vol, c.parts) : render_on(ctx, gs, vol);
+    const int errors_before = ctx.validation_errors;
+    Image g = c.parts > 1 ? render_sort_last(ctx, gs, p.vol, c.parts) : render_on(ctx, gs, p.vol);
     r.validation_errors = ctx.validation_errors - errors_before;
-    // Sort-last: each part's atlas rounds at its own size; the bound takes the largest.
-    DevicePrecision precision = device_precision(ctx, c.scene, vol);
-    for (int k = 0; c.parts > 1 && k < c.parts; ++k)
-        precision.atlas_extent = std::max(precision.atlas_extent, device_precision(ctx, c.scene, vol, slab_of(c.scene, vol, k, c.parts)).atlas_extent);
-
-    Scene reference = c.scene;
-    reference.render.skip_empty = false;  // the reference takes every sample
-    Image ref = raycast_cpu(reference, vol);
-    ConformanceBound b = conformance_bound(c.scene, vol, precision);
-    compare_with_bound(g, ref, b, r);
+    compare_with_bound(g, p.ref, p.bound, r);
     r.passed = r.passed && r.validation_errors == 0;
     if (!r.passed && !failure_dir.empty()) {
         std::string stem = failure_dir + "/";
         for (char ch : c.name) stem += std::isalnum((unsigned char)ch) ? ch : '_';
         write_exr(g, stem + ".gpu.exr");
-        write_exr(ref, stem + ".cpu.exr");
-        write_exr(difference_image(g, ref), stem + ".diff.exr");
-        write_exr(b.bound, stem + ".bound.exr");
+        write_exr(p.ref, stem + ".cpu.exr");
+        write_exr(difference_image(g, p.ref), stem + ".diff.exr");
+        write_exr(p.bound.bound, stem + ".bound.exr");
     }
     return r;
+}
+
+ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, const std::string& failure_dir,
+                                       const Scene* gpu_scene) {
+    if (!c.data_file.empty() && !std::filesystem::exists(c.data_file)) {
+        ConformanceResult r;
+        r.name = c.name;
+        r.skipped = true;
+        return r;
+    }
+    return compare_rendering(ctx, c, prepare_case(ctx, c), gpu_scene ? *gpu_scene : c.scene, failure_dir);
+}
+
+std::vector<ConformanceResult> run_conformance_variants(Context& ctx, const ConformanceCase& c, std::span<const Scene> gpu_scenes) {
+    std::vector<ConformanceResult> results;
+    if (!c.data_file.empty() && !std::filesystem::exists(c.data_file)) {
+        for (size_t k = 0; k < gpu_scenes.size(); ++k) results.push_back({.name = c.name, .skipped = true});
+        return results;
+    }
+    const PreparedCase p = prepare_case(ctx, c);
+    for (const Scene& gs : gpu_scenes) results.push_back(compare_rendering(ctx, c, p, gs, ""));
+    return results;
 }
 
 }  // namespace sc

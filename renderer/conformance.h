@@ -5,6 +5,7 @@
 #include "cpu/reference/bounds.h"
 #include "cpu/scene.h"
 #include "renderer/context.h"
+#include <span>
 #include <string>
 #include <vector>
 
@@ -54,5 +55,8 @@ void compare_with_bound(const Image& gpu, const Image& ref, const ConformanceBou
 // a wrong image fails).
 ConformanceResult run_conformance_case(Context& ctx, const ConformanceCase& c, const std::string& failure_dir = "",
                                        const Scene* gpu_scene = nullptr);
+// Several GPU renderings of one case (tests alter the scene to show that a check fails, or run
+// shader variants), each against the case's reference and bound, which are made once.
+std::vector<ConformanceResult> run_conformance_variants(Context& ctx, const ConformanceCase& c, std::span<const Scene> gpu_scenes);
 
 }  // namespace sc

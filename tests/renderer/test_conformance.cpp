@@ -65,11 +65,15 @@ TEST_F(Conformance, WrongImagesFail) {
         turned.camera.primary_deg += 0.25;  // a detector's
         // A matrix camera's world turned about z: P [Rz | 0] = [M Rz | p].
         turned.camera.matrix_m = turned.camera.matrix_m * glm::dmat3(glm::rotate(glm::dmat4(1.0), glm::radians(0.25), glm::dvec3(0, 0, 1)));
-        EXPECT_GT(run_conformance_case(ctx, c, "", &turned).failing_pixels, 0) << c.name << " turned";
-        if (c.scene.render.jitter || c.scene.render.method != "raycast-gpu") continue;  // slicing takes no jitter
-        Scene shifted = c.scene;
-        shifted.render.jitter = true;
-        EXPECT_GT(run_conformance_case(ctx, c, "", &shifted).failing_pixels, 0) << c.name << " jittered";
+        std::vector<Scene> wrong = {turned};
+        if (!c.scene.render.jitter && c.scene.render.method == "raycast-gpu") {  // slicing takes no jitter
+            Scene shifted = c.scene;
+            shifted.render.jitter = true;
+            wrong.push_back(shifted);
+        }
+        const std::vector<ConformanceResult> r = run_conformance_variants(ctx, c, wrong);
+        EXPECT_GT(r[0].failing_pixels, 0) << c.name << " turned";
+        if (r.size() > 1) EXPECT_GT(r[1].failing_pixels, 0) << c.name << " jittered";
     }
 }
 
@@ -91,20 +95,25 @@ TEST_F(Conformance, WrongShadingFails) {
         if (!c.scene.render.shading.composite || (!c.data_file.empty() && !std::filesystem::exists(c.data_file))) continue;
         const bool precise = c.scene.render.volume_buffer && c.data_file.empty();
         const double lower = precise ? 0.02 : c.scene.render.pre_integrated ? 0.2 : 0.1;
-        Scene dimmer = c.scene, duller = c.scene, ramp = c.scene;
-        dimmer.render.shading.diffuse -= lower;
-        ConformanceResult rd = run_conformance_case(ctx, c, "", &dimmer);
-        std::printf("%s: worst error / bound, diffuse %.2f lower %.2f\n", c.name.c_str(), lower, rd.worst_ratio);
-        EXPECT_GT(rd.failing_pixels, 0) << c.name << " diffuse " << lower << " lower";
+        // The alterations and what each is, rendered against one reference.
+        std::vector<Scene> wrong;
+        std::vector<std::string> what;
+        char diffuse[64];
+        std::snprintf(diffuse, sizeof diffuse, "diffuse %.2f lower", lower);
+        wrong.push_back(c.scene), what.push_back(diffuse);
+        wrong.back().render.shading.diffuse -= lower;
         if (precise) {
-            duller.render.shading.shininess *= 0.75;
-            ConformanceResult rs = run_conformance_case(ctx, c, "", &duller);
-            std::printf("%s: worst error / bound, shininess a quarter lower %.2f\n", c.name.c_str(), rs.worst_ratio);
-            EXPECT_GT(rs.failing_pixels, 0) << c.name << " shininess a quarter lower";
+            wrong.push_back(c.scene), what.push_back("shininess a quarter lower");
+            wrong.back().render.shading.shininess *= 0.75;
         }
         if (c.scene.render.shading.opacity_hi > 0) {
-            ramp.render.shading.opacity_hi *= 1.25;
-            EXPECT_GT(run_conformance_case(ctx, c, "", &ramp).failing_pixels, 0) << c.name << " gradient opacity's ramp higher";
+            wrong.push_back(c.scene), what.push_back("gradient opacity's ramp a quarter higher");
+            wrong.back().render.shading.opacity_hi *= 1.25;
+        }
+        const std::vector<ConformanceResult> r = run_conformance_variants(ctx, c, wrong);
+        for (size_t k = 0; k < r.size(); ++k) {
+            std::printf("%s: worst error / bound, %s: %.2f\n", c.name.c_str(), what[k].c_str(), r[k].worst_ratio);
+            EXPECT_GT(r[k].failing_pixels, 0) << c.name << " " << what[k];
         }
         ++(precise ? fine : coarse);
     }

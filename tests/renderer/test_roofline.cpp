@@ -23,6 +23,8 @@ TEST(Roofline, VariantsPassConformance) {
     for (const ConformanceCase& c : conformance_cases(40, kData)) {
         if (c.scene.render.method != "raycast-gpu") continue;
         if (!c.data_file.empty() && !std::filesystem::exists(c.data_file)) continue;
+        std::vector<Scene> variants;
+        std::vector<std::string> names;
         for (const char* variant : {"volume_fetch", "table_lookup", "workgroup"}) {
             // The buffer holds the volume whole, for the sampled sum (cpu/scene.cpp and
             // cpu/sort_last.cpp refuse the rest).
@@ -33,9 +35,13 @@ TEST(Roofline, VariantsPassConformance) {
             if (std::string(variant) == "volume_fetch") v.render.volume_buffer = true;
             if (std::string(variant) == "table_lookup") v.render.table_buffer = true;
             if (std::string(variant) == "workgroup") v.render.workgroup = {16, 4};
-            ConformanceResult r = run_conformance_case(ctx, c, "", &v);
-            EXPECT_EQ(r.validation_errors, 0) << c.name << " " << variant;
-            EXPECT_TRUE(r.passed) << c.name << " " << variant << ": " << r.failing_pixels << " pixels beyond the bound, bias " << r.bias
+            variants.push_back(v), names.push_back(variant);
+        }
+        const std::vector<ConformanceResult> results = run_conformance_variants(ctx, c, variants);
+        for (size_t k = 0; k < results.size(); ++k) {
+            const ConformanceResult& r = results[k];
+            EXPECT_EQ(r.validation_errors, 0) << c.name << " " << names[k];
+            EXPECT_TRUE(r.passed) << c.name << " " << names[k] << ": " << r.failing_pixels << " pixels beyond the bound, bias " << r.bias
                                   << " of " << r.bias_bound << ", flagged " << r.flagged_fraction;
         }
         ++cases;

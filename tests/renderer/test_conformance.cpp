@@ -73,7 +73,9 @@ TEST_F(Conformance, WrongImagesFail) {
         }
         const std::vector<ConformanceResult> r = run_conformance_variants(ctx, c, wrong);
         EXPECT_GT(r[0].failing_pixels, 0) << c.name << " turned";
-        if (r.size() > 1) EXPECT_GT(r[1].failing_pixels, 0) << c.name << " jittered";
+        if (r.size() > 1) {
+            EXPECT_GT(r[1].failing_pixels, 0) << c.name << " jittered";
+        }
     }
 }
 

@@ -16,7 +16,8 @@ volume's frame, as drr_torch.py renders them.
 WORK.npz: mu (x, y, z, per mm), affine (voxel index to the volume's frame, mm), P (3 x 4), width,
 height, sdd, target (height x width L; NaN where invalid), inits (N x 4 x 4, world from volume),
 centre (the volume's centre, its frame), measure ("ncc" or "gc"), max_iterations, lr_rotation
-(radians), lr_translation (mm). OUT.npz: transforms (N x 4 x 4), seconds (N), iterations (N).
+(radians), lr_translation (mm). OUT.npz: transforms (N x 4 x 4), seconds (N), iterations (N),
+versions (DiffDRR's and torch's).
 """
 import sys
 import time
@@ -97,7 +98,9 @@ def main():
         seconds.append(time.perf_counter() - t0)
         iterations.append(n)
         print(f"diffdrr {len(transforms)}/{len(w['inits'])}: {n} iterations, {seconds[-1]:.1f} s, similarity {best:.5f}", flush=True)
-    np.savez(out, transforms=np.array(transforms), seconds=np.array(seconds), iterations=np.array(iterations))
+    import diffdrr
+    versions = f"DiffDRR {getattr(diffdrr, '__version__', '?')}, torch {torch.__version__}"
+    np.savez(out, transforms=np.array(transforms), seconds=np.array(seconds), iterations=np.array(iterations), versions=versions)
 
 
 if __name__ == "__main__":

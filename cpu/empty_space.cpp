@@ -154,7 +154,7 @@ Occupancy occupancy(const BrickRanges& ranges, const Scene& s) {
             // spacing of a range where it is 0 everywhere is 0 (cpu/preintegration.h).
             double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
             for (const glm::vec2& r : ranges.range) lo = std::min(lo, double(r.x)), hi = std::max(hi, double(r.y));
-            entry = (hi > lo ? hi - lo : 1.0) / (kPreintTableSize - 1);
+            entry = (hi > lo ? hi - lo : 1.0) / (s.render.preint_table_size - 1);
         } else if (s.render.mode == Mode::Composite) {
             double lo = s.tf.points.front().value, hi = s.tf.points.back().value;
             entry = (hi > lo ? hi - lo : 1.0) / (kTransferTableSize - 1);

@@ -66,7 +66,7 @@ PreintTable build_preint_table(const TransferFunction& tf, double lo, double hi,
 PreintTable preint_table(const Scene& s, const Volume& vol) {
     const ValueRange r = value_range(vol);
     return build_preint_table(s.tf, std::min(s.tf.points.front().value, r.min), std::max(s.tf.points.back().value, r.max),
-                              sample_distance(s, vol));
+                              sample_distance(s, vol), s.render.preint_table_size);
 }
 
 glm::dvec4 preint_lookup(const PreintTable& t, double front, double back) {

@@ -13,8 +13,8 @@
 
 namespace sc {
 
-// Entries per axis of the composite table, and sub-steps per table cell a segment's value crosses.
-constexpr int kPreintTableSize = 512;
+// Sub-steps per table cell a segment's value crosses (the entries per axis are the scene's
+// render.preintegration_table, 512 unless it says otherwise).
 constexpr int kPreintSubsteps = 2;
 
 // The composite table: entry (i, j) is the associated colour and opacity of a segment of length
@@ -32,12 +32,11 @@ struct PreintTable {
 
 // The table over [lo, hi]: the transfer function's points and the volume's value range together
 // (a segment must not be clamped where the volume leaves the function's range), for sample
-// distance delta. Built on every core.
-PreintTable build_preint_table(const TransferFunction& tf, double lo, double hi, double delta, int n = kPreintTableSize,
-                               int substeps = kPreintSubsteps);
+// distance delta, n entries per axis. Built on every core.
+PreintTable build_preint_table(const TransferFunction& tf, double lo, double hi, double delta, int n, int substeps = kPreintSubsteps);
 
 // The scene's table: its transfer function over its points' values and the volume's value range
-// together, for its sample distance.
+// together, for its sample distance, at its table size.
 PreintTable preint_table(const Scene& s, const Volume& vol);
 
 // Bilinear in (front, back), clamped to the table's range, in double: what the shader does in float.

@@ -324,7 +324,8 @@ Shading parse_shading(const Section& sh) {
 
 RenderSettings parse_render(const Section& r) {
     r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli", "skip_empty",
-            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "volume_fetch", "workgroup", "integration", "batch", "shading", "brick_voxels", "device_memory_mb"});
+            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "volume_fetch", "workgroup", "integration", "batch", "shading", "brick_voxels", "device_memory_mb",
+            "preintegration_table"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
                                                  "slices-oa2d", "slices-oa2d-trilinear", "fli", "analytic"});
@@ -343,6 +344,11 @@ RenderSettings parse_render(const Section& r) {
     if (out.pre_integrated && (out.method == "fli" || out.method == "analytic"))
         throw UserError(r.where("classification") + ": pre-integrated: the ray casters and the slicing methods only (" + out.method +
                         " takes no samples to make segments of)");
+    // 4096^2 float RGBA entries are 256 MiB on the host and as much on the device.
+    out.preint_table_size = int(r.integer("preintegration_table", out.preint_table_size, 2, 4096));
+    if (r.has("preintegration_table") && !(out.pre_integrated && out.mode == Mode::Composite))
+        throw UserError(r.where("preintegration_table") + ": sizes the composite pre-integration table (classification pre-integrated, "
+                        "mode composite; xray integrates its segments exactly)");
     out.isovalue = r.number("isovalue", out.isovalue);
     out.early_termination = r.boolean("early_termination", out.early_termination);
     out.jitter = r.boolean("jitter", out.jitter);

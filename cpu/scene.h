@@ -109,6 +109,9 @@ struct RenderSettings {
     // render.classification "pre-integrated" (cpu/preintegration.h): each pair of consecutive
     // samples is a segment whose integral is looked up (composite) or computed exactly (xray).
     bool pre_integrated = false;
+    // render.preintegration_table: entries per axis of the composite pre-integration table
+    // (cpu/preintegration.h); more entries follow the transfer function's narrow peaks closer.
+    int preint_table_size = 512;
     double isovalue = 0.5;
     bool early_termination = true;
     bool jitter = false;

@@ -36,6 +36,9 @@ expect_error "table lookup off raycast-gpu" "render.table_lookup" "$bin" render 
 expect_error "shading in X-ray" "render.shading: mode xray is not shaded" "$bin" render good.json -o out.exr --set render.mode=xray --set 'render.shading={}'
 expect_error "shading coefficient" "render.shading.specular: must lie in" "$bin" render good.json -o out.exr --set 'render.shading={"specular":2}'
 expect_error "volume fetch off raycast-gpu" "render.volume_fetch" "$bin" render good.json -o out.exr --set render.method=slices-va3d --set render.volume_fetch=buffer
+expect_error "table size off pre-integration" "render.preintegration_table: sizes the composite" "$bin" render good.json -o out.exr --set render.preintegration_table=1024
+expect_error "table size for an exact xray segment" "render.preintegration_table: sizes the composite" "$bin" render good.json -o out.exr --set render.mode=xray --set render.classification=pre-integrated --set render.preintegration_table=1024
+expect_error "table size too large" "render.preintegration_table" "$bin" render good.json -o out.exr --set render.classification=pre-integrated --set render.preintegration_table=8192
 expect_error "volume fetch unknown" "render.volume_fetch" "$bin" render good.json -o out.exr --set render.volume_fetch=texture
 expect_error "buffer fetch for an exact integral" "render.volume_fetch: buffer is a variant of the sampled sum, not of siddon" "$bin" render good.json -o out.exr --set render.mode=xray --set render.integration=siddon --set render.volume_fetch=buffer
 expect_error "volume transform not rigid" "volume.transform: must be rigid" "$bin" render good.json -o out.exr --set 'volume.transform=[[1,0,0,0],[0,1,0,0],[0,0,2,0],[0,0,0,1]]'

@@ -164,3 +164,30 @@ TEST(Preintegration, BadSettingsAreRefused) {
     EXPECT_EQ(refusal({"render.method=\"slices-oa2d\""}), "(accepted)");
     EXPECT_EQ(refusal({"render.mode=\"xray\"", "render.integration=\"siddon\""}).rfind("s.json: render.classification: pre-integrated belongs", 0), 0u);
 }
+
+// render.preintegration_table sizes the table every path reads (512 unless the scene says), and
+// more entries follow the function closer between nodes: a segment whose front value lies
+// midway between the two nodes round the peak's foot at 95 (a kink of the transfer function) is
+// interpolated across that kink, which bilinear interpolation errs on by O(node spacing), so 16
+// times the entries must at least halve the error against the direct evaluation (the check
+// fails if the size did not reach the table).
+TEST(Preintegration, TheSceneSizesTheTable) {
+    json j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {8, 8, 8}}}}, {"render", {{"classification", "pre-integrated"}}}};
+    const Scene plain = parse_scene(j, "s.json");
+    const Volume vol = make_phantom(plain.volume.phantom, plain.volume.size, plain.volume.extent_mm);
+    EXPECT_EQ(preint_table(plain, vol).n, 512);
+    const PreintTable t96 = preint_table(parse_scene(j, "s.json", {"render.preintegration_table=96"}), vol);
+    EXPECT_EQ(t96.n, 96);
+    EXPECT_EQ(t96.entries.size(), size_t(96 * 96));
+    const TransferFunction tf = narrow_peak();
+    const double delta = 1.0;
+    auto error_between_nodes = [&](int n) {
+        const PreintTable t = build_preint_table(tf, 0, 200, delta, n);
+        const double cell = 200.0 / (n - 1), a = (std::floor(95 / cell) + 0.5) * cell, b = a + 8;
+        const glm::dvec4 direct = preint_segment(tf, a, b, delta, 64), got = preint_lookup(t, a, b);
+        return std::abs(got.a - direct.a);
+    };
+    const double coarse = error_between_nodes(65), fine = error_between_nodes(1025);
+    EXPECT_GT(coarse, 0);
+    EXPECT_LT(fine, coarse / 2) << "65 entries: " << coarse << ", 1025: " << fine;
+}

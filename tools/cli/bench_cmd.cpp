@@ -97,8 +97,8 @@ int cmd_bench(const std::vector<std::string>& args) {
     }
     for (auto& v : variants)
         if (v->r.preint_bytes)
-            std::printf("pre-int     %s: the %d x %d table holds %.1f MiB, built in %.0f ms at set-up\n", v->label.c_str(), kPreintTableSize,
-                        kPreintTableSize, v->r.preint_bytes / 1048576.0, v->r.preint_build_ms);
+            std::printf("pre-int     %s: the %d x %d table holds %.1f MiB, built in %.0f ms at set-up\n", v->label.c_str(),
+                        v->scene.render.preint_table_size, v->scene.render.preint_table_size, v->r.preint_bytes / 1048576.0, v->r.preint_build_ms);
     for (auto& v : variants)
         if (uint64_t stacks = v->r.method.rfind("slices-oa2d", 0) == 0 ? slicing_stack_memory(v->r.slicing) : 0)
             std::printf("stacks      %s: the three object-aligned copies of the volume hold %.1f MiB\n", v->label.c_str(), stacks / 1048576.0);

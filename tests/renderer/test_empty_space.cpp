@@ -1,7 +1,8 @@
 // Empty-space skipping (cpu/empty_space.h) changes no sample that contributes: with it on, both
 // ray casters' images are bit-identical to theirs with it off (a skipped sample adds exactly
 // zero: zero opacity and associated colour in composite, zero mu in X-ray), every sample is
-// either taken or skipped, and on CT cut by the box a large share is skipped.
+// either taken or skipped (pre-integration takes a few twice), and on CT cut by the box a large
+// share is skipped.
 #include "cpu/empty_space.h"
 #include "cpu/error.h"
 #include "cpu/formats/loaders.h"
@@ -47,8 +48,17 @@ double check_identical(nlohmann::json j, const std::string& what) {
         EXPECT_EQ(std::memcmp(a.img.pixels.data(), b.img.pixels.data(), a.img.pixels.size() * sizeof(float)), 0) << what << " " << method;
         EXPECT_EQ(b.stats.skipped, 0u) << what << " " << method;
         // Early termination may end a ray before samples it would otherwise skip or take, so the
-        // sum is only exact without it; every case here turns it off.
-        EXPECT_EQ(a.stats.samples + a.stats.skipped, b.stats.samples) << what << " " << method;
+        // sum is only exact without it; every case here turns it off. Pre-integration fetches
+        // the sample before an empty cube's exit again (the front of the segment out of it), at
+        // most once per brick a ray crosses, and at most nx + ny + nz bricks lie on a ray.
+        if (on.render.pre_integrated) {
+            const glm::ivec3 bricks = (vol.dims + on.render.skip_brick - 1) / on.render.skip_brick;
+            const uint64_t refetches = uint64_t(on.output.width) * on.output.height * uint64_t(bricks.x + bricks.y + bricks.z);
+            EXPECT_GE(a.stats.samples + a.stats.skipped, b.stats.samples) << what << " " << method;
+            EXPECT_LE(a.stats.samples + a.stats.skipped, b.stats.samples + refetches) << what << " " << method;
+        } else {
+            EXPECT_EQ(a.stats.samples + a.stats.skipped, b.stats.samples) << what << " " << method;
+        }
         fraction = double(a.stats.skipped) / double(std::max<uint64_t>(1, b.stats.samples));
         std::printf("%s %s: %.1f%% of %.2f M samples skipped\n", what.c_str(), method, 100 * fraction, b.stats.samples / 1e6);
     }
@@ -87,6 +97,16 @@ TEST(EmptySpace, CtImagesAreBitIdentical) {
         EXPECT_GT(check_identical(j, std::string("lidc2 bone composite/") + cls), 0.5) << "most of lidc2 is not bone";
         j["render"]["mode"] = "xray";
         check_identical(j, std::string("lidc2 xray/") + cls);
+    }
+    // Pre-integration (whose skipping fetches a segment's front sample again where a ray leaves
+    // an empty cube), and a narrow peak, transparent below and above it.
+    j["render"]["mode"] = "composite";
+    j["render"]["classification"] = "pre-integrated";
+    check_identical(j, "lidc2 bone composite/pre-integrated");
+    j["transfer_function"] = {{"points", {{0, 0, 0, 0, 0}, {100, 1, 0.9, 0.8, 0}, {120, 1, 0.9, 0.8, 0.6}, {140, 1, 0.9, 0.8, 0}, {255, 1, 1, 1, 0}}}};
+    for (const char* cls : {"post", "pre-integrated"}) {
+        j["render"]["classification"] = cls;
+        check_identical(j, std::string("lidc2 narrow peak composite/") + cls);
     }
 }
 

@@ -71,26 +71,60 @@ float trilinear8(float m[8], vec3 w) {
     return mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z);
 }
 
-// L along the ray's part inside the box; `cells` counts the cells crossed.
-float exact_integral(Ray ray, bool siddon, bool pre, out uint cells) {
-    cells = 0u;
+// Per axis the next face's index j (kept as a whole number, so t does not drift) and its t, for
+// the traversal from t on; face 0.5 puts the faces between voxel centres (siddon's voxel cells).
+void faces_after(float t, vec3 p0, vec3 q, float face, out vec3 j, out vec3 dj, out vec3 next) {
+    j = vec3(0.0), dj = vec3(0.0), next = vec3(3.0e38);
+    for (int a = 0; a < 3; ++a) {
+        if (q[a] == 0.0) continue;
+        float c = p0[a] + t * q[a] - face;
+        dj[a] = q[a] > 0.0 ? 1.0 : -1.0;
+        j[a] = q[a] > 0.0 ? floor(c) + 1.0 : ceil(c) - 1.0;
+        next[a] = (j[a] + face - p0[a]) / q[a];
+    }
+}
+
+// L along the ray's part inside the box; `cells` counts the cells crossed, `skipped` the faces
+// an empty-space jump passed.
+// Skipping (kFlagSkipEmpty, raycast.comp's bricks; trilinear-exact only: siddon's cells are so
+// cheap that the lookups cost more than the jumps save, 39.0 against 34.0 ms on lidc2's X-ray
+// with mu 0 in air, docs/BENCHMARKS.md): in an empty cube of bricks mu is 0 at every
+// voxel a position inside it reads (its nearest voxel, its cell's eight corners: the brick
+// ranges are one voxel wider), so the cube adds exactly 0. The traversal resumes a quarter voxel
+// before the cube's exit, still inside it, where the cell it lands in adds 0 as well; from the
+// next face on it meets the same faces at the same t as without the jump (faces_after computes
+// them as the loop does), so the image is bit-identical.
+float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint skipped) {
+    cells = 0u, skipped = 0u;
     vec2 span = ray_box(ray, frame.box_half);
     if (perspective()) span.x = max(span.x, 0.0);
     if (!(span.y > span.x)) return 0.0;
     const ivec3 n = ivec3(round(1.0 / frame.tex_voxel));
     const vec3 p0 = texcoord_of(ray.origin) / frame.tex_voxel - 0.5, q = ray.dir * frame.tex_scale / frame.tex_voxel;
     const float face = siddon ? 0.5 : 0.0;
-    // Per axis the next face's index j (kept as a whole number, so t does not drift) and its t.
-    vec3 j = vec3(0.0), dj = vec3(0.0), next = vec3(3.0e38);
-    for (int a = 0; a < 3; ++a) {
-        if (q[a] == 0.0) continue;
-        float c = p0[a] + span.x * q[a] - face;
-        dj[a] = q[a] > 0.0 ? 1.0 : -1.0;
-        j[a] = q[a] > 0.0 ? floor(c) + 1.0 : ceil(c) - 1.0;
-        next[a] = (j[a] + face - p0[a]) / q[a];
-    }
+    vec3 j, dj, next;
+    faces_after(span.x, p0, q, face, j, dj, next);
+    const vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
+    const float quarter = 0.25 / max(max(abs(q.x), abs(q.y)), abs(q.z));  // t along which no index moves more than 1/4
+    float check = span.x;  // skipping: the t from which the brick is looked up again
     float t = span.x, sum = 0.0;
     for (int guard = 0; guard < 3 * (n.x + n.y + n.z) + 8 && t < span.y; ++guard) {
+        // Looked up only inside the bricks' grid (not in voxel-cells' outer half voxel, which
+        // brick_at clamps to a border brick), so the position lies in the cube it names.
+        const vec3 p = p0 + t * q;
+        if (!siddon && (kFlags & kFlagSkipEmpty) != 0 && t >= check && all(greaterThanEqual(p, vec3(0.0))) && all(lessThanEqual(p, vec3(n - 1)))) {
+            ivec3 b = brick_at(tc_origin + t * tc_dir);
+            int distance = brick_distance(b);
+            float exit = cube_exit(b, distance, tc_origin, tc_dir);
+            check = exit;
+            if (distance > 0 && exit - quarter > t) {
+                if (exit - quarter >= span.y) break;  // the rest of the ray adds 0
+                vec3 j0 = j;
+                t = exit - quarter;
+                faces_after(t, p0, q, face, j, dj, next);
+                skipped += uint(dot(abs(j - j0), vec3(1.0)));
+            }
+        }
         int a = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
         float tb = min(next[a], span.y);
         if (tb > t) {

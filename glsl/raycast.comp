@@ -41,7 +41,6 @@ float scalar_at(vec3 tc) { return (kFlags & kFlagVolumeBuffer) != 0 ? buffer_tex
 vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, volume_coord(tc), 0.0); }
 
 #include "shading.glsl"
-#include "exact.glsl"
 
 // Empty-space skipping (cpu/empty_space.cpp, the same rules in double): the brick holding texture
 // coordinate tc; its signed distance (> 0 empty: to the nearest brick that may contribute; < 0:
@@ -61,6 +60,8 @@ float cube_exit(ivec3 b, int distance, vec3 tc_origin, vec3 tc_dir) {
         if (tc_dir[a] != 0.0) t = min(t, ((tc_dir[a] > 0.0 ? hi[a] : lo[a]) - tc_origin[a]) / tc_dir[a]);
     return t;
 }
+
+#include "exact.glsl"
 
 // Sort-last (kFlagSlab, cpu/sort_last.h): whether the sample at tc is this part's, by its index
 // coordinate along the split axis; every part computes it alike, so each sample is one part's.
@@ -93,10 +94,10 @@ void main() {
 
     Ray ray = camera_ray(pixel, cam.eye, cam.forward, cam.right, cam.up, cam.lens);
     if (mode == kModeXray && (flags & (kFlagSiddon | kFlagTrilinearExact)) != 0) {
-        uint cells;
-        float L = exact_integral(ray, (flags & kFlagSiddon) != 0, pre, cells);
+        uint cells, skipped;
+        float L = exact_integral(ray, (flags & kFlagSiddon) != 0, pre, cells, skipped);
         pixels[index] = vec4(L, exp(-L), 0.0, 0.0);
-        sample_count[index] = uvec2(cells, 0u);
+        sample_count[index] = uvec2(cells, skipped);
         return;
     }
     float delta = frame.delta;

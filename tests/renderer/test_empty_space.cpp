@@ -51,7 +51,13 @@ double check_identical(nlohmann::json j, const std::string& what) {
         // sum is only exact without it; every case here turns it off. Pre-integration fetches
         // the sample before an empty cube's exit again (the front of the segment out of it), at
         // most once per brick a ray crosses, and at most nx + ny + nz bricks lie on a ray.
-        if (on.render.pre_integrated) {
+        if (on.render.integration != Integration::Sampled) {
+            // The exact integrals count cells crossed and, raycast-gpu's trilinear-exact, the
+            // faces its jumps pass (raycast-cpu does not skip them): no samples to balance.
+            if (std::string(method) == "raycast-gpu") {
+                EXPECT_GT(a.stats.skipped, 0u) << what;
+            }
+        } else if (on.render.pre_integrated) {
             const glm::ivec3 bricks = (vol.dims + on.render.skip_brick - 1) / on.render.skip_brick;
             const uint64_t refetches = uint64_t(on.output.width) * on.output.height * uint64_t(bricks.x + bricks.y + bricks.z);
             EXPECT_GE(a.stats.samples + a.stats.skipped, b.stats.samples) << what << " " << method;
@@ -97,6 +103,16 @@ TEST(EmptySpace, CtImagesAreBitIdentical) {
         EXPECT_GT(check_identical(j, std::string("lidc2 bone composite/") + cls), 0.5) << "most of lidc2 is not bone";
         j["render"]["mode"] = "xray";
         check_identical(j, std::string("lidc2 xray/") + cls);
+    }
+    // The exact trilinear X-ray integral, in both domains: raycast-gpu jumps over the empty cubes
+    // (siddon does not skip).
+    j["render"]["classification"] = "post";
+    for (const char* domain : {"voxel-centres", "voxel-cells"}) {
+        nlohmann::json k = j;
+        k["render"]["mode"] = "xray";
+        k["render"]["integration"] = "trilinear-exact";
+        k["volume"]["domain"] = domain;
+        check_identical(k, std::string("lidc2 xray/trilinear-exact ") + domain);
     }
     // Pre-integration (whose skipping fetches a segment's front sample again where a ray leaves
     // an empty cube), and a narrow peak, transparent below and above it.

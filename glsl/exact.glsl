@@ -112,7 +112,8 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
         // Looked up only inside the bricks' grid (not in voxel-cells' outer half voxel, which
         // brick_at clamps to a border brick), so the position lies in the cube it names.
         const vec3 p = p0 + t * q;
-        if (!siddon && (kFlags & kFlagSkipEmpty) != 0 && t >= check && all(greaterThanEqual(p, vec3(0.0))) && all(lessThanEqual(p, vec3(n - 1)))) {
+        if (!siddon && (kFlags & kFlagSkipEmpty) != 0 && t >= check && all(greaterThanEqual(p, vec3(0.0))) &&
+            all(lessThanEqual(p, vec3(n - 1)))) {
             ivec3 b = brick_at(tc_origin + t * tc_dir);
             int distance = brick_distance(b);
             float exit = cube_exit(b, distance, tc_origin, tc_dir);

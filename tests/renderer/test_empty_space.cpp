@@ -48,9 +48,7 @@ double check_identical(nlohmann::json j, const std::string& what) {
         EXPECT_EQ(std::memcmp(a.img.pixels.data(), b.img.pixels.data(), a.img.pixels.size() * sizeof(float)), 0) << what << " " << method;
         EXPECT_EQ(b.stats.skipped, 0u) << what << " " << method;
         // Early termination may end a ray before samples it would otherwise skip or take, so the
-        // sum is only exact without it; every case here turns it off. Pre-integration fetches
-        // the sample before an empty cube's exit again (the front of the segment out of it), at
-        // most once per brick a ray crosses, and at most nx + ny + nz bricks lie on a ray.
+        // sum is only exact without it; every case here turns it off.
         if (on.render.integration != Integration::Sampled) {
             // The exact integrals count cells crossed and, raycast-gpu's trilinear-exact, the
             // faces its jumps pass (raycast-cpu does not skip them): no samples to balance.
@@ -58,6 +56,9 @@ double check_identical(nlohmann::json j, const std::string& what) {
                 EXPECT_GT(a.stats.skipped, 0u) << what;
             }
         } else if (on.render.pre_integrated) {
+            // Pre-integration fetches the sample before an empty cube's exit again (the front of
+            // the segment out of it), at most once per brick a ray crosses, and at most
+            // nx + ny + nz bricks lie on a ray.
             const glm::ivec3 bricks = (vol.dims + on.render.skip_brick - 1) / on.render.skip_brick;
             const uint64_t refetches = uint64_t(on.output.width) * on.output.height * uint64_t(bricks.x + bricks.y + bricks.z);
             EXPECT_GE(a.stats.samples + a.stats.skipped, b.stats.samples) << what << " " << method;

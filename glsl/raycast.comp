@@ -11,7 +11,12 @@ layout(local_size_x_id = kSpecWorkgroupX, local_size_y_id = kSpecWorkgroupY) in;
 layout(constant_id = kSpecMode) const int kMode = 0;
 layout(constant_id = kSpecFlags) const int kFlags = 0;
 
-layout(std140, binding = kBindingParams) uniform Params { FrameParams frame; };
+// The uniform block is copied into `frame` once, where every invocation is still in step: lavapipe
+// (Mesa 22.3) reads a uniform inside divergent control flow lane by lane, eight scalar loads with a
+// bounds check each, and the sample loops read several per sample or cell (docs/BENCHMARKS.md,
+// "Uniforms": lung1's DRR 1.2 times as fast sampled, 1.35 times by siddon). Every include reads the copy.
+layout(std140, binding = kBindingParams) uniform Params { FrameParams frame_block; };
+FrameParams frame;
 layout(binding = kBindingVolume) uniform sampler3D volume_tex;
 layout(binding = kBindingClassified) uniform sampler3D classified_tex;
 layout(binding = kBindingTransfer) uniform sampler1D transfer_tex;
@@ -80,6 +85,7 @@ vec2 slab_samples(vec3 tc_origin, vec3 tc_dir, float offset, vec2 range) {
 }
 
 void main() {
+    frame = frame_block;
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
     if (pixel.x >= frame.image.x || pixel.y >= frame.image.y) return;
     // Frame z of the batch: its camera, and its image after the z before it. The pixel index

@@ -105,6 +105,7 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
     vec3 j, dj, next;
     faces_after(span.x, p0, q, face, j, dj, next);
     const vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
+    const CubeRay cube = cube_ray(tc_origin, tc_dir);
     const float quarter = 0.25 / max(max(abs(q.x), abs(q.y)), abs(q.z));  // t along which no index moves more than 1/4
     float check = span.x;  // skipping: the t from which the brick is looked up again
     float t = span.x, sum = 0.0;
@@ -114,9 +115,9 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
         const vec3 p = p0 + t * q;
         if (!siddon && (kFlags & kFlagSkipEmpty) != 0 && t >= check && all(greaterThanEqual(p, vec3(0.0))) &&
             all(lessThanEqual(p, vec3(n - 1)))) {
-            ivec3 b = brick_at(tc_origin + t * tc_dir);
+            ivec3 b = brick_at(tc_origin + t * tc_dir, cube);
             int distance = brick_distance(b);
-            float exit = cube_exit(b, distance, tc_origin, tc_dir);
+            float exit = cube_exit(b, distance, cube);
             check = exit;
             if (distance > 0 && exit - quarter > t) {
                 if (exit - quarter >= span.y) break;  // the rest of the ray adds 0

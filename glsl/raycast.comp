@@ -22,7 +22,7 @@ layout(binding = kBindingClassified) uniform sampler3D classified_tex;
 layout(binding = kBindingTransfer) uniform sampler1D transfer_tex;
 layout(std430, binding = kBindingOutput) writeonly buffer Output { vec4 pixels[]; };
 layout(std430, binding = kBindingSamples) writeonly buffer Samples { uvec2 sample_count[]; };
-layout(std430, binding = kBindingOccupancy) readonly buffer Occupancy { int brick_distances[]; };
+layout(binding = kBindingOccupancy) uniform isampler3D occupancy_tex;
 layout(std430, binding = kBindingTable) readonly buffer Table { vec4 table[]; };
 layout(std430, binding = kBindingVolumeBuffer) readonly buffer VolumeWords { uint volume_words[]; };
 layout(std430, binding = kBindingCameras) readonly buffer Cameras { CameraParams cameras[]; };
@@ -50,20 +50,32 @@ vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, volume_coord(
 // Empty-space skipping (cpu/empty_space.cpp, the same rules in double): the brick holding texture
 // coordinate tc; its signed distance (> 0 empty: to the nearest brick that may contribute; < 0:
 // minus the distance to the nearest empty one); and the ray parameter where the ray
-// tc_origin + t tc_dir leaves the cube of bricks within |distance| - 1 of it, all like b.
-ivec3 brick_at(vec3 tc) {
-    vec3 index = tc / frame.tex_voxel - 0.5;
-    return clamp(ivec3(floor(index / float(frame.brick_size))), ivec3(0), frame.bricks - 1);
+// tc_origin + t tc_dir leaves the cube of bricks within |distance| - 1 of it, all like b. A ray's
+// CubeRay holds what these need of it, made once, so that a lookup divides nothing.
+struct CubeRay { vec3 origin; vec3 inv_dir; vec3 far; vec3 side; float inv_brick; };
+CubeRay cube_ray(vec3 tc_origin, vec3 tc_dir) {
+    CubeRay c;
+    c.origin = tc_origin;
+    for (int a = 0; a < 3; ++a) {
+        c.inv_dir[a] = tc_dir[a] != 0.0 ? 1.0 / tc_dir[a] : 0.0;
+        c.far[a] = tc_dir[a] != 0.0 ? 0.0 : 3.0e38;  // parallel to the axis: never leaves through it
+        c.side[a] = tc_dir[a] > 0.0 ? 1.0 : 0.0;      // leaves through the upper face
+    }
+    c.inv_brick = 1.0 / float(frame.brick_size);
+    return c;
 }
-int brick_distance(ivec3 b) { return brick_distances[(b.z * frame.bricks.y + b.y) * frame.bricks.x + b.x]; }
-float cube_exit(ivec3 b, int distance, vec3 tc_origin, vec3 tc_dir) {
-    int reach = abs(distance) - 1;
-    vec3 lo = (vec3((b - reach) * frame.brick_size) + 0.5) * frame.tex_voxel;
-    vec3 hi = (vec3((b + reach + 1) * frame.brick_size) + 0.5) * frame.tex_voxel;
-    float t = 3.0e38;
-    for (int a = 0; a < 3; ++a)
-        if (tc_dir[a] != 0.0) t = min(t, ((tc_dir[a] > 0.0 ? hi[a] : lo[a]) - tc_origin[a]) / tc_dir[a]);
-    return t;
+ivec3 brick_at(vec3 tc, CubeRay c) {
+    return clamp(ivec3(floor((tc * frame.voxels - 0.5) * c.inv_brick)), ivec3(0), frame.bricks - 1);
+}
+int brick_distance(ivec3 b) { return texelFetch(occupancy_tex, b, 0).r; }
+// The products and the multiplication by 1/dir round differently from a division; a position that
+// lands a rounding past a brick's face still reads only voxels of the brick's range, which
+// reaches a voxel past its faces (cpu/empty_space.h).
+float cube_exit(ivec3 b, int distance, CubeRay c) {
+    float reach = float(abs(distance) - 1);
+    vec3 face = vec3(b) + mix(vec3(-reach), vec3(reach + 1.0), c.side);
+    vec3 t = ((face * float(frame.brick_size) + 0.5) * frame.tex_voxel - c.origin) * c.inv_dir + c.far;
+    return min(t.x, min(t.y, t.z));
 }
 
 #include "exact.glsl"
@@ -125,15 +137,17 @@ void main() {
     // The ray in texture coordinates: tc(t) = tc_origin + t * tc_dir. Samples within half a voxel
     // outside the domain (rounding at the box faces) read the border voxel, as the CPU's clamp does.
     vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
+    const CubeRay cube = cube_ray(tc_origin, tc_dir);
+    const float inv_delta = 1.0 / delta;
     for (float k = first; k <= last; k += 1.0) {
         float t = (k + offset) * delta;
         vec3 tc = tc_origin + t * tc_dir;
         float next = -1.0;  // in an empty cube of bricks: the first sample past it
         if ((flags & kFlagSkipEmpty) != 0 && k >= check) {
-            ivec3 b = brick_at(tc);
+            ivec3 b = brick_at(tc, cube);
             int distance = brick_distance(b);
             // The first sample past the cube of bricks like b (all empty, or all not).
-            float exit_k = floor(cube_exit(b, distance, tc_origin, tc_dir) / delta - offset) + 1.0;
+            float exit_k = floor(cube_exit(b, distance, cube) * inv_delta - offset) + 1.0;
             if (distance > 0) {
                 // Every sample to the cube's exit adds nothing; the next keeps its position k.
                 next = min(max(k + 1.0, exit_k), last + 1.0);

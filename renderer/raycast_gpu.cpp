@@ -24,7 +24,7 @@ static void create_layout(Context& ctx, RaycastGpu& gpu, int flags) {
                            {shader::kBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c},
                            {shader::kBindingOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
-                           {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
+                           {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c},
                            {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingCameras, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
@@ -57,11 +57,12 @@ static VkPipeline frame_pipeline(Context& ctx, RaycastGpu& gpu, bool plain) {
 static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
     const VkImageLayout ro = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
     VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, ob{gpu.output.buffer, 0, VK_WHOLE_SIZE},
-        sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE}, occ{gpu.occupancy.buffer, 0, VK_WHOLE_SIZE}, tb{gpu.table.buffer, 0, VK_WHOLE_SIZE},
+        sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE}, tb{gpu.table.buffer, 0, VK_WHOLE_SIZE},
         vb{gpu.volume_buffer.buffer, 0, VK_WHOLE_SIZE}, cb{gpu.cameras.buffer, 0, VK_WHOLE_SIZE},
         bb{gpu.tex.brick_origins.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
-        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, pi{gpu.tex.table_sampler, gpu.preint_tex.view, ro};
+        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, pi{gpu.tex.table_sampler, gpu.preint_tex.view, ro},
+        oi{gpu.occupancy_sampler, gpu.occupancy.view, ro};
     write_descriptor_set(ctx, gpu.set,
                          {{shader::kBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, nullptr, &ub},
                           {shader::kBindingVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &vi},
@@ -69,7 +70,7 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
                           {shader::kBindingTransfer, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &ti},
                           {shader::kBindingOutput, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &ob},
                           {shader::kBindingSamples, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &sb},
-                          {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &occ},
+                          {shader::kBindingOccupancy, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &oi},
                           {shader::kBindingTable, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &tb},
                           {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &vb},
                           {shader::kBindingCameras, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &cb},
@@ -189,7 +190,14 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     gpu.samples = create_host_buffer(ctx, frames * pixels * sizeof(glm::uvec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     // The value ranges of the bricks, once per volume; the occupancy, per frame from them.
     if (gpu.flags & shader::kFlagSkipEmpty) gpu.ranges = brick_ranges(vol, scene.render.skip_brick);
-    gpu.occupancy = create_host_buffer(ctx, std::max<size_t>(gpu.ranges.range.size(), 1) * sizeof(int32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    // The occupancy as a 3D integer texture read by texelFetch: on lavapipe a storage buffer's
+    // load at per-lane indices is a loop over the eight lanes, each with a bounds check, the
+    // lookups' largest cost (docs/BENCHMARKS.md, "Uniforms"). One texel where nothing is skipped.
+    const glm::ivec3 grid = gpu.ranges.range.empty() ? glm::ivec3(1) : gpu.ranges.bricks;
+    const std::vector<int32_t> occupied(size_t(grid.x) * grid.y * grid.z, -1);
+    gpu.occupancy = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SINT, {uint32_t(grid.x), uint32_t(grid.y), uint32_t(grid.z)},
+                                   occupied.data(), sizeof(int32_t));
+    gpu.occupancy_sampler = make_sampler(ctx, VK_FILTER_NEAREST);
     // The table the sampler reads, as a buffer too (render.table_lookup "buffer"). Pre-integrated
     // composite reads its 2D table instead: through a 2D sampler by default, so the buffer holds
     // one stand-in entry, or from the buffer with float weights.
@@ -236,7 +244,7 @@ static double submit_frames(Context& ctx, RaycastGpu& gpu, std::span<const Scene
         std::string key = occupancy_key(scene);
         if (key != gpu.occupancy_key) {
             Occupancy occ = occupancy(gpu.ranges, scene);
-            std::memcpy(gpu.occupancy.data, occ.distance.data(), occ.distance.size() * sizeof(int32_t));
+            upload_texture(ctx, gpu.occupancy, occ.distance.data());
             gpu.occupancy_key = key;
             gpu.empty_bricks = occ.empty;
         }
@@ -293,7 +301,7 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
 }
 
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
-    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.size + gpu.table.size + gpu.preint_tex.bytes +
+    return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.bytes + gpu.table.size + gpu.preint_tex.bytes +
            gpu.volume_buffer.size + gpu.cameras.size;
 }
 
@@ -301,7 +309,8 @@ void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     vkDeviceWaitIdle(ctx.device);
     free_frame_commands(ctx, gpu);
     destroy_buffer(ctx, gpu.samples);
-    destroy_buffer(ctx, gpu.occupancy);
+    destroy_texture(ctx, gpu.occupancy);
+    if (gpu.occupancy_sampler) vkDestroySampler(ctx.device, gpu.occupancy_sampler, nullptr);
     destroy_buffer(ctx, gpu.table);
     destroy_texture(ctx, gpu.preint_tex);
     destroy_buffer(ctx, gpu.volume_buffer);

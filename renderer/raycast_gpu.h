@@ -22,7 +22,9 @@ struct RaycastGpu {
     VkDescriptorSet set = VK_NULL_HANDLE;
     VolumeTextures tex;
     Slab slab;  // sort-last: the part this renders (set before init; cpu/sort_last.h), the whole volume by default
-    Buffer params, output, samples, occupancy, table;
+    Buffer params, output, samples, table;
+    Texture occupancy;  // empty-space skipping: each brick's signed distance (R32_SINT, cpu/empty_space.h)
+    VkSampler occupancy_sampler = VK_NULL_HANDLE;
     Buffer cameras;  // CameraParams per frame of a batch (glsl/shared.h)
     int batch = 1;   // frames the output holds: render.batch, fewer where the image is large
     Buffer volume_buffer;  // render.volume_fetch "buffer": the scalar texels (one word otherwise)

@@ -21,3 +21,22 @@ function(slicecast_shaders OUT_VAR)
   endforeach()
   set(${OUT_VAR} ${headers} PARENT_SCOPE)
 endfunction()
+
+# The same shader compiled again with preprocessor definitions (e.g. -DSC_VOLUME_IMAGE), as
+# spirv_<name>, appended to OUT_VAR: a variant whose SPIR-V declares a capability that not every
+# device has, so that the plain module stays valid there.
+function(slicecast_shader_variant OUT_VAR src name)
+  file(GLOB SHADER_INCLUDES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/glsl/*.h ${CMAKE_SOURCE_DIR}/glsl/*.glsl)
+  set(debug_flag "")
+  if(SLICECAST_SHADER_DEBUG)
+    set(debug_flag "-g")
+  endif()
+  set(out ${CMAKE_BINARY_DIR}/shaders/${name}.h)
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/shaders
+    COMMAND ${GLSLANG} --target-env vulkan1.1 ${debug_flag} ${ARGN} -I${CMAKE_SOURCE_DIR}/glsl
+            --vn spirv_${name} -o ${out} ${CMAKE_SOURCE_DIR}/${src}
+    DEPENDS ${CMAKE_SOURCE_DIR}/${src} ${SHADER_INCLUDES}
+    COMMENT "glslang ${src} as ${name}")
+  set(${OUT_VAR} ${${OUT_VAR}} ${out} PARENT_SCOPE)
+endfunction()

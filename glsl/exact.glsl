@@ -1,12 +1,12 @@
 // Exact X-ray integrals (render.integration; docs/CONVENTIONS.md, "Integration"): the same cells
-// and formulas as cpu/reference/exact.cpp, in float. Reads `frame`, `volume_tex` and
+// and formulas as cpu/reference/exact.cpp, in float. Reads `frame`, `stored_texel` and
 // `classified_tex` (raycast.comp).
 
 // At voxel i: mu, the classified texel (pre); else the value, or (`line`) mu_scale value + mu_offset unclamped.
 float voxel_value(ivec3 i, ivec3 n, bool pre, bool line) {
     i = clamp(i, ivec3(0), n - 1);
     if (pre) return texelFetch(classified_tex, volume_texel(i), 0).r;
-    float v = texelFetch(volume_tex, volume_texel(i), 0).r * frame.value_scale + frame.value_offset;
+    float v = stored_texel(volume_texel(i)) * frame.value_scale + frame.value_offset;
     return line ? frame.mu_scale * v + frame.mu_offset : v;
 }
 float voxel_value(ivec3 i, ivec3 n, bool pre) { return voxel_value(i, n, pre, false); }
@@ -73,14 +73,15 @@ float trilinear8(float m[8], vec3 w) {
 
 // Per axis the next face's index j (kept as a whole number, so t does not drift) and its t, for
 // the traversal from t on; face 0.5 puts the faces between voxel centres (siddon's voxel cells).
-void faces_after(float t, vec3 p0, vec3 q, float face, out vec3 j, out vec3 dj, out vec3 next) {
+// t = (j + face - p0) / q is formed as a product with 1 / q, made once per ray.
+void faces_after(float t, vec3 p0, vec3 q, vec3 inv_q, float face, out vec3 j, out vec3 dj, out vec3 next) {
     j = vec3(0.0), dj = vec3(0.0), next = vec3(3.0e38);
     for (int a = 0; a < 3; ++a) {
         if (q[a] == 0.0) continue;
         float c = p0[a] + t * q[a] - face;
         dj[a] = q[a] > 0.0 ? 1.0 : -1.0;
         j[a] = q[a] > 0.0 ? floor(c) + 1.0 : ceil(c) - 1.0;
-        next[a] = (j[a] + face - p0[a]) / q[a];
+        next[a] = (j[a] + face - p0[a]) * inv_q[a];
     }
 }
 
@@ -102,8 +103,9 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
     const ivec3 n = ivec3(round(1.0 / frame.tex_voxel));
     const vec3 p0 = texcoord_of(ray.origin) / frame.tex_voxel - 0.5, q = ray.dir * frame.tex_scale / frame.tex_voxel;
     const float face = siddon ? 0.5 : 0.0;
+    const vec3 inv_q = vec3(q.x != 0.0 ? 1.0 / q.x : 0.0, q.y != 0.0 ? 1.0 / q.y : 0.0, q.z != 0.0 ? 1.0 / q.z : 0.0);
     vec3 j, dj, next;
-    faces_after(span.x, p0, q, face, j, dj, next);
+    faces_after(span.x, p0, q, inv_q, face, j, dj, next);
     const vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
     const CubeRay cube = cube_ray(tc_origin, tc_dir);
     const float quarter = 0.25 / max(max(abs(q.x), abs(q.y)), abs(q.z));  // t along which no index moves more than 1/4
@@ -123,12 +125,12 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
                 if (exit - quarter >= span.y) break;  // the rest of the ray adds 0
                 vec3 j0 = j;
                 t = exit - quarter;
-                faces_after(t, p0, q, face, j, dj, next);
+                faces_after(t, p0, q, inv_q, face, j, dj, next);
                 skipped += uint(dot(abs(j - j0), vec3(1.0)));
             }
         }
         int a = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
-        float tb = min(next[a], span.y);
+        float tb = min(min(min(next.x, next.y), next.z), span.y);
         if (tb > t) {
             ++cells;
             vec3 mid = p0 + 0.5 * (t + tb) * q;
@@ -172,8 +174,10 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
             }
         }
         t = max(t, tb);
-        j[a] += dj[a];
-        next[a] = (j[a] + face - p0[a]) / q[a];
+        // Axis a's next face, by selects rather than an index that differs from lane to lane.
+        const bvec3 crossed = bvec3(a == 0, a == 1, a == 2);
+        j = mix(j, j + dj, crossed);
+        next = mix(next, (j + face - p0) * inv_q, crossed);
     }
     return sum;
 }

@@ -28,6 +28,11 @@ layout(std430, binding = kBindingVolumeBuffer) readonly buffer VolumeWords { uin
 layout(std430, binding = kBindingCameras) readonly buffer Cameras { CameraParams cameras[]; };
 layout(std430, binding = kBindingBricks) readonly buffer Bricks { ivec4 brick_origin[]; };
 layout(binding = kBindingPreint) uniform sampler2D preint_tex;
+#ifdef SC_VOLUME_IMAGE
+// The variants raycast_r16_comp and raycast_r32f_comp (CMakeLists.txt): the scalar volume bound
+// again as a storage image of its format, SC_VOLUME_IMAGE, for the exact integrals' voxels.
+layout(binding = kBindingVolumeImage, SC_VOLUME_IMAGE) uniform readonly image3D volume_img;
+#endif
 #define SC_TABLE_BUFFER 1
 #define SC_PREINT_SAMPLER 1
 
@@ -44,6 +49,14 @@ float sampled_at(vec3 tc) { return textureLod(volume_tex, volume_coord(tc), 0.0)
 #include "volume_buffer.glsl"
 float scalar_at(vec3 tc) { return (kFlags & kFlagVolumeBuffer) != 0 ? buffer_texel_at(tc) * frame.value_scale + frame.value_offset : sampled_at(tc); }
 vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, volume_coord(tc), 0.0); }
+// The stored texel t of the scalar volume, unfiltered (glsl/exact.glsl). On lavapipe a storage
+// image's load is inlined, where texelFetch calls the sampler's code with its level arithmetic:
+// lung1's DRR by siddon 1.3 times as fast (docs/BENCHMARKS.md, "Uniforms").
+#ifdef SC_VOLUME_IMAGE
+float stored_texel(ivec3 t) { return imageLoad(volume_img, t).r; }
+#else
+float stored_texel(ivec3 t) { return texelFetch(volume_tex, t, 0).r; }
+#endif
 
 #include "shading.glsl"
 

@@ -30,6 +30,7 @@ SC_CONST kBindingVolumeBuffer = 8;  // uint words: the scalar texels as a buffer
 SC_CONST kBindingCameras = 9;       // CameraParams per frame of a batch (render.batch); the output holds the frames in turn
 SC_CONST kBindingBricks = 10;       // ivec4 per brick: its atlas origin (cpu/brick_atlas.h; one stand-in entry unbricked)
 SC_CONST kBindingPreint = 11;       // sampler2D: pre-integrated composite's table (render.table_lookup "sampler"; one stand-in texel otherwise)
+SC_CONST kBindingVolumeImage = 12;  // image3D: the scalar volume as a storage image, read by the exact X-ray integrals (SC_VOLUME_IMAGE)
 
 // Specialisation-constant ids: the mode, the flags below and (slicing) the geometry. The C++ side
 // fills its constants by these indices (renderer/pipeline.h: constant i has id i).

@@ -25,6 +25,7 @@ struct Context {
     bool validation = false;
     bool clip_distance = false;        // shaderClipDistance enabled
     bool pipeline_statistics = false;  // pipelineStatisticsQuery enabled
+    bool image_extended_formats = false;  // shaderStorageImageExtendedFormats enabled (r16 storage images)
     std::atomic<int> validation_errors{0};  // messages of error severity seen by the messenger
 };
 

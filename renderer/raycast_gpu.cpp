@@ -7,6 +7,8 @@
 #include "cpu/field.h"
 #include "glsl/shared.h"
 #include "raycast.comp.h"
+#include "raycast_r16_comp.h"
+#include "raycast_r32f_comp.h"
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -15,6 +17,17 @@ namespace sc {
 
 // The bindings of glsl/raycast.comp, named by glsl/shared.h, and the flags constant of the
 // pipelines (frame_pipeline builds them).
+// The exact X-ray integrals read each voxel unfiltered. On lavapipe an inlined storage-image load
+// costs less than texelFetch's call into the sampler (docs/BENCHMARKS.md, "Uniforms"), so where
+// the device can, they read the volume as a storage image of its format: the variant
+// raycast_r16_comp (whose SPIR-V needs shaderStorageImageExtendedFormats) or raycast_r32f_comp.
+static bool wants_volume_image(Context& ctx, const Scene& s, const Volume& vol) {
+    const VkFormat f = scalar_format(ctx, vol).format;
+    return s.render.mode == Mode::Xray && s.render.integration != Integration::Sampled && !s.render.pre_classification &&
+           !s.render.volume_buffer && (f == VK_FORMAT_R32_SFLOAT || (f == VK_FORMAT_R16_UNORM && ctx.image_extended_formats));
+}
+static bool volume_image(const RaycastGpu& gpu) { return gpu.tex.volume.layout == VK_IMAGE_LAYOUT_GENERAL; }
+
 static void create_layout(Context& ctx, RaycastGpu& gpu, int flags) {
     const VkShaderStageFlags c = VK_SHADER_STAGE_COMPUTE_BIT;
     create_descriptor_set(ctx,
@@ -29,7 +42,8 @@ static void create_layout(Context& ctx, RaycastGpu& gpu, int flags) {
                            {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingCameras, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
-                           {shader::kBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c}},
+                           {shader::kBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c},
+                           {shader::kBindingVolumeImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
     gpu.pipeline_flags = flags;
@@ -50,7 +64,11 @@ static VkPipeline frame_pipeline(Context& ctx, RaycastGpu& gpu, bool plain) {
     constants[shader::kSpecMode] = gpu.mode;
     constants[shader::kSpecFlags] = plain ? gpu.pipeline_flags & ~shader::kFlagSkipEmpty : gpu.pipeline_flags;
     constants[shader::kSpecWorkgroupX] = gpu.workgroup.x, constants[shader::kSpecWorkgroupY] = gpu.workgroup.y;
-    pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, {spirv_raycast_comp, sizeof(spirv_raycast_comp)}, constants);
+    const bool r16 = gpu.tex.scalar.format == VK_FORMAT_R16_UNORM;
+    const ShaderCode code = !volume_image(gpu) ? ShaderCode{spirv_raycast_comp, sizeof(spirv_raycast_comp)}
+                            : r16             ? ShaderCode{spirv_raycast_r16_comp, sizeof(spirv_raycast_r16_comp)}
+                                              : ShaderCode{spirv_raycast_r32f_comp, sizeof(spirv_raycast_r32f_comp)};
+    pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, code, constants);
     return pipeline;
 }
 
@@ -60,9 +78,14 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
         sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE}, tb{gpu.table.buffer, 0, VK_WHOLE_SIZE},
         vb{gpu.volume_buffer.buffer, 0, VK_WHOLE_SIZE}, cb{gpu.cameras.buffer, 0, VK_WHOLE_SIZE},
         bb{gpu.tex.brick_origins.buffer, 0, VK_WHOLE_SIZE};
-    VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, ro}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
+    VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, gpu.tex.volume.layout}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
         ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, pi{gpu.tex.table_sampler, gpu.preint_tex.view, ro},
         oi{gpu.occupancy_sampler, gpu.occupancy.view, ro};
+    // The storage image only where the pipeline is a storage-image variant (volume_image); the
+    // plain module never reads binding kBindingVolumeImage.
+    VkDescriptorImageInfo si{VK_NULL_HANDLE, gpu.tex.volume.view, VK_IMAGE_LAYOUT_GENERAL};
+    if (volume_image(gpu))
+        write_descriptor_set(ctx, gpu.set, {{shader::kBindingVolumeImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, &si}});
     write_descriptor_set(ctx, gpu.set,
                          {{shader::kBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, nullptr, &ub},
                           {shader::kBindingVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &vi},
@@ -162,7 +185,7 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
         throw UserError(scene.path + ": render.workgroup: " + std::to_string(gpu.workgroup.x) + "x" + std::to_string(gpu.workgroup.y) +
                         " exceeds the device's compute workgroup limits (" + std::to_string(lim.maxComputeWorkGroupInvocations) +
                         " invocations)");
-    create_volume_textures(ctx, gpu.tex, scene, vol, true, gpu.slab);
+    create_volume_textures(ctx, gpu.tex, scene, vol, true, gpu.slab, wants_volume_image(ctx, scene, vol));
     // render.volume_fetch "buffer": the texture's texels in a storage buffer instead (a one-word
     // stand-in where the shaders read no scalar volume), in the same format (glsl/volume_buffer.glsl).
     const bool words16 = gpu.tex.scalar.texel_bytes == 2;

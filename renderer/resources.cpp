@@ -99,9 +99,16 @@ Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent
     return create_texture(ctx, type, format, extent, texel_bytes, copy, layers, array);
 }
 
+bool supports_storage_image(Context& ctx, VkFormat format) {
+    VkFormatProperties p;
+    vkGetPhysicalDeviceFormatProperties(ctx.physical, format, &p);
+    return p.optimalTilingFeatures & VK_FORMAT_FEATURE_STORAGE_IMAGE_BIT;
+}
+
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, size_t texel_bytes,
-                       const TexelFill& fill, uint32_t layers, bool array) {
+                       const TexelFill& fill, uint32_t layers, bool array, bool storage) {
     Texture t;
+    if (storage) t.layout = VK_IMAGE_LAYOUT_GENERAL;
     t.format = format;
     t.texel_bytes = texel_bytes;
     t.extent = extent;
@@ -123,7 +130,7 @@ Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent
     ii.arrayLayers = layers;
     ii.samples = VK_SAMPLE_COUNT_1_BIT;
     ii.tiling = VK_IMAGE_TILING_OPTIMAL;
-    ii.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    ii.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT | (storage ? VK_IMAGE_USAGE_STORAGE_BIT : 0);
     ii.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
     VK_CHECK(vkCreateImage(ctx.device, &ii, nullptr, &t.image));
     VkMemoryRequirements req;
@@ -168,7 +175,7 @@ void upload_texture(Context& ctx, const Texture& t, size_t texel_bytes, const Te
             b.image = t.image;
             b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, t.layers};
             // The first chunk replaces whatever the image held (from UNDEFINED); the chunks after it
-            // keep what the earlier ones wrote (TRANSFER_DST stays); the last makes it SHADER_READ_ONLY.
+            // keep what the earlier ones wrote (TRANSFER_DST stays); the last leaves it in t.layout.
             if (first) {
                 b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
                 b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
@@ -184,7 +191,7 @@ void upload_texture(Context& ctx, const Texture& t, size_t texel_bytes, const Te
             vkCmdCopyBufferToImage(cmd, staging.buffer, t.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
             if (last) {
                 b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-                b.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+                b.newLayout = t.layout;
                 b.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
                 b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
                 vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,

@@ -28,6 +28,9 @@ struct Texture {
     uint32_t layers = 1;
     VkDeviceSize bytes = 0;
     size_t texel_bytes = 0;
+    // Where its uploads leave it: GENERAL for a texture that is also a storage image (descriptors
+    // of either kind then name GENERAL), else SHADER_READ_ONLY_OPTIMAL.
+    VkImageLayout layout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
 };
 
 // Writes texels [first, first + count) of an image, in its linear order (x fastest, then y, then
@@ -39,7 +42,7 @@ using TexelFill = std::function<void(void* dst, size_t first, size_t count)>;
 // through a staging buffer and left in SHADER_READ_ONLY_OPTIMAL. `texel_bytes` is the size of
 // one texel.
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, size_t texel_bytes,
-                       const TexelFill& fill, uint32_t layers = 1, bool array = false);
+                       const TexelFill& fill, uint32_t layers = 1, bool array = false, bool storage = false);
 // The same from texels already in memory (layer after layer).
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
                        size_t texel_bytes, uint32_t layers = 1, bool array = false);
@@ -60,6 +63,7 @@ void destroy_texture(Context& ctx, Texture& t);
 
 // Whether `format` can be sampled with a linear filter from optimal-tiling images.
 bool supports_linear_filter(Context& ctx, VkFormat format);
+bool supports_storage_image(Context& ctx, VkFormat format);
 
 uint32_t find_memory_type(Context& ctx, uint32_t type_bits, VkMemoryPropertyFlags flags);
 

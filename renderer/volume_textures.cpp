@@ -140,7 +140,8 @@ BrickAtlas plan_bricks(Context& ctx, const Scene& scene, const Volume& vol, cons
     throw UserError(scene.path + msg);
 }
 
-void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol, bool with_volume, const Slab& slab) {
+void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol, bool with_volume, const Slab& slab,
+                            bool storage) {
     if (!supports_linear_filter(ctx, VK_FORMAT_R32_SFLOAT) || !supports_linear_filter(ctx, VK_FORMAT_R32G32B32A32_SFLOAT))
         throw UserError(std::string("vulkan: ") + ctx.properties.deviceName + " cannot filter 32-bit float textures linearly");
     t.volume_sampler = make_sampler(ctx, scene.render.filter == Filter::Nearest ? VK_FILTER_NEAREST : VK_FILTER_LINEAR);
@@ -170,7 +171,7 @@ void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene,
         const ScalarFormat& f = t.scalar;
         t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, f.format, extent, f.texel_bytes, [&](void* dst, size_t first, size_t count) {
             scalar_texels(vol, f, dst, count, voxel_at(first));
-        });
+        }, 1, false, storage && supports_storage_image(ctx, f.format));
     } else {
         t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, t.scalar.format, one, t.scalar.texel_bytes, zero(t.scalar.texel_bytes));
     }

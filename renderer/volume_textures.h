@@ -69,8 +69,10 @@ struct VolumeTextures {
 };
 
 // `with_volume` false: 1x1x1 stand-ins for the 3D textures (the object-aligned paths sample stacks).
+// `storage`: the scalar volume may also be bound as a storage image (raycast-gpu's exact X-ray
+// integrals), where its format allows; t.volume.layout then says GENERAL.
 void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol, bool with_volume = true,
-                            const Slab& slab = {});
+                            const Slab& slab = {}, bool storage = false);
 void destroy_volume_textures(Context& ctx, VolumeTextures& t);
 uint64_t volume_textures_memory(const VolumeTextures& t);
 // Clamp-to-edge, no mipmaps.

@@ -11,10 +11,10 @@ layout(local_size_x_id = kSpecWorkgroupX, local_size_y_id = kSpecWorkgroupY) in;
 layout(constant_id = kSpecMode) const int kMode = 0;
 layout(constant_id = kSpecFlags) const int kFlags = 0;
 
-// The uniform block is copied into `frame` once, where every invocation is still in step: lavapipe
-// (Mesa 22.3) reads a uniform inside divergent control flow lane by lane, eight scalar loads with a
-// bounds check each, and the sample loops read several per sample or cell (docs/BENCHMARKS.md,
-// "Uniforms": lung1's DRR 1.2 times as fast sampled, 1.35 times by siddon). Every include reads the copy.
+// The uniform block is copied into `frame` once, before any branch: lavapipe (Mesa 22.3) compiled
+// the sample loops' reads of the block as eight scalar loads with a bounds check each, lane by
+// lane, several per sample or cell (its JIT code, docs/BENCHMARKS.md, "Lane by lane": lung1's DRR
+// 1.2 times as fast sampled, 1.35 times by siddon). Every include reads the copy.
 layout(std140, binding = kBindingParams) uniform Params { FrameParams frame_block; };
 FrameParams frame;
 layout(binding = kBindingVolume) uniform sampler3D volume_tex;
@@ -29,15 +29,19 @@ layout(std430, binding = kBindingCameras) readonly buffer Cameras { CameraParams
 layout(std430, binding = kBindingBricks) readonly buffer Bricks { ivec4 brick_origin[]; };
 layout(binding = kBindingPreint) uniform sampler2D preint_tex;
 #ifdef SC_VOLUME_IMAGE
-// The variants raycast_r16_comp and raycast_r32f_comp (CMakeLists.txt): the scalar volume bound
-// again as a storage image of its format, SC_VOLUME_IMAGE, for the exact integrals' voxels.
+// The variants raycast_r16_comp and raycast_r32f_comp (CMakeLists.txt): the scalar volume and the
+// transfer table bound again as storage images, the volume's of its format SC_VOLUME_IMAGE.
 layout(binding = kBindingVolumeImage, SC_VOLUME_IMAGE) uniform readonly image3D volume_img;
+layout(binding = kBindingTableImage, rgba32f) uniform readonly image1D table_img;
 #endif
 #define SC_TABLE_BUFFER 1
 #define SC_PREINT_SAMPLER 1
 
 #include "ray.glsl"
 #include "frame.glsl"
+#ifdef SC_VOLUME_IMAGE
+#include "volume_image.glsl"
+#endif
 #include "classify.glsl"
 #include "preintegration.glsl"
 #include "bricks.glsl"
@@ -45,13 +49,15 @@ layout(binding = kBindingVolumeImage, SC_VOLUME_IMAGE) uniform readonly image3D 
 // Explicit level 0: compute shaders have no derivatives, and lavapipe would otherwise
 // work out a level of detail per fetch.
 // The value: the texel mapped back from its storage type (renderer/volume_textures.h, ScalarFormat).
+#ifdef SC_VOLUME_IMAGE
+float sampled_at(vec3 tc) { return image_texel_at(tc) * frame.value_scale + frame.value_offset; }
+#else
 float sampled_at(vec3 tc) { return textureLod(volume_tex, volume_coord(tc), 0.0).r * frame.value_scale + frame.value_offset; }
+#endif
 #include "volume_buffer.glsl"
 float scalar_at(vec3 tc) { return (kFlags & kFlagVolumeBuffer) != 0 ? buffer_texel_at(tc) * frame.value_scale + frame.value_offset : sampled_at(tc); }
 vec4 fetch_classified(vec3 tc) { return textureLod(classified_tex, volume_coord(tc), 0.0); }
-// The stored texel t of the scalar volume, unfiltered (glsl/exact.glsl). On lavapipe a storage
-// image's load is inlined, where texelFetch calls the sampler's code with its level arithmetic:
-// lung1's DRR by siddon 1.3 times as fast (docs/BENCHMARKS.md, "Uniforms").
+// The stored texel t of the scalar volume, unfiltered (glsl/exact.glsl).
 #ifdef SC_VOLUME_IMAGE
 float stored_texel(ivec3 t) { return imageLoad(volume_img, t).r; }
 #else

@@ -30,7 +30,8 @@ SC_CONST kBindingVolumeBuffer = 8;  // uint words: the scalar texels as a buffer
 SC_CONST kBindingCameras = 9;       // CameraParams per frame of a batch (render.batch); the output holds the frames in turn
 SC_CONST kBindingBricks = 10;       // ivec4 per brick: its atlas origin (cpu/brick_atlas.h; one stand-in entry unbricked)
 SC_CONST kBindingPreint = 11;       // sampler2D: pre-integrated composite's table (render.table_lookup "sampler"; one stand-in texel otherwise)
-SC_CONST kBindingVolumeImage = 12;  // image3D: the scalar volume as a storage image, read by the exact X-ray integrals (SC_VOLUME_IMAGE)
+SC_CONST kBindingVolumeImage = 12;  // image3D: the scalar volume as a storage image (SC_VOLUME_IMAGE variants, glsl/volume_image.glsl)
+SC_CONST kBindingTableImage = 13;   // image1D rgba32f: the transfer table as a storage image (the same variants)
 
 // Specialisation-constant ids: the mode, the flags below and (slicing) the geometry. The C++ side
 // fills its constants by these indices (renderer/pipeline.h: constant i has id i).
@@ -62,6 +63,7 @@ SC_CONST kFlagPreIntegrated = 32768;  // render.classification pre-integrated (c
 SC_CONST kFlagShaded = 65536;         // composite samples are lit (render.shading, glsl/shading.glsl)
 SC_CONST kFlagBricked = 131072;       // the 3D textures are brick atlases (glsl/bricks.glsl)
 SC_CONST kFlagSlab = 262144;          // sort-last: only the samples in frame.slab (cpu/sort_last.h); MIP writes its raw maximum
+SC_CONST kFlagTableImage = 524288;    // SC_VOLUME_IMAGE variants: classify() reads the table from its storage image
 
 SC_CONST kWorkgroupSize = 8;
 

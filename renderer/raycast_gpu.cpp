@@ -15,19 +15,13 @@
 
 namespace sc {
 
+// Where the volume and the table are storage images (renderer/volume_textures.h,
+// reads_storage_images) the pipeline is a storage-image variant of raycast.comp:
+// raycast_r16_comp (whose SPIR-V needs shaderStorageImageExtendedFormats) or raycast_r32f_comp.
+static bool volume_image(const RaycastGpu& gpu) { return gpu.tex.images; }
+
 // The bindings of glsl/raycast.comp, named by glsl/shared.h, and the flags constant of the
 // pipelines (frame_pipeline builds them).
-// The exact X-ray integrals read each voxel unfiltered. On lavapipe an inlined storage-image load
-// costs less than texelFetch's call into the sampler (docs/BENCHMARKS.md, "Uniforms"), so where
-// the device can, they read the volume as a storage image of its format: the variant
-// raycast_r16_comp (whose SPIR-V needs shaderStorageImageExtendedFormats) or raycast_r32f_comp.
-static bool wants_volume_image(Context& ctx, const Scene& s, const Volume& vol) {
-    const VkFormat f = scalar_format(ctx, vol).format;
-    return s.render.mode == Mode::Xray && s.render.integration != Integration::Sampled && !s.render.pre_classification &&
-           !s.render.volume_buffer && (f == VK_FORMAT_R32_SFLOAT || (f == VK_FORMAT_R16_UNORM && ctx.image_extended_formats));
-}
-static bool volume_image(const RaycastGpu& gpu) { return gpu.tex.volume.layout == VK_IMAGE_LAYOUT_GENERAL; }
-
 static void create_layout(Context& ctx, RaycastGpu& gpu, int flags) {
     const VkShaderStageFlags c = VK_SHADER_STAGE_COMPUTE_BIT;
     create_descriptor_set(ctx,
@@ -43,7 +37,8 @@ static void create_layout(Context& ctx, RaycastGpu& gpu, int flags) {
                            {shader::kBindingCameras, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c},
-                           {shader::kBindingVolumeImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, c}},
+                           {shader::kBindingVolumeImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, c},
+                           {shader::kBindingTableImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
     gpu.pipeline_flags = flags;
@@ -79,13 +74,15 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
         vb{gpu.volume_buffer.buffer, 0, VK_WHOLE_SIZE}, cb{gpu.cameras.buffer, 0, VK_WHOLE_SIZE},
         bb{gpu.tex.brick_origins.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, gpu.tex.volume.layout}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
-        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, pi{gpu.tex.table_sampler, gpu.preint_tex.view, ro},
+        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, gpu.tex.transfer.layout}, pi{gpu.tex.table_sampler, gpu.preint_tex.view, ro},
         oi{gpu.occupancy_sampler, gpu.occupancy.view, ro};
-    // The storage image only where the pipeline is a storage-image variant (volume_image); the
-    // plain module never reads binding kBindingVolumeImage.
-    VkDescriptorImageInfo si{VK_NULL_HANDLE, gpu.tex.volume.view, VK_IMAGE_LAYOUT_GENERAL};
+    // The storage images only where the pipeline is a storage-image variant (volume_image); the
+    // plain module never reads bindings kBindingVolumeImage and kBindingTableImage.
+    VkDescriptorImageInfo si{VK_NULL_HANDLE, gpu.tex.volume.view, VK_IMAGE_LAYOUT_GENERAL},
+        tsi{VK_NULL_HANDLE, gpu.tex.transfer.view, VK_IMAGE_LAYOUT_GENERAL};
     if (volume_image(gpu))
-        write_descriptor_set(ctx, gpu.set, {{shader::kBindingVolumeImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, &si}});
+        write_descriptor_set(ctx, gpu.set, {{shader::kBindingVolumeImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, &si},
+                                            {shader::kBindingTableImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, &tsi}});
     write_descriptor_set(ctx, gpu.set,
                          {{shader::kBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, nullptr, &ub},
                           {shader::kBindingVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &vi},
@@ -185,7 +182,7 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
         throw UserError(scene.path + ": render.workgroup: " + std::to_string(gpu.workgroup.x) + "x" + std::to_string(gpu.workgroup.y) +
                         " exceeds the device's compute workgroup limits (" + std::to_string(lim.maxComputeWorkGroupInvocations) +
                         " invocations)");
-    create_volume_textures(ctx, gpu.tex, scene, vol, true, gpu.slab, wants_volume_image(ctx, scene, vol));
+    create_volume_textures(ctx, gpu.tex, scene, vol, true, gpu.slab, true);
     // render.volume_fetch "buffer": the texture's texels in a storage buffer instead (a one-word
     // stand-in where the shaders read no scalar volume), in the same format (glsl/volume_buffer.glsl).
     const bool words16 = gpu.tex.scalar.texel_bytes == 2;
@@ -199,7 +196,8 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     }
     create_layout(ctx, gpu,
                   gpu.flags | (words16 ? shader::kFlagVolumeWords16 : 0) | (gpu.tex.atlas.bricked() ? shader::kFlagBricked : 0) |
-                      (gpu.slab.axis >= 0 ? shader::kFlagSlab : 0));
+                      (gpu.slab.axis >= 0 ? shader::kFlagSlab : 0) |
+                      (gpu.tex.images && !scene.render.table_buffer && !scene.render.table_sampler ? shader::kFlagTableImage : 0));
     size_t pixels = size_t(gpu.width) * gpu.height;
     // A batch's images, and their sample counts, in host-visible memory: at most kBatchBytes, so
     // a large image batches fewer frames (512 x 512: 42), and at least one frame.
@@ -215,7 +213,7 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     if (gpu.flags & shader::kFlagSkipEmpty) gpu.ranges = brick_ranges(vol, scene.render.skip_brick);
     // The occupancy as a 3D integer texture read by texelFetch: on lavapipe a storage buffer's
     // load at per-lane indices is a loop over the eight lanes, each with a bounds check, the
-    // lookups' largest cost (docs/BENCHMARKS.md, "Uniforms"). One texel where nothing is skipped.
+    // lookups' largest cost (docs/BENCHMARKS.md, "Lane by lane"). One texel where nothing is skipped.
     const glm::ivec3 grid = gpu.ranges.range.empty() ? glm::ivec3(1) : gpu.ranges.bricks;
     const std::vector<int32_t> occupied(size_t(grid.x) * grid.y * grid.z, -1);
     gpu.occupancy = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SINT, {uint32_t(grid.x), uint32_t(grid.y), uint32_t(grid.z)},

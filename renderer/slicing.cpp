@@ -75,7 +75,7 @@ static void write_descriptors(Context& ctx, SlicingGpu& gpu, bool mip) {
         bb{gpu.tex.brick_origins.buffer, 0, VK_WHOLE_SIZE};
     const VkImageLayout ro = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, gpu.tex.volume.layout}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
-        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, ro}, pi{gpu.tex.table_sampler, gpu.preint.view, ro}, mi{VK_NULL_HANDLE, gpu.max_value.view, ro}, si[3], csi[3];
+        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, gpu.tex.transfer.layout}, pi{gpu.tex.table_sampler, gpu.preint.view, ro}, mi{VK_NULL_HANDLE, gpu.max_value.view, ro}, si[3], csi[3];
     for (int a = 0; a < 3; ++a) {
         si[a] = {gpu.tex.volume_sampler, gpu.stacks[a].view, ro};
         csi[a] = {gpu.tex.volume_sampler, gpu.classified_stacks[a].view, ro};

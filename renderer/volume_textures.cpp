@@ -53,6 +53,13 @@ bool samples_scalar(const Scene& s) {
     return !s.render.pre_classification || m == Mode::Mip || m == Mode::Iso || s.render.fetch_only || s.render.shading.composite;
 }
 
+bool reads_storage_images(Context& ctx, const Scene& scene, const Volume& vol, const BrickAtlas& atlas) {
+    const VkFormat f = scalar_format(ctx, vol).format;
+    const bool format = f == VK_FORMAT_R32_SFLOAT || (f == VK_FORMAT_R16_UNORM && ctx.image_extended_formats);
+    return !scene.render.volume_sampler && !scene.render.volume_buffer && samples_scalar(scene) && !atlas.bricked() && format &&
+           supports_storage_image(ctx, f) && supports_storage_image(ctx, VK_FORMAT_R32G32B32A32_SFLOAT);
+}
+
 DevicePrecision device_precision(Context& ctx, const Scene& scene, const Volume& vol, const Slab& slab) {
     const ScalarFormat f = scalar_format(ctx, vol);
     DevicePrecision p{int(ctx.properties.limits.subTexelPrecisionBits), f.format == VK_FORMAT_R32_SFLOAT ? 0.0 : std::abs(f.scale),
@@ -65,7 +72,9 @@ DevicePrecision device_precision(Context& ctx, const Scene& scene, const Volume&
     const bool stacks = scene.render.method.rfind("slices-oa2d", 0) == 0;
     const BrickAtlas atlas = stacks ? BrickAtlas{} : plan_bricks(ctx, scene, vol, slab);
     if (atlas.bricked()) p.atlas_extent = std::max({atlas.texels.x, atlas.texels.y, atlas.texels.z});
-    if (scene.render.volume_buffer && !scene.render.pre_classification) {
+    // raycast-gpu's storage images (glsl/volume_image.glsl) filter with the same float weights.
+    const bool images = scene.render.method == "raycast-gpu" && reads_storage_images(ctx, scene, vol, atlas);
+    if ((scene.render.volume_buffer || images) && !scene.render.pre_classification) {
         const int n = std::max({vol.dims.x, vol.dims.y, vol.dims.z});
         p.scalar_weight_bits = 22 - int(std::ceil(std::log2(double(n))));
     }
@@ -152,6 +161,7 @@ void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene,
     // Bricked: the 3D textures are atlases, texel i of which holds voxel atlas_voxel(i).
     if (with_volume) t.atlas = plan_bricks(ctx, scene, vol, slab);
     const BrickAtlas& atlas = t.atlas;
+    t.images = storage && with_volume && reads_storage_images(ctx, scene, vol, atlas);
     auto voxel_at = [&](size_t first) {
         return [&, first](size_t i) {
             if (!atlas.bricked()) return first + i;
@@ -171,7 +181,7 @@ void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene,
         const ScalarFormat& f = t.scalar;
         t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, f.format, extent, f.texel_bytes, [&](void* dst, size_t first, size_t count) {
             scalar_texels(vol, f, dst, count, voxel_at(first));
-        }, 1, false, storage && supports_storage_image(ctx, f.format));
+        }, 1, false, t.images);
     } else {
         t.volume = create_texture(ctx, VK_IMAGE_TYPE_3D, t.scalar.format, one, t.scalar.texel_bytes, zero(t.scalar.texel_bytes));
     }
@@ -186,8 +196,10 @@ void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene,
         t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, cf.format, one, cf.texel_bytes, zero(cf.texel_bytes));
     }
     TfTable table = resample(scene.tf, kTransferTableSize, classified_kind(scene.render.mode), sample_distance(scene, vol));
-    t.transfer = create_texture(ctx, VK_IMAGE_TYPE_1D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(kTransferTableSize), 1, 1},
-                                table.entries.data(), sizeof(glm::vec4));
+    t.transfer = create_texture(ctx, VK_IMAGE_TYPE_1D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(kTransferTableSize), 1, 1}, sizeof(glm::vec4),
+                                [&](void* dst, size_t first, size_t count) {
+                                    std::memcpy(dst, table.entries.data() + first, count * sizeof(glm::vec4));
+                                }, 1, false, t.images);
 }
 
 void destroy_volume_textures(Context& ctx, VolumeTextures& t) {

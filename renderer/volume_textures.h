@@ -66,11 +66,19 @@ struct VolumeTextures {
     ClassifiedFormat classified_as;
     BrickAtlas atlas;      // bricked: volume and classified are atlases of this layout
     Buffer brick_origins;  // ivec4 per brick (glsl/bricks.glsl); one stand-in entry unbricked
+    bool images = false;   // volume and transfer are storage images too (reads_storage_images), in GENERAL
 };
 
+// Whether raycast-gpu reads the scalar volume (and, unless render.table_lookup says otherwise, the
+// transfer table) as storage images and filters them in the shader (glsl/volume_image.glsl): for
+// render.volume_fetch "image" (the default) where the scalar volume is sampled, is one texture
+// (not a brick atlas) and the device has storage images of its texel format (R32_SFLOAT; R16_UNORM
+// with shaderStorageImageExtendedFormats). Elsewhere "image" reads through the samplers.
+bool reads_storage_images(Context& ctx, const Scene& scene, const Volume& vol, const BrickAtlas& atlas);
+
 // `with_volume` false: 1x1x1 stand-ins for the 3D textures (the object-aligned paths sample stacks).
-// `storage`: the scalar volume may also be bound as a storage image (raycast-gpu's exact X-ray
-// integrals), where its format allows; t.volume.layout then says GENERAL.
+// `storage` (raycast-gpu): where reads_storage_images, the volume and the transfer table are
+// storage images as well (t.images; their layout GENERAL).
 void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene, const Volume& vol, bool with_volume = true,
                             const Slab& slab = {}, bool storage = false);
 void destroy_volume_textures(Context& ctx, VolumeTextures& t);

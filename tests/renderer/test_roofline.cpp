@@ -4,18 +4,23 @@
 // measured against each other there render what the default does: each passes conformance.
 #include "cpu/formats/loaders.h"
 #include "renderer/conformance.h"
+#include "renderer/raycast_gpu.h"
 #include "renderer/render.h"
+#include "renderer/resources.h"
 #include <gtest/gtest.h>
+#include <cmath>
 #include <filesystem>
 
 using namespace sc;
 
 static const std::string kData = std::string(SLICECAST_SOURCE_DIR) + "/../shared/data";
 
-// render.volume_fetch and render.table_lookup "buffer" and a workgroup other than 8x8, on every
+// render.volume_fetch and render.table_lookup "buffer", both "sampler" (the default reads storage
+// images where it can, glsl/volume_image.glsl) and a workgroup other than 8x8, on every
 // raycast-gpu conformance case (the CT ones where ../shared/data is present): within the same
 // per-pixel bound of the reference. The buffer fetch filters with float weights, finer than the
-// sampler's subTexelPrecisionBits the bound allows for, so the bound holds for it a fortiori.
+// sampler's subTexelPrecisionBits the bound allows for, so the bound holds for it a fortiori; the
+// samplers' bound is the one device_precision gives where no storage image is read.
 TEST(Roofline, VariantsPassConformance) {
     Context ctx;
     create_context(ctx, -1, true);
@@ -25,7 +30,7 @@ TEST(Roofline, VariantsPassConformance) {
         if (!c.data_file.empty() && !std::filesystem::exists(c.data_file)) continue;
         std::vector<Scene> variants;
         std::vector<std::string> names;
-        for (const char* variant : {"volume_fetch", "table_lookup", "workgroup"}) {
+        for (const char* variant : {"volume_fetch", "table_lookup", "samplers", "workgroup"}) {
             // The buffer holds the volume whole, for the sampled sum (cpu/scene.cpp and
             // cpu/sort_last.cpp refuse the rest).
             const RenderSettings& rs = c.scene.render;
@@ -34,6 +39,7 @@ TEST(Roofline, VariantsPassConformance) {
             Scene v = c.scene;
             if (std::string(variant) == "volume_fetch") v.render.volume_buffer = true;
             if (std::string(variant) == "table_lookup") v.render.table_buffer = true;
+            if (std::string(variant) == "samplers") v.render.volume_sampler = v.render.table_sampler = true;
             if (std::string(variant) == "workgroup") v.render.workgroup = {16, 4};
             variants.push_back(v), names.push_back(variant);
         }
@@ -73,4 +79,42 @@ TEST(Roofline, FetchOnlyTakesTheRenderingsSamples) {
         for (size_t p = 0; p < size_t(img.width) * img.height; ++p) sum += img.pixels[p * img.channels.size()];
         EXPECT_GT(sum, 0.0) << mode << ": the fetched values are kept";
     }
+}
+
+// render.volume_fetch "image" (the default) reads storage images where the device has them for
+// the volume's texel format and the volume is one texture: lavapipe has both R16_UNORM (with
+// shaderStorageImageExtendedFormats) and R32_SFLOAT. A brick atlas, "sampler" and "buffer" read
+// through the sampler or the buffer, and pre-classified composite reads no scalar volume.
+TEST(Roofline, StorageImagesWhereTheDeviceHasThem) {
+    Context ctx;
+    create_context(ctx, -1, true);
+    auto images = [&](const nlohmann::json& render, const char* type) {
+        nlohmann::json j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {24, 24, 24}}}}, {"render", render},
+                            {"output", {{"width", 16}, {"height", 16}}}};
+        j["render"]["method"] = "raycast-gpu";
+        Scene s = parse_scene(j, "storage images");
+        Volume vol = load_scene_volume(s.volume);
+        if (std::string(type) == "uint16") {  // the phantom kept as 16-bit integers, as a CT is
+            std::vector<uint16_t> v(voxel_count(vol));
+            for (size_t i = 0; i < v.size(); ++i) v[i] = uint16_t(std::lround(voxel_value(vol, i) * 1000.0));
+            vol.voxels = Voxels<uint16_t>(std::move(v));
+            vol.scale = 1e-3;
+        }
+        RaycastGpu gpu;
+        init_raycast_gpu(ctx, gpu, s, vol);
+        render_raycast_gpu(ctx, gpu, s, vol);
+        const bool r = gpu.tex.images;
+        destroy_raycast_gpu(ctx, gpu);
+        return r;
+    };
+    const bool r16 = ctx.image_extended_formats && supports_storage_image(ctx, VK_FORMAT_R16_UNORM);
+    EXPECT_TRUE(images(nlohmann::json::object(), "float32")) << "R32_SFLOAT storage images are required of every device";
+    EXPECT_EQ(images(nlohmann::json::object(), "uint16"), r16);
+    EXPECT_EQ(images({{"mode", "xray"}, {"integration", "siddon"}}, "uint16"), r16);
+    EXPECT_FALSE(images({{"volume_fetch", "sampler"}}, "float32"));
+    EXPECT_FALSE(images({{"volume_fetch", "buffer"}}, "float32"));
+    EXPECT_FALSE(images({{"brick_voxels", 8}}, "float32"));
+    EXPECT_FALSE(images({{"classification", "pre"}}, "float32"));
+    EXPECT_EQ(ctx.validation_errors.load(), 0);
+    destroy_context(ctx);
 }

@@ -1,0 +1,31 @@
+// The storage-image variants of raycast.comp (SC_VOLUME_IMAGE, the volume's format qualifier r16
+// or r32f; CMakeLists.txt): the scalar volume `volume_img` and the transfer table `table_img`
+// (declared by the including shader) are loaded texel by texel and filtered here. On lavapipe
+// (Mesa 22.3) an image load is inlined where a texture fetch calls the sampler's code, and these
+// filters cost less than the sampler's (docs/BENCHMARKS.md, "Lane by lane"). The filter is the
+// sampler's (Vulkan 1.3 section 16.9: u = s n - 0.5, i0 = floor(u), weights u - i0, clamp to the
+// edge) with float weights instead of subTexelPrecisionBits, as glsl/volume_buffer.glsl. The
+// volume is one texture here, not a brick atlas (renderer/volume_textures.h, reads_storage_images).
+
+float image_texel(ivec3 i, ivec3 n) { return imageLoad(volume_img, clamp(i, ivec3(0), n - 1)).r; }
+
+// t at texture coordinate tc, before the value map.
+float image_texel_at(vec3 tc) {
+    const ivec3 n = ivec3(frame.voxels);
+    const vec3 u = tc * frame.voxels - 0.5;
+    if ((kFlags & kFlagNearest) != 0) return image_texel(ivec3(floor(u + 0.5)), n);
+    const vec3 i0 = floor(u), w = u - i0;
+    const ivec3 i = ivec3(i0);
+    float c00 = mix(image_texel(i, n), image_texel(i + ivec3(1, 0, 0), n), w.x);
+    float c10 = mix(image_texel(i + ivec3(0, 1, 0), n), image_texel(i + ivec3(1, 1, 0), n), w.x);
+    float c01 = mix(image_texel(i + ivec3(0, 0, 1), n), image_texel(i + ivec3(1, 0, 1), n), w.x);
+    float c11 = mix(image_texel(i + ivec3(0, 1, 1), n), image_texel(i + ivec3(1, 1, 1), n), w.x);
+    return mix(mix(c00, c10, w.y), mix(c01, c11, w.y), w.z);
+}
+
+// The table at x in [0, 1] (its first to last entry), as the buffer's lookup in glsl/classify.glsl.
+vec4 table_image_at(float x) {
+    float p = x * (frame.tf_size - 1.0);
+    int i = min(int(p), int(frame.tf_size) - 2);
+    return mix(imageLoad(table_img, i), imageLoad(table_img, i + 1), p - float(i));
+}

@@ -15,11 +15,12 @@ float image_texel_at(vec3 tc) {
     const vec3 u = tc * frame.voxels - 0.5;
     if ((kFlags & kFlagNearest) != 0) return image_texel(ivec3(floor(u + 0.5)), n);
     const vec3 i0 = floor(u), w = u - i0;
-    const ivec3 i = ivec3(i0);
-    float c00 = mix(image_texel(i, n), image_texel(i + ivec3(1, 0, 0), n), w.x);
-    float c10 = mix(image_texel(i + ivec3(0, 1, 0), n), image_texel(i + ivec3(1, 1, 0), n), w.x);
-    float c01 = mix(image_texel(i + ivec3(0, 0, 1), n), image_texel(i + ivec3(1, 0, 1), n), w.x);
-    float c11 = mix(image_texel(i + ivec3(0, 1, 1), n), image_texel(i + ivec3(1, 1, 1), n), w.x);
+    // The two texels per axis, clamped once for the eight loads.
+    const ivec3 a = clamp(ivec3(i0), ivec3(0), n - 1), b = clamp(ivec3(i0) + 1, ivec3(0), n - 1);
+    float c00 = mix(imageLoad(volume_img, a).r, imageLoad(volume_img, ivec3(b.x, a.y, a.z)).r, w.x);
+    float c10 = mix(imageLoad(volume_img, ivec3(a.x, b.y, a.z)).r, imageLoad(volume_img, ivec3(b.x, b.y, a.z)).r, w.x);
+    float c01 = mix(imageLoad(volume_img, ivec3(a.x, a.y, b.z)).r, imageLoad(volume_img, ivec3(b.x, a.y, b.z)).r, w.x);
+    float c11 = mix(imageLoad(volume_img, ivec3(a.x, b.y, b.z)).r, imageLoad(volume_img, b).r, w.x);
     return mix(mix(c00, c10, w.y), mix(c01, c11, w.y), w.z);
 }
 

@@ -357,11 +357,11 @@ RenderSettings parse_render(const Section& r) {
     out.skip_empty = r.boolean("skip_empty", out.skip_empty);
     out.fetch_only = r.choice("diagnostic", "none", {"none", "fetch-only"}) == "fetch-only";
     if (out.fetch_only && out.method != "raycast-gpu") throw UserError(r.where("diagnostic") + ": fetch-only is a raycast-gpu diagnostic");
-    const std::string table = r.choice("table_lookup", "image", {"image", "sampler", "buffer"});
+    const std::string table = r.choice("table_lookup", "auto", {"auto", "image", "sampler", "buffer"});
     out.table_buffer = table == "buffer", out.table_sampler = table == "sampler";
     if (out.table_buffer && out.method != "raycast-gpu") throw UserError(r.where("table_lookup") + ": buffer is a raycast-gpu variant");
-    const std::string fetch = r.choice("volume_fetch", "image", {"image", "sampler", "buffer"});
-    out.volume_buffer = fetch == "buffer", out.volume_sampler = fetch == "sampler";
+    const std::string fetch = r.choice("volume_fetch", "auto", {"auto", "image", "sampler", "buffer"});
+    out.volume_buffer = fetch == "buffer", out.volume_sampler = fetch == "sampler", out.volume_image = fetch == "image";
     if (out.volume_buffer && out.method != "raycast-gpu") throw UserError(r.where("volume_fetch") + ": buffer is a raycast-gpu variant");
     if (r.has("workgroup")) {
         const std::string w = r.j["workgroup"].is_string() ? r.j["workgroup"].get<std::string>() : "";

@@ -121,17 +121,20 @@ struct RenderSettings {
     // (the image is the sum of the values, not a rendering): the device's sampling limit, the
     // roofline of docs/BENCHMARKS.md.
     bool fetch_only = false;
-    // raycast-gpu: post-classification reads the transfer table as a storage image ("image", with
-    // volume_fetch "image" only), through a 1D sampler ("sampler") or from a storage buffer
-    // ("buffer"), the first and last interpolated in the shader; docs/BENCHMARKS.md, "Roofline".
+    // raycast-gpu: post-classification reads the transfer table as a storage image ("image", where
+    // the volume is read as one), through a 1D sampler ("sampler") or from a storage buffer
+    // ("buffer"), the first and last interpolated in the shader; "auto" (the default, all false)
+    // is "image" where the volume is an image; docs/BENCHMARKS.md, "Roofline".
     bool table_buffer = false;
     bool table_sampler = false;
     // raycast-gpu: the scalar volume is read as a storage image and filtered in the shader
     // ("image", glsl/volume_image.glsl, where the device and the volume allow it: renderer/
     // volume_textures.h, reads_storage_images), through a 3D sampler ("sampler") or from a
-    // storage buffer and filtered in the shader ("buffer", glsl/volume_buffer.glsl).
+    // storage buffer and filtered in the shader ("buffer", glsl/volume_buffer.glsl). "auto" (the
+    // default, all false): "image" on a CPU device, where it measured fastest, else "sampler".
     bool volume_buffer = false;
     bool volume_sampler = false;
+    bool volume_image = false;
     glm::ivec2 workgroup{8, 8};  // raycast-gpu: invocations per workgroup along x and y (render.workgroup "WxH")
     bool skip_empty = true;  // ray casting jumps over bricks that cannot contribute (cpu/empty_space.h)
     double skip_min_empty = 0.5;  // raycast-gpu: the skipping loop only where at least this share of bricks is empty

@@ -56,7 +56,8 @@ bool samples_scalar(const Scene& s) {
 bool reads_storage_images(Context& ctx, const Scene& scene, const Volume& vol, const BrickAtlas& atlas) {
     const VkFormat f = scalar_format(ctx, vol).format;
     const bool format = f == VK_FORMAT_R32_SFLOAT || (f == VK_FORMAT_R16_UNORM && ctx.image_extended_formats);
-    return !scene.render.volume_sampler && !scene.render.volume_buffer && samples_scalar(scene) && !atlas.bricked() && format &&
+    const bool asked = scene.render.volume_image || (!scene.render.volume_sampler && ctx.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
+    return asked && !scene.render.volume_buffer && samples_scalar(scene) && !atlas.bricked() && format &&
            supports_storage_image(ctx, f) && supports_storage_image(ctx, VK_FORMAT_R32G32B32A32_SFLOAT);
 }
 

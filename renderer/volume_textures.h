@@ -71,9 +71,11 @@ struct VolumeTextures {
 
 // Whether raycast-gpu reads the scalar volume (and, unless render.table_lookup says otherwise, the
 // transfer table) as storage images and filters them in the shader (glsl/volume_image.glsl): for
-// render.volume_fetch "image" (the default) where the scalar volume is sampled, is one texture
-// (not a brick atlas) and the device has storage images of its texel format (R32_SFLOAT; R16_UNORM
-// with shaderStorageImageExtendedFormats). Elsewhere "image" reads through the samplers.
+// render.volume_fetch "image", and "auto" (the default) on a CPU device such as lavapipe, where
+// the shader's filter measured faster than the sampler's (docs/BENCHMARKS.md, "Lane by lane"; a
+// GPU's filtering hardware is left to filter), where the scalar volume is sampled, is one texture
+// (not a brick atlas) and the device has storage images of its texel format (R32_SFLOAT;
+// R16_UNORM with shaderStorageImageExtendedFormats). Elsewhere it reads through the samplers.
 bool reads_storage_images(Context& ctx, const Scene& scene, const Volume& vol, const BrickAtlas& atlas);
 
 // `with_volume` false: 1x1x1 stand-ins for the 3D textures (the object-aligned paths sample stacks).

@@ -15,8 +15,9 @@ using namespace sc;
 
 static const std::string kData = std::string(SLICECAST_SOURCE_DIR) + "/../shared/data";
 
-// render.volume_fetch and render.table_lookup "buffer", both "sampler" (the default reads storage
-// images where it can, glsl/volume_image.glsl) and a workgroup other than 8x8, on every
+// render.volume_fetch and render.table_lookup "buffer", both "sampler", volume_fetch "image" (the
+// default reads storage images on a CPU device only, glsl/volume_image.glsl) and a workgroup
+// other than 8x8, on every
 // raycast-gpu conformance case (the CT ones where ../shared/data is present): within the same
 // per-pixel bound of the reference. The buffer fetch filters with float weights, finer than the
 // sampler's subTexelPrecisionBits the bound allows for, so the bound holds for it a fortiori; the
@@ -30,7 +31,7 @@ TEST(Roofline, VariantsPassConformance) {
         if (!c.data_file.empty() && !std::filesystem::exists(c.data_file)) continue;
         std::vector<Scene> variants;
         std::vector<std::string> names;
-        for (const char* variant : {"volume_fetch", "table_lookup", "samplers", "workgroup"}) {
+        for (const char* variant : {"volume_fetch", "table_lookup", "samplers", "images", "workgroup"}) {
             // The buffer holds the volume whole, for the sampled sum (cpu/scene.cpp and
             // cpu/sort_last.cpp refuse the rest).
             const RenderSettings& rs = c.scene.render;
@@ -40,6 +41,7 @@ TEST(Roofline, VariantsPassConformance) {
             if (std::string(variant) == "volume_fetch") v.render.volume_buffer = true;
             if (std::string(variant) == "table_lookup") v.render.table_buffer = true;
             if (std::string(variant) == "samplers") v.render.volume_sampler = v.render.table_sampler = true;
+            if (std::string(variant) == "images") v.render.volume_image = true, v.render.volume_buffer = v.render.volume_sampler = false;
             if (std::string(variant) == "workgroup") v.render.workgroup = {16, 4};
             variants.push_back(v), names.push_back(variant);
         }
@@ -81,10 +83,11 @@ TEST(Roofline, FetchOnlyTakesTheRenderingsSamples) {
     }
 }
 
-// render.volume_fetch "image" (the default) reads storage images where the device has them for
-// the volume's texel format and the volume is one texture: lavapipe has both R16_UNORM (with
-// shaderStorageImageExtendedFormats) and R32_SFLOAT. A brick atlas, "sampler" and "buffer" read
-// through the sampler or the buffer, and pre-classified composite reads no scalar volume.
+// render.volume_fetch "image" reads storage images where the device has them for the volume's
+// texel format and the volume is one texture (lavapipe has both R16_UNORM, with
+// shaderStorageImageExtendedFormats, and R32_SFLOAT), and "auto" (the default) does so on a CPU
+// device only. A brick atlas, "sampler" and "buffer" read through the sampler or the buffer, and
+// pre-classified composite reads no scalar volume.
 TEST(Roofline, StorageImagesWhereTheDeviceHasThem) {
     Context ctx;
     create_context(ctx, -1, true);
@@ -108,13 +111,17 @@ TEST(Roofline, StorageImagesWhereTheDeviceHasThem) {
         return r;
     };
     const bool r16 = ctx.image_extended_formats && supports_storage_image(ctx, VK_FORMAT_R16_UNORM);
-    EXPECT_TRUE(images(nlohmann::json::object(), "float32")) << "R32_SFLOAT storage images are required of every device";
-    EXPECT_EQ(images(nlohmann::json::object(), "uint16"), r16);
-    EXPECT_EQ(images({{"mode", "xray"}, {"integration", "siddon"}}, "uint16"), r16);
+    const bool cpu = ctx.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+    const nlohmann::json image = {{"volume_fetch", "image"}};
+    EXPECT_TRUE(images(image, "float32")) << "R32_SFLOAT storage images are required of every device";
+    EXPECT_EQ(images(image, "uint16"), r16);
+    EXPECT_EQ(images({{"volume_fetch", "image"}, {"mode", "xray"}, {"integration", "siddon"}}, "uint16"), r16);
+    EXPECT_EQ(images(nlohmann::json::object(), "float32"), cpu);
+    EXPECT_EQ(images({{"mode", "xray"}, {"integration", "siddon"}}, "uint16"), cpu && r16);
     EXPECT_FALSE(images({{"volume_fetch", "sampler"}}, "float32"));
     EXPECT_FALSE(images({{"volume_fetch", "buffer"}}, "float32"));
-    EXPECT_FALSE(images({{"brick_voxels", 8}}, "float32"));
-    EXPECT_FALSE(images({{"classification", "pre"}}, "float32"));
+    EXPECT_FALSE(images({{"volume_fetch", "image"}, {"brick_voxels", 8}}, "float32"));
+    EXPECT_FALSE(images({{"volume_fetch", "image"}, {"classification", "pre"}}, "float32"));
     EXPECT_EQ(ctx.validation_errors.load(), 0);
     destroy_context(ctx);
 }

@@ -83,8 +83,9 @@ endif()
 # glsl/: shaders compiled to SPIR-V at build time and embedded as uint32_t arrays.
 include(cmake/shaders.cmake)
 slicecast_shaders(SHADER_HEADERS glsl/raycast.comp glsl/slice.vert glsl/slice_clip.vert glsl/slice.frag glsl/slice_mip.frag glsl/slice_range.comp glsl/similarity.comp)
-# raycast.comp reading the exact X-ray integrals' voxels from a storage image of the volume's
-# format, 16-bit or float (renderer/raycast_gpu.cpp).
+# raycast.comp reading the scalar volume and the transfer table as storage images (the volume's
+# of its format, 16-bit or float) and filtering them itself (glsl/volume_image.glsl,
+# renderer/raycast_gpu.cpp).
 slicecast_shader_variant(SHADER_HEADERS glsl/raycast.comp raycast_r16_comp -DSC_VOLUME_IMAGE=r16)
 slicecast_shader_variant(SHADER_HEADERS glsl/raycast.comp raycast_r32f_comp -DSC_VOLUME_IMAGE=r32f)
 

@@ -169,7 +169,7 @@ void create_context(Context& ctx, int device_index, bool validation) {
     // Fragment-shader invocation counts for the slicing benchmark, where the device has them.
     enabled.pipelineStatisticsQuery = supported.pipelineStatisticsQuery;
     ctx.pipeline_statistics = supported.pipelineStatisticsQuery;
-    // r16 storage images, for raycast-gpu's exact X-ray integrals on 16-bit volumes (raycast_gpu.cpp).
+    // r16 storage images, for raycast-gpu's storage-image variant on 16-bit volumes (volume_textures.h, reads_storage_images).
     enabled.shaderStorageImageExtendedFormats = supported.shaderStorageImageExtendedFormats;
     ctx.image_extended_formats = supported.shaderStorageImageExtendedFormats;
     VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};

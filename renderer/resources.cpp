@@ -92,11 +92,11 @@ bool supports_linear_filter(Context& ctx, VkFormat format) {
 }
 
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
-                       size_t texel_bytes, uint32_t layers, bool array) {
+                       size_t texel_bytes, uint32_t layers, bool array, bool storage) {
     auto copy = [&](void* dst, size_t first, size_t count) {
         std::memcpy(dst, static_cast<const char*>(texels) + first * texel_bytes, count * texel_bytes);
     };
-    return create_texture(ctx, type, format, extent, texel_bytes, copy, layers, array);
+    return create_texture(ctx, type, format, extent, texel_bytes, copy, layers, array, storage);
 }
 
 bool supports_storage_image(Context& ctx, VkFormat format) {

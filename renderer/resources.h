@@ -39,13 +39,13 @@ struct Texture {
 using TexelFill = std::function<void(void* dst, size_t first, size_t count)>;
 
 // A 1D, 3D or (layers > 1 or array) 2D-array sampled image in device-local memory, filled
-// through a staging buffer and left in SHADER_READ_ONLY_OPTIMAL. `texel_bytes` is the size of
-// one texel.
+// through a staging buffer and left in t.layout: SHADER_READ_ONLY_OPTIMAL, or GENERAL where
+// `storage` makes it a storage image too. `texel_bytes` is the size of one texel.
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, size_t texel_bytes,
                        const TexelFill& fill, uint32_t layers = 1, bool array = false, bool storage = false);
 // The same from texels already in memory (layer after layer).
 Texture create_texture(Context& ctx, VkImageType type, VkFormat format, VkExtent3D extent, const void* texels,
-                       size_t texel_bytes, uint32_t layers = 1, bool array = false);
+                       size_t texel_bytes, uint32_t layers = 1, bool array = false, bool storage = false);
 
 // A device-local storage buffer of `count` elements of `element_bytes` (the size rounded up to
 // whole 32-bit words, the padding zero), filled through a staging buffer a few MiB at a time as
@@ -63,6 +63,7 @@ void destroy_texture(Context& ctx, Texture& t);
 
 // Whether `format` can be sampled with a linear filter from optimal-tiling images.
 bool supports_linear_filter(Context& ctx, VkFormat format);
+// Whether optimal-tiling images of `format` can be storage images.
 bool supports_storage_image(Context& ctx, VkFormat format);
 
 uint32_t find_memory_type(Context& ctx, uint32_t type_bits, VkMemoryPropertyFlags flags);

@@ -197,10 +197,8 @@ void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene,
         t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, cf.format, one, cf.texel_bytes, zero(cf.texel_bytes));
     }
     TfTable table = resample(scene.tf, kTransferTableSize, classified_kind(scene.render.mode), sample_distance(scene, vol));
-    t.transfer = create_texture(ctx, VK_IMAGE_TYPE_1D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(kTransferTableSize), 1, 1}, sizeof(glm::vec4),
-                                [&](void* dst, size_t first, size_t count) {
-                                    std::memcpy(dst, table.entries.data() + first, count * sizeof(glm::vec4));
-                                }, 1, false, t.images);
+    t.transfer = create_texture(ctx, VK_IMAGE_TYPE_1D, VK_FORMAT_R32G32B32A32_SFLOAT, {uint32_t(kTransferTableSize), 1, 1},
+                                table.entries.data(), sizeof(glm::vec4), 1, false, t.images);
 }
 
 void destroy_volume_textures(Context& ctx, VolumeTextures& t) {

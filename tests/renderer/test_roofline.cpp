@@ -17,9 +17,8 @@ static const std::string kData = std::string(SLICECAST_SOURCE_DIR) + "/../shared
 
 // render.volume_fetch and render.table_lookup "buffer", both "sampler", volume_fetch "image" (the
 // default reads storage images on a CPU device only, glsl/volume_image.glsl) and a workgroup
-// other than 8x8, on every
-// raycast-gpu conformance case (the CT ones where ../shared/data is present): within the same
-// per-pixel bound of the reference. The buffer fetch filters with float weights, finer than the
+// other than 8x8, on every raycast-gpu conformance case (the CT ones where ../shared/data is
+// present): within the same per-pixel bound of the reference. The buffer fetch filters with float weights, finer than the
 // sampler's subTexelPrecisionBits the bound allows for, so the bound holds for it a fortiori; the
 // samplers' bound is the one device_precision gives where no storage image is read.
 TEST(Roofline, VariantsPassConformance) {

@@ -324,7 +324,7 @@ Shading parse_shading(const Section& sh) {
 
 RenderSettings parse_render(const Section& r) {
     r.only({"method", "mode", "step", "filter", "classification", "isovalue", "early_termination", "jitter", "seed", "slices", "fli", "skip_empty",
-            "skip_brick", "skip_min_empty", "diagnostic", "table_lookup", "volume_fetch", "workgroup", "integration", "batch", "shading", "brick_voxels", "device_memory_mb",
+            "skip_brick", "skip_min_empty", "skip_lookups", "diagnostic", "table_lookup", "volume_fetch", "workgroup", "integration", "batch", "shading", "brick_voxels", "device_memory_mb",
             "preintegration_table"});
     RenderSettings out;
     out.method = r.choice("method", out.method, {"raycast-cpu", "raycast-gpu", "slices-va3d", "slices-va3d-clip", "shells",
@@ -360,6 +360,9 @@ RenderSettings parse_render(const Section& r) {
     const std::string table = r.choice("table_lookup", "auto", {"auto", "image", "sampler", "buffer"});
     out.table_buffer = table == "buffer", out.table_sampler = table == "sampler";
     if (out.table_buffer && out.method != "raycast-gpu") throw UserError(r.where("table_lookup") + ": buffer is a raycast-gpu variant");
+    const std::string lookups = r.choice("skip_lookups", "auto", {"auto", "ray", "subgroup"});
+    out.skip_lookups_ray = lookups == "ray", out.skip_lookups_subgroup = lookups == "subgroup";
+    if (lookups != "auto" && out.method != "raycast-gpu") throw UserError(r.where("skip_lookups") + ": " + lookups + " is a raycast-gpu variant");
     const std::string fetch = r.choice("volume_fetch", "auto", {"auto", "image", "sampler", "buffer"});
     out.volume_buffer = fetch == "buffer", out.volume_sampler = fetch == "sampler", out.volume_image = fetch == "image";
     if (out.volume_buffer && out.method != "raycast-gpu") throw UserError(r.where("volume_fetch") + ": buffer is a raycast-gpu variant");

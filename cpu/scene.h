@@ -138,6 +138,12 @@ struct RenderSettings {
     glm::ivec2 workgroup{8, 8};  // raycast-gpu: invocations per workgroup along x and y (render.workgroup "WxH")
     bool skip_empty = true;  // ray casting jumps over bricks that cannot contribute (cpu/empty_space.h)
     double skip_min_empty = 0.5;  // raycast-gpu: the skipping loop only where at least this share of bricks is empty
+    // raycast-gpu: when a ray looks up the occupancy: at the sample it is due at ("ray"), or in
+    // rounds once every ray of its subgroup is due, sampling on in between ("subgroup", glsl/
+    // raycast.comp). "auto" (the default, both false): "subgroup" on a CPU device with subgroup
+    // ballots, where it measured fastest, else "ray" (docs/BENCHMARKS.md, "Lane by lane").
+    bool skip_lookups_ray = false;
+    bool skip_lookups_subgroup = false;
     int skip_brick = 4;      // voxels along a brick's edge for skipping (4: fastest on the lidc2 scenes, docs/BENCHMARKS.md)
     // GPU paths: the volume in bricks of this many cells per edge (cpu/brick_atlas.h); 0: only
     // where the device cannot hold it whole (renderer/volume_textures.cpp chooses the size).

@@ -3,6 +3,11 @@
 // puts them (t_k = (k + jitter) * delta from the ray origin), as in the CPU reference
 // cpu/reference/raycast.cpp, so the two agree to float rounding and filter precision.
 #extension GL_GOOGLE_include_directive : require
+#ifdef SC_SKIP_ROUNDS
+// The variants raycast_rounds_comp, raycast_r16_rounds_comp and raycast_r32f_rounds_comp
+// (CMakeLists.txt): the occupancy lookups in rounds per subgroup (render.skip_lookups, main()).
+#extension GL_KHR_shader_subgroup_ballot : require
+#endif
 #include "shared.h"
 
 // The workgroup's shape is a specialisation constant (render.workgroup, default 8 x 8).
@@ -115,6 +120,54 @@ vec2 slab_samples(vec3 tc_origin, vec3 tc_dir, float offset, vec2 range) {
     return vec2(max(range.x, k0), min(range.y, k1));
 }
 
+// What a ray gathers from its samples outside pre-integration: the composite or the X-ray sum
+// (result), the maximum and where it lies (MIP), the value before (iso), the samples taken.
+struct Gather { vec4 result; float best; vec3 best_tc; float prev; uint taken; };
+
+// Takes sample k at t (texture coordinate tc) into g; false where the ray ends with it (early
+// termination, or the iso surface found).
+bool take_sample(inout Gather g, float k, float t, vec3 tc, Ray ray, float first) {
+    if ((kFlags & kFlagSlab) != 0 && !in_slab(tc)) return true;
+    ++g.taken;
+    if ((kFlags & kFlagFetchOnly) != 0) {
+        g.result.x += scalar_at(tc);  // the roofline: the fetch alone, kept live by the sum
+        return true;
+    }
+    const bool pre = (kFlags & kFlagPre) != 0;
+    if (kMode == kModeComposite) {
+        vec4 s = pre ? fetch_classified(tc) : classify(scalar_at(tc));
+        g.result += (1.0 - g.result.a) * lit(s, tc, ray.dir);  // front-to-back "over", associated colours
+        return !((kFlags & kFlagEarlyTermination) != 0 && g.result.a >= frame.early_termination_alpha);  // early ray termination
+    } else if (kMode == kModeXray) {
+        float mu = pre ? fetch_classified(tc).r : mu_of(scalar_at(tc));
+        g.result.x += mu * frame.delta;
+    } else if (kMode == kModeMip) {
+        float v = scalar_at(tc);
+        if (v > g.best) { g.best = v; g.best_tc = tc; }
+    } else {
+        float v = scalar_at(tc), iso = frame.isovalue;
+        if (k > first && g.prev < iso && v >= iso) {
+            // The first crossing from below to at-or-above, refined linearly between its two samples.
+            float w = (iso - g.prev) / (v - g.prev);
+            vec3 hit = sample_texcoord(ray.origin + (t - (1.0 - w) * frame.delta) * ray.dir);
+            vec3 colour = pre ? fetch_classified(hit).rgb : frame.iso_colour;
+            g.result = vec4(shade(colour, gradient(hit), ray.dir), 1.0);
+            return false;
+        }
+        g.prev = v;
+    }
+    return true;
+}
+
+// The occupancy lookup for the sample at tc: the first sample past the cube of bricks like tc's
+// (all empty, or all not), and whether they are empty.
+float cube_after(vec3 tc, CubeRay cube, float offset, float inv_delta, out bool empty) {
+    ivec3 b = brick_at(tc, cube);
+    int distance = brick_distance(b);
+    empty = distance > 0;
+    return floor(cube_exit(b, distance, cube) * inv_delta - offset) + 1.0;
+}
+
 void main() {
     frame = frame_block;
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
@@ -144,30 +197,69 @@ void main() {
     if (slab) range = slab_samples(texcoord_of(ray.origin), ray.dir * frame.tex_scale, offset, range);
     float first = range.x, last = range.y;
 
-    vec4 result = vec4(0.0);
-    float best = -1.0 / 0.0, prev = 0.0;
+    Gather g = Gather(vec4(0.0), -1.0 / 0.0, vec3(0.0), 0.0, 0u);
     const bool pre_int = (flags & kFlagPreIntegrated) != 0;
-    bool has_prev = false;  // pre-integration: `prev` holds sample k - 1's value (as in cpu/reference/raycast.cpp)
-    float prev_k = 0.0;     // and the sample it came from
-    const vec2 span = pre_int ? ray_span(ray) : vec2(0.0);
-    vec3 best_tc = vec3(0.0);
-    uint taken = 0u, skipped = 0u;
+    const bool skip = (flags & kFlagSkipEmpty) != 0;
+    uint skipped = 0u;
     float check = first;  // skipping: the next sample whose brick is looked up
     // The ray in texture coordinates: tc(t) = tc_origin + t * tc_dir. Samples within half a voxel
     // outside the domain (rounding at the box faces) read the border voxel, as the CPU's clamp does.
     vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
     const CubeRay cube = cube_ray(tc_origin, tc_dir);
     const float inv_delta = 1.0 / delta;
-    for (float k = first; k <= last; k += 1.0) {
+#ifdef SC_SKIP_ROUNDS
+    const bool rounds = !pre_int;
+#else
+    const bool rounds = false;
+#endif
+    if (rounds) {
+#ifdef SC_SKIP_ROUNDS
+        // render.skip_lookups "subgroup" (the default on a CPU device). lavapipe runs an if's body
+        // under a lane mask even where no lane takes it, so a lookup inside the sample loop costs
+        // every sample of every ray (a third more per sample on lidc2; docs/BENCHMARKS.md, "Lane by
+        // lane"). Here the lookups are a round of their own, entered once no ray of the subgroup
+        // is short of the sample its lookup is due at (a loop's exit is lavapipe's one real
+        // branch); in a round a ray in empty space jumps on until it meets a brick that may
+        // contribute. Between rounds a ray samples on past its due sample: one in an empty brick
+        // adds exactly nothing (docs/CONVENTIONS.md, "Empty space"), so the image is the same and
+        // only the samples taken differ. Each sample keeps its position k.
+        float k = first;
+        bool more = k <= last;
+        while (more) {
+            while (skip && k >= check && k <= last) {
+                bool empty;
+                float exit_k = cube_after(tc_origin + (k + offset) * delta * tc_dir, cube, offset, inv_delta, empty);
+                if (empty) {
+                    float next = min(max(k + 1.0, exit_k), last + 1.0);
+                    skipped += uint(next - k);
+                    k = next;
+                } else {
+                    check = max(exit_k, k + 1.0);  // the next lookup past this sample, whatever the rounding
+                }
+            }
+            for (;;) {
+                if (k > last) { more = false; break; }
+                float t = (k + offset) * delta;
+                bool goes_on = take_sample(g, k, t, tc_origin + t * tc_dir, ray, first);
+                k += 1.0;
+                if (!goes_on) { more = false; break; }
+                if (skip && subgroupBallot(k < check) == uvec4(0)) break;  // every ray due: a round
+            }
+        }
+#endif
+    }
+    bool has_prev = false;  // pre-integration: `g.prev` holds sample k - 1's value (as in cpu/reference/raycast.cpp)
+    float prev_k = 0.0;     // and the sample it came from
+    const vec2 span = pre_int ? ray_span(ray) : vec2(0.0);
+    for (float k = first; !rounds && k <= last; k += 1.0) {
         float t = (k + offset) * delta;
         vec3 tc = tc_origin + t * tc_dir;
         float next = -1.0;  // in an empty cube of bricks: the first sample past it
-        if ((flags & kFlagSkipEmpty) != 0 && k >= check) {
-            ivec3 b = brick_at(tc, cube);
-            int distance = brick_distance(b);
+        if (skip && k >= check) {
+            bool empty;
             // The first sample past the cube of bricks like b (all empty, or all not).
-            float exit_k = floor(cube_exit(b, distance, cube) * inv_delta - offset) + 1.0;
-            if (distance > 0) {
+            float exit_k = cube_after(tc, cube, offset, inv_delta, empty);
+            if (empty) {
                 // Every sample to the cube's exit adds nothing; the next keeps its position k.
                 next = min(max(k + 1.0, exit_k), last + 1.0);
                 if (!pre_int) {
@@ -181,87 +273,66 @@ void main() {
                 check = exit_k;
             }
         }
-        if (slab && !in_slab(tc)) continue;
+        if (!pre_int) {
+            if (!take_sample(g, k, t, tc, ray, first)) break;
+            continue;
+        }
+        if ((flags & kFlagSlab) != 0 && !in_slab(tc)) continue;
         if ((flags & kFlagFetchOnly) != 0) {
-            ++taken;
-            result.x += scalar_at(tc);  // the roofline: the fetch alone, kept live by the sum
+            ++g.taken;
+            g.result.x += scalar_at(tc);
             continue;
         }
-        if (pre_int) {
-            // One fetch per pass, whichever part the sample plays (lavapipe runs a workgroup's
-            // lanes in step, so a fetch in each of the parts would cost every lane all of them).
-            // In an empty cube of bricks, the segment into it is drawn where its front sample was
-            // taken; those inside it add nothing (both ends in empty bricks, whose value ranges
-            // chain into one interval of opacity 0 or mu 0: the CPU's reasoning), so a ray that
-            // has no front sample there passes the cube without a fetch. Where it resumes, the
-            // pass fetches the sample before it, the front of the segment out of the cube, and
-            // comes back to this sample.
-            const bool empty = next >= 0.0;
-            if (!has_prev && empty && next > k + 1.0) {
-                skipped += uint(next - k);
-                k = next - 1.0;
-                continue;
-            }
-            const bool resume = !has_prev && k > first && !empty;
-            float v = scalar_at(resume ? tc_origin + (k - 1.0 + offset) * delta * tc_dir : tc);
-            ++taken;
-            if (resume) {
-                prev = v;
-                prev_k = k - 1.0;
-                has_prev = true;
-                k -= 1.0;  // this sample again, next pass (its brick is not looked up again: k < check)
-                continue;
-            }
-            if (has_prev) {
-                result += (1.0 - result.a) * lit(preint_segment(prev, v), tc, ray.dir);  // X-ray's segments carry no opacity: a plain sum
-            } else if (!empty) {
-                // The ray's first sample: the piece before it, then it opens the first segment.
-                result += lit(end_piece(v, t - span.x, mode == kModeXray ? scalar_at(tc_origin + span.x * tc_dir) : 0.0), tc, ray.dir);
-            }  // otherwise the first sample lies in an empty brick, its piece too, and it opens a segment
-            prev = v;
-            prev_k = k;
+        // One fetch per pass, whichever part the sample plays (lavapipe runs a workgroup's
+        // lanes in step, so a fetch in each of the parts would cost every lane all of them).
+        // In an empty cube of bricks, the segment into it is drawn where its front sample was
+        // taken; those inside it add nothing (both ends in empty bricks, whose value ranges
+        // chain into one interval of opacity 0 or mu 0: the CPU's reasoning), so a ray that
+        // has no front sample there passes the cube without a fetch. Where it resumes, the
+        // pass fetches the sample before it, the front of the segment out of the cube, and
+        // comes back to this sample.
+        const bool empty = next >= 0.0;
+        if (!has_prev && empty && next > k + 1.0) {
+            skipped += uint(next - k);
+            k = next - 1.0;
+            continue;
+        }
+        const bool resume = !has_prev && k > first && !empty;
+        float v = scalar_at(resume ? tc_origin + (k - 1.0 + offset) * delta * tc_dir : tc);
+        ++g.taken;
+        if (resume) {
+            g.prev = v;
+            prev_k = k - 1.0;
             has_prev = true;
-            if (mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;
-            if (empty) {
-                has_prev = next == k + 1.0;
-                skipped += uint(next - k - 1.0);
-                k = next - 1.0;
-            }
+            k -= 1.0;  // this sample again, next pass (its brick is not looked up again: k < check)
             continue;
         }
-        ++taken;
-        if (mode == kModeComposite) {
-            vec4 s = pre ? fetch_classified(tc) : classify(scalar_at(tc));
-            result += (1.0 - result.a) * lit(s, tc, ray.dir);  // front-to-back "over", associated colours
-            if ((flags & kFlagEarlyTermination) != 0 && result.a >= frame.early_termination_alpha) break;  // early ray termination
-        } else if (mode == kModeXray) {
-            float mu = pre ? fetch_classified(tc).r : mu_of(scalar_at(tc));
-            result.x += mu * delta;
-        } else if (mode == kModeMip) {
-            float v = scalar_at(tc);
-            if (v > best) { best = v; best_tc = tc; }
-        } else {
-            float v = scalar_at(tc), iso = frame.isovalue;
-            if (k > first && prev < iso && v >= iso) {
-                // The first crossing from below to at-or-above, refined linearly between its two samples.
-                float w = (iso - prev) / (v - prev);
-                vec3 hit = sample_texcoord(ray.origin + (t - (1.0 - w) * delta) * ray.dir);
-                vec3 colour = pre ? fetch_classified(hit).rgb : frame.iso_colour;
-                result = vec4(shade(colour, gradient(hit), ray.dir), 1.0);
-                break;
-            }
-            prev = v;
+        if (has_prev) {
+            g.result += (1.0 - g.result.a) * lit(preint_segment(g.prev, v), tc, ray.dir);  // X-ray's segments carry no opacity: a plain sum
+        } else if (!empty) {
+            // The ray's first sample: the piece before it, then it opens the first segment.
+            g.result += lit(end_piece(v, t - span.x, mode == kModeXray ? scalar_at(tc_origin + span.x * tc_dir) : 0.0), tc, ray.dir);
+        }  // otherwise the first sample lies in an empty brick, its piece too, and it opens a segment
+        g.prev = v;
+        prev_k = k;
+        has_prev = true;
+        if (mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && g.result.a >= frame.early_termination_alpha) break;
+        if (empty) {
+            has_prev = next == k + 1.0;
+            skipped += uint(next - k - 1.0);
+            k = next - 1.0;
         }
+        continue;
     }
     // The piece after the last sample, where the ray took it (an early stop leaves it out: the
     // loop breaks before k reaches last, or at last with the opacity already past the threshold).
     if (pre_int && has_prev && prev_k == last && !(mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 &&
-                                                   result.a >= frame.early_termination_alpha))
-        result += (1.0 - result.a) * lit(end_piece(prev, span.y - (last + offset) * delta, mode == kModeXray ? scalar_at(tc_origin + span.y * tc_dir) : 0.0),
+                                                   g.result.a >= frame.early_termination_alpha))
+        g.result += (1.0 - g.result.a) * lit(end_piece(g.prev, span.y - (last + offset) * delta, mode == kModeXray ? scalar_at(tc_origin + span.y * tc_dir) : 0.0),
                                          tc_origin + (last + offset) * delta * tc_dir, ray.dir);
-    if (mode == kModeXray) result.y = exp(-result.x);
-    if (mode == kModeMip && slab) result = vec4(best, 0.0, 0.0, taken > 0u ? 1.0 : 0.0);  // classified once the parts are combined
-    else if (mode == kModeMip && taken > 0u && (flags & kFlagFetchOnly) == 0) result = pre ? fetch_classified(best_tc) : classify(best);
-    pixels[index] = result;
-    sample_count[index] = uvec2(taken, skipped);
+    if (mode == kModeXray) g.result.y = exp(-g.result.x);
+    if (mode == kModeMip && slab) g.result = vec4(g.best, 0.0, 0.0, g.taken > 0u ? 1.0 : 0.0);  // classified once the parts are combined
+    else if (mode == kModeMip && g.taken > 0u && (flags & kFlagFetchOnly) == 0) g.result = pre ? fetch_classified(g.best_tc) : classify(g.best);
+    pixels[index] = g.result;
+    sample_count[index] = uvec2(g.taken, skipped);
 }

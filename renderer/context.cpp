@@ -145,6 +145,14 @@ void create_context(Context& ctx, int device_index, bool validation) {
     ctx.physical = devices[size_t(chosen)];
     vkGetPhysicalDeviceProperties(ctx.physical, &ctx.properties);
     vkGetPhysicalDeviceMemoryProperties(ctx.physical, &ctx.memory);
+    // Subgroup ballots in compute, for raycast-gpu's lookups in rounds (render.skip_lookups).
+    VkPhysicalDeviceSubgroupProperties subgroup{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+    VkPhysicalDeviceProperties2 properties2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    properties2.pNext = &subgroup;
+    if (ctx.properties.apiVersion >= VK_API_VERSION_1_1) {
+        vkGetPhysicalDeviceProperties2(ctx.physical, &properties2);
+        ctx.subgroup_ballot = (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) && (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_BALLOT_BIT);
+    }
 
     uint32_t nq = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(ctx.physical, &nq, nullptr);

@@ -26,6 +26,7 @@ struct Context {
     bool clip_distance = false;        // shaderClipDistance enabled
     bool pipeline_statistics = false;  // pipelineStatisticsQuery enabled
     bool image_extended_formats = false;  // shaderStorageImageExtendedFormats enabled (r16 storage images)
+    bool subgroup_ballot = false;  // compute shaders have subgroup ballots (Vulkan 1.1, VkPhysicalDeviceSubgroupProperties)
     std::atomic<int> validation_errors{0};  // messages of error severity seen by the messenger
 };
 

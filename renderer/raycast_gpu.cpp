@@ -9,6 +9,9 @@
 #include "raycast.comp.h"
 #include "raycast_r16_comp.h"
 #include "raycast_r32f_comp.h"
+#include "raycast_r16_rounds_comp.h"
+#include "raycast_r32f_rounds_comp.h"
+#include "raycast_rounds_comp.h"
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -19,6 +22,20 @@ namespace sc {
 // reads_storage_images) the pipeline is a storage-image variant of raycast.comp:
 // raycast_r16_comp (whose SPIR-V needs shaderStorageImageExtendedFormats) or raycast_r32f_comp.
 static bool volume_image(const RaycastGpu& gpu) { return gpu.tex.images; }
+
+// render.skip_lookups: the occupancy lookups in rounds per subgroup (raycast.comp's SC_SKIP_ROUNDS
+// variants) where asked, and by default on a CPU device: lavapipe runs a branch's body under a
+// lane mask whether or not a lane takes it, so a lookup inside the sample loop costs every sample
+// (docs/BENCHMARKS.md, "Lane by lane"). A GPU skips a branch that no lane of its warp takes, and a
+// round would wait for every ray of a warp of 32 or 64. The variants need subgroup ballots in
+// compute shaders (not every Vulkan 1.1 device has them).
+static bool lookups_in_rounds(const Context& ctx, const Scene& scene) {
+    const RenderSettings& r = scene.render;
+    if (r.skip_lookups_subgroup && !ctx.subgroup_ballot)
+        throw UserError(scene.path + ": render.skip_lookups: subgroup needs subgroup ballots in compute shaders, which " +
+                        ctx.properties.deviceName + " lacks");
+    return r.skip_lookups_subgroup || (!r.skip_lookups_ray && ctx.subgroup_ballot && ctx.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
+}
 
 // The bindings of glsl/raycast.comp, named by glsl/shared.h, and the flags constant of the
 // pipelines (frame_pipeline builds them).
@@ -60,9 +77,11 @@ static VkPipeline frame_pipeline(Context& ctx, RaycastGpu& gpu, bool plain) {
     constants[shader::kSpecFlags] = plain ? gpu.pipeline_flags & ~shader::kFlagSkipEmpty : gpu.pipeline_flags;
     constants[shader::kSpecWorkgroupX] = gpu.workgroup.x, constants[shader::kSpecWorkgroupY] = gpu.workgroup.y;
     const bool r16 = gpu.tex.scalar.format == VK_FORMAT_R16_UNORM;
-    const ShaderCode code = !volume_image(gpu) ? ShaderCode{spirv_raycast_comp, sizeof(spirv_raycast_comp)}
-                            : r16             ? ShaderCode{spirv_raycast_r16_comp, sizeof(spirv_raycast_r16_comp)}
-                                              : ShaderCode{spirv_raycast_r32f_comp, sizeof(spirv_raycast_r32f_comp)};
+#define SC_SHADER(name) ShaderCode{spirv_##name, sizeof(spirv_##name)}
+    const ShaderCode code = !volume_image(gpu) ? (gpu.rounds ? SC_SHADER(raycast_rounds_comp) : SC_SHADER(raycast_comp))
+                            : r16 ? (gpu.rounds ? SC_SHADER(raycast_r16_rounds_comp) : SC_SHADER(raycast_r16_comp))
+                                  : (gpu.rounds ? SC_SHADER(raycast_r32f_rounds_comp) : SC_SHADER(raycast_r32f_comp));
+#undef SC_SHADER
     pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, code, constants);
     return pipeline;
 }
@@ -183,6 +202,7 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
                         " exceeds the device's compute workgroup limits (" + std::to_string(lim.maxComputeWorkGroupInvocations) +
                         " invocations)");
     create_volume_textures(ctx, gpu.tex, scene, vol, true, gpu.slab, true);
+    gpu.rounds = lookups_in_rounds(ctx, scene);
     // render.volume_fetch "buffer": the texture's texels in a storage buffer instead (a one-word
     // stand-in where the shaders read no scalar volume), in the same format (glsl/volume_buffer.glsl).
     const bool words16 = gpu.tex.scalar.texel_bytes == 2;

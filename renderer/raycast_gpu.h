@@ -34,6 +34,7 @@ struct RaycastGpu {
     size_t empty_bricks = 0;
     int width = 0, height = 0;
     int mode = 0, flags = 0;  // the pipeline's specialisation constants
+    bool rounds = false;      // the SC_SKIP_ROUNDS variant: occupancy lookups in rounds per subgroup (render.skip_lookups)
     glm::ivec2 workgroup{8, 8};
     // A dispatch's commands, recorded once per pipeline (skipping or not) and frame count, and
     // submitted again for every frame or batch: the buffers stay, only their contents change.

@@ -40,6 +40,8 @@ expect_error "table size off pre-integration" "render.preintegration_table: size
 expect_error "table size for an exact xray segment" "render.preintegration_table: sizes the composite" "$bin" render good.json -o out.exr --set render.mode=xray --set render.classification=pre-integrated --set render.preintegration_table=1024
 expect_error "table size too large" "render.preintegration_table" "$bin" render good.json -o out.exr --set render.classification=pre-integrated --set render.preintegration_table=8192
 expect_error "volume fetch unknown" "render.volume_fetch" "$bin" render good.json -o out.exr --set render.volume_fetch=texture
+expect_error "skip lookups unknown" "render.skip_lookups" "$bin" render good.json -o out.exr --set render.skip_lookups=lane
+expect_error "skip lookups off raycast-gpu" "render.skip_lookups: subgroup is a raycast-gpu variant" "$bin" render good.json -o out.exr --set render.method=raycast-cpu --set render.skip_lookups=subgroup
 expect_error "buffer fetch for an exact integral" "render.volume_fetch: buffer is a variant of the sampled sum, not of siddon" "$bin" render good.json -o out.exr --set render.mode=xray --set render.integration=siddon --set render.volume_fetch=buffer
 expect_error "volume transform not rigid" "volume.transform: must be rigid" "$bin" render good.json -o out.exr --set 'volume.transform=[[1,0,0,0],[0,1,0,0],[0,0,2,0],[0,0,0,1]]'
 expect_error "brick size zero" "render.brick_voxels: must be between 1 and 4095" "$bin" render good.json -o out.exr --set render.brick_voxels=0

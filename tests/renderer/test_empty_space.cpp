@@ -33,18 +33,33 @@ Frame render(const Scene& s, const Volume& vol) {
     return f;
 }
 
-// Renders `j` with and without skipping on both ray casters; returns the fraction skipped by raycast-gpu.
+// Renders `j` with and without skipping on both ray casters, raycast-gpu with its lookups per ray
+// and in rounds per subgroup (render.skip_lookups; the rounds where the device has subgroup
+// ballots); returns the fraction skipped by raycast-gpu.
 double check_identical(nlohmann::json j, const std::string& what) {
     double fraction = 0;
-    for (const char* method : {"raycast-cpu", "raycast-gpu"}) {
-        j["render"]["method"] = method;
+    for (const char* variant : {"raycast-cpu", "ray", "subgroup"}) {
+        const bool cpu = std::string(variant) == "raycast-cpu";
+        const std::string method = cpu ? "raycast-cpu" : "raycast-gpu " + std::string(variant);
+        j["render"]["method"] = cpu ? "raycast-cpu" : "raycast-gpu";
+        j["render"].erase("skip_lookups");
+        if (!cpu) j["render"]["skip_lookups"] = variant;
         j["render"]["skip_empty"] = true;
         j["render"]["skip_min_empty"] = 0;  // the skipping loop on the GPU whatever the share of empty bricks
         Scene on = parse_scene(j, what);
         j["render"]["skip_empty"] = false;
         Scene off = parse_scene(j, what);
         Volume vol = load_scene_volume(on.volume);
-        Frame a = render(on, vol), b = render(off, vol);
+        Frame a, b;
+        try {
+            a = render(on, vol), b = render(off, vol);
+        } catch (const UserError& e) {
+            // Only the rounds may be refused, and only for want of subgroup ballots.
+            EXPECT_EQ(std::string(variant), "subgroup") << e.what();
+            EXPECT_NE(std::string(e.what()).find("subgroup ballots"), std::string::npos) << e.what();
+            std::printf("%s %s: not tested: %s\n", what.c_str(), method.c_str(), e.what());
+            continue;
+        }
         EXPECT_EQ(std::memcmp(a.img.pixels.data(), b.img.pixels.data(), a.img.pixels.size() * sizeof(float)), 0) << what << " " << method;
         EXPECT_EQ(b.stats.skipped, 0u) << what << " " << method;
         // Early termination may end a ray before samples it would otherwise skip or take, so the
@@ -52,7 +67,7 @@ double check_identical(nlohmann::json j, const std::string& what) {
         if (on.render.integration != Integration::Sampled) {
             // The exact integrals count cells crossed and, raycast-gpu's trilinear-exact, the
             // faces its jumps pass (raycast-cpu does not skip them): no samples to balance.
-            if (std::string(method) == "raycast-gpu") {
+            if (!cpu) {
                 EXPECT_GT(a.stats.skipped, 0u) << what;
             }
         } else if (on.render.pre_integrated) {
@@ -67,7 +82,7 @@ double check_identical(nlohmann::json j, const std::string& what) {
             EXPECT_EQ(a.stats.samples + a.stats.skipped, b.stats.samples) << what << " " << method;
         }
         fraction = double(a.stats.skipped) / double(std::max<uint64_t>(1, b.stats.samples));
-        std::printf("%s %s: %.1f%% of %.2f M samples skipped\n", what.c_str(), method, 100 * fraction, b.stats.samples / 1e6);
+        std::printf("%s %s: %.1f%% of %.2f M samples skipped\n", what.c_str(), method.c_str(), 100 * fraction, b.stats.samples / 1e6);
     }
     return fraction;
 }

@@ -2,6 +2,7 @@
 // says: exactly the samples of the rendering it stands for, each fetched (the sum of the values
 // is non-zero where a ray crosses the phantom), and nothing of the rendering. And the variants
 // measured against each other there render what the default does: each passes conformance.
+#include "cpu/error.h"
 #include "cpu/formats/loaders.h"
 #include "renderer/conformance.h"
 #include "renderer/raycast_gpu.h"
@@ -30,18 +31,23 @@ TEST(Roofline, VariantsPassConformance) {
         if (!c.data_file.empty() && !std::filesystem::exists(c.data_file)) continue;
         std::vector<Scene> variants;
         std::vector<std::string> names;
-        for (const char* variant : {"volume_fetch", "table_lookup", "samplers", "images", "workgroup"}) {
+        for (const char* variant : {"volume_fetch", "table_lookup", "samplers", "images", "workgroup", "lookups_ray", "lookups_subgroup"}) {
             // The buffer holds the volume whole, for the sampled sum (cpu/scene.cpp and
             // cpu/sort_last.cpp refuse the rest).
             const RenderSettings& rs = c.scene.render;
             if (std::string(variant) == "volume_fetch" && (rs.brick_voxels > 0 || rs.integration != Integration::Sampled || c.parts > 1))
                 continue;
+            // The occupancy lookups per ray and in rounds per subgroup (render.skip_lookups), the
+            // rounds where the device has subgroup ballots.
+            if (std::string(variant) == "lookups_subgroup" && !ctx.subgroup_ballot) continue;
             Scene v = c.scene;
             if (std::string(variant) == "volume_fetch") v.render.volume_buffer = true;
             if (std::string(variant) == "table_lookup") v.render.table_buffer = true;
             if (std::string(variant) == "samplers") v.render.volume_sampler = v.render.table_sampler = true;
             if (std::string(variant) == "images") v.render.volume_image = true, v.render.volume_buffer = v.render.volume_sampler = false;
             if (std::string(variant) == "workgroup") v.render.workgroup = {16, 4};
+            if (std::string(variant) == "lookups_ray") v.render.skip_lookups_ray = true;
+            if (std::string(variant) == "lookups_subgroup") v.render.skip_lookups_subgroup = true;
             variants.push_back(v), names.push_back(variant);
         }
         const std::vector<ConformanceResult> results = run_conformance_variants(ctx, c, variants);
@@ -121,6 +127,38 @@ TEST(Roofline, StorageImagesWhereTheDeviceHasThem) {
     EXPECT_FALSE(images({{"volume_fetch", "buffer"}}, "float32"));
     EXPECT_FALSE(images({{"volume_fetch", "image"}, {"brick_voxels", 8}}, "float32"));
     EXPECT_FALSE(images({{"volume_fetch", "image"}, {"classification", "pre"}}, "float32"));
+    EXPECT_EQ(ctx.validation_errors.load(), 0);
+    destroy_context(ctx);
+}
+
+// render.skip_lookups: which pipelines look up the occupancy in rounds per subgroup (the
+// SC_SKIP_ROUNDS variants): "auto" on a CPU device with subgroup ballots, "subgroup" wherever the
+// device has them (refused in one line where not), "ray" never; validation on.
+TEST(Roofline, LookupRoundsWhereTheDeviceHasBallots) {
+    Context ctx;
+    create_context(ctx, -1, true);
+    auto rounds = [&](const nlohmann::json& render) {
+        nlohmann::json j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {24, 24, 24}}}}, {"render", render},
+                            {"output", {{"width", 16}, {"height", 16}}}};
+        j["render"]["method"] = "raycast-gpu";
+        Scene s = parse_scene(j, "lookup rounds");
+        Volume vol = load_scene_volume(s.volume);
+        RaycastGpu gpu;
+        init_raycast_gpu(ctx, gpu, s, vol);
+        render_raycast_gpu(ctx, gpu, s, vol);
+        const bool r = gpu.rounds;
+        destroy_raycast_gpu(ctx, gpu);
+        return r;
+    };
+    const bool cpu = ctx.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+    EXPECT_EQ(rounds(nlohmann::json::object()), cpu && ctx.subgroup_ballot);
+    EXPECT_EQ(rounds({{"mode", "xray"}}), cpu && ctx.subgroup_ballot);
+    EXPECT_FALSE(rounds({{"skip_lookups", "ray"}}));
+    if (ctx.subgroup_ballot) {
+        EXPECT_TRUE(rounds({{"skip_lookups", "subgroup"}}));
+    } else {
+        EXPECT_THROW(rounds({{"skip_lookups", "subgroup"}}), UserError);
+    }
     EXPECT_EQ(ctx.validation_errors.load(), 0);
     destroy_context(ctx);
 }

@@ -3,6 +3,7 @@
 // puts them (t_k = (k + jitter) * delta from the ray origin), as in the CPU reference
 // cpu/reference/raycast.cpp, so the two agree to float rounding and filter precision.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_KHR_shader_subgroup_basic : require  // gl_SubgroupSize: invocation_pixel()
 #ifdef SC_SKIP_ROUNDS
 // The variants raycast_rounds_comp, raycast_r16_rounds_comp and raycast_r32f_rounds_comp
 // (CMakeLists.txt): the occupancy lookups in rounds per subgroup (render.skip_lookups, main()).
@@ -168,9 +169,22 @@ float cube_after(vec3 tc, CubeRay cube, float offset, float inv_delta, out bool 
     return floor(cube_exit(b, distance, cube) * inv_delta - offset) + 1.0;
 }
 
+// This invocation's pixel. lavapipe runs a subgroup (invocations consecutive along x) as one SIMD
+// vector. Where the workgroup's shape allows, a subgroup of S invocations takes a tile of pixels as
+// near square as a power of two allows (S = 8: 4 x 2) instead of a row, so that its rays keep
+// closer together in empty space and end closer in time (docs/BENCHMARKS.md, "Lane by lane").
+// The same pixels in another order: every image is unchanged.
+ivec2 invocation_pixel() {
+    const uint w = gl_WorkGroupSize.x, h = gl_WorkGroupSize.y, s = gl_SubgroupSize;
+    const uint tw = 1u << uint((findMSB(s) + 1) / 2), th = s / tw;
+    if (tw * th != s || w % tw != 0u || h % th != 0u) return ivec2(gl_GlobalInvocationID.xy);
+    const uint local = gl_LocalInvocationID.y * w + gl_LocalInvocationID.x, group = local / s, lane = local % s, per_row = w / tw;
+    return ivec2(gl_WorkGroupID.xy * gl_WorkGroupSize.xy + uvec2((group % per_row) * tw + lane % tw, (group / per_row) * th + lane / tw));
+}
+
 void main() {
     frame = frame_block;
-    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 pixel = invocation_pixel();
     if (pixel.x >= frame.image.x || pixel.y >= frame.image.y) return;
     // Frame z of the batch: its camera, and its image after the z before it. The pixel index
     // within the frame seeds the jitter, so a frame is the same in a batch or alone.

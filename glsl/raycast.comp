@@ -34,6 +34,7 @@ layout(std430, binding = kBindingVolumeBuffer) readonly buffer VolumeWords { uin
 layout(std430, binding = kBindingCameras) readonly buffer Cameras { CameraParams cameras[]; };
 layout(std430, binding = kBindingBricks) readonly buffer Bricks { ivec4 brick_origin[]; };
 layout(binding = kBindingPreint) uniform sampler2D preint_tex;
+layout(std430, binding = kBindingTiles) readonly buffer Tiles { uvec2 tiles[]; };  // workgroup x's (column, row)
 #ifdef SC_VOLUME_IMAGE
 // The variants raycast_r16_comp and raycast_r32f_comp (CMakeLists.txt): the scalar volume and the
 // transfer table bound again as storage images, the volume's of its format SC_VOLUME_IMAGE.
@@ -169,17 +170,19 @@ float cube_after(vec3 tc, CubeRay cube, float offset, float inv_delta, out bool 
     return floor(cube_exit(b, distance, cube) * inv_delta - offset) + 1.0;
 }
 
-// This invocation's pixel. lavapipe runs a subgroup (invocations consecutive along x) as one SIMD
-// vector. Where the workgroup's shape allows, a subgroup of S invocations takes a tile of pixels as
-// near square as a power of two allows (S = 8: 4 x 2) instead of a row, so that its rays keep
-// closer together in empty space and end closer in time (docs/BENCHMARKS.md, "Lane by lane").
-// The same pixels in another order: every image is unchanged.
+// This invocation's pixel: the workgroup renders the tile of pixels `tiles` names (only tiles whose
+// rays may meet the box are dispatched, renderer/raycast_gpu.cpp). lavapipe runs a subgroup
+// (invocations consecutive along x) as one SIMD vector; where the workgroup's shape allows, a
+// subgroup of S invocations takes a block of the tile as near square as a power of two allows
+// (S = 8: 4 x 2) instead of a row, so that its rays keep closer together in empty space and end
+// closer in time (docs/BENCHMARKS.md, "Lane by lane"). Only the order changes, not the image.
 ivec2 invocation_pixel() {
     const uint w = gl_WorkGroupSize.x, h = gl_WorkGroupSize.y, s = gl_SubgroupSize;
+    const uvec2 origin = tiles[gl_WorkGroupID.x] * gl_WorkGroupSize.xy;
     const uint tw = 1u << uint((findMSB(s) + 1) / 2), th = s / tw;
-    if (tw * th != s || w % tw != 0u || h % th != 0u) return ivec2(gl_GlobalInvocationID.xy);
+    if (tw * th != s || w % tw != 0u || h % th != 0u) return ivec2(origin + gl_LocalInvocationID.xy);
     const uint local = gl_LocalInvocationID.y * w + gl_LocalInvocationID.x, group = local / s, lane = local % s, per_row = w / tw;
-    return ivec2(gl_WorkGroupID.xy * gl_WorkGroupSize.xy + uvec2((group % per_row) * tw + lane % tw, (group / per_row) * th + lane / tw));
+    return ivec2(origin + uvec2((group % per_row) * tw + lane % tw, (group / per_row) * th + lane / tw));
 }
 
 void main() {

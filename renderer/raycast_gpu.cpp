@@ -5,6 +5,7 @@
 #include "cpu/empty_space.h"
 #include "cpu/error.h"
 #include "cpu/field.h"
+#include "cpu/screen_tiles.h"
 #include "glsl/shared.h"
 #include "raycast.comp.h"
 #include "raycast_r16_comp.h"
@@ -55,7 +56,8 @@ static void create_layout(Context& ctx, RaycastGpu& gpu, int flags) {
                            {shader::kBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
                            {shader::kBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c},
                            {shader::kBindingVolumeImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, c},
-                           {shader::kBindingTableImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, c}},
+                           {shader::kBindingTableImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, c},
+                           {shader::kBindingTiles, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
     gpu.pipeline_flags = flags;
@@ -91,7 +93,7 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
     VkDescriptorBufferInfo ub{gpu.params.buffer, 0, VK_WHOLE_SIZE}, ob{gpu.output.buffer, 0, VK_WHOLE_SIZE},
         sb{gpu.samples.buffer, 0, VK_WHOLE_SIZE}, tb{gpu.table.buffer, 0, VK_WHOLE_SIZE},
         vb{gpu.volume_buffer.buffer, 0, VK_WHOLE_SIZE}, cb{gpu.cameras.buffer, 0, VK_WHOLE_SIZE},
-        bb{gpu.tex.brick_origins.buffer, 0, VK_WHOLE_SIZE};
+        bb{gpu.tex.brick_origins.buffer, 0, VK_WHOLE_SIZE}, tlb{gpu.tiles.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, gpu.tex.volume.layout}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
         ti{gpu.tex.table_sampler, gpu.tex.transfer.view, gpu.tex.transfer.layout}, pi{gpu.tex.table_sampler, gpu.preint_tex.view, ro},
         oi{gpu.occupancy_sampler, gpu.occupancy.view, ro};
@@ -114,7 +116,8 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
                           {shader::kBindingVolumeBuffer, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &vb},
                           {shader::kBindingCameras, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &cb},
                           {shader::kBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &bb},
-                          {shader::kBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &pi}});
+                          {shader::kBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &pi},
+                          {shader::kBindingTiles, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &tlb}});
 }
 
 static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, const Volume& vol) {
@@ -153,9 +156,7 @@ static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool plain,
     cmd = begin_reusable(ctx);
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, gpu.pipeline_layout, 0, 1, &gpu.set, 0, nullptr);
-    uint32_t gx = (uint32_t(gpu.width) + uint32_t(gpu.workgroup.x) - 1) / uint32_t(gpu.workgroup.x);
-    uint32_t gy = (uint32_t(gpu.height) + uint32_t(gpu.workgroup.y) - 1) / uint32_t(gpu.workgroup.y);
-    vkCmdDispatch(cmd, gx, gy, uint32_t(frames));
+    vkCmdDispatchIndirect(cmd, gpu.dispatch.buffer, 0);  // (tiles, 1, frames), written by submit_frames
     VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
@@ -227,6 +228,9 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     const size_t frames = size_t(gpu.batch);
     gpu.params = create_host_buffer(ctx, sizeof(shader::FrameParams), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     gpu.cameras = create_host_buffer(ctx, frames * sizeof(shader::CameraParams), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    const glm::ivec2 grid = (glm::ivec2(gpu.width, gpu.height) + gpu.workgroup - 1) / gpu.workgroup;
+    gpu.tiles = create_host_buffer(ctx, size_t(grid.x) * grid.y * sizeof(glm::uvec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    gpu.dispatch = create_host_buffer(ctx, sizeof(VkDispatchIndirectCommand), VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT);
     gpu.output = create_host_buffer(ctx, frames * pixels * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     gpu.samples = create_host_buffer(ctx, frames * pixels * sizeof(glm::uvec2), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
     // The value ranges of the bricks, once per volume; the occupancy, per frame from them.
@@ -234,9 +238,9 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     // The occupancy as a 3D integer texture read by texelFetch: on lavapipe a storage buffer's
     // load at per-lane indices is a loop over the eight lanes, each with a bounds check, the
     // lookups' largest cost (docs/BENCHMARKS.md, "Lane by lane"). One texel where nothing is skipped.
-    const glm::ivec3 grid = gpu.ranges.range.empty() ? glm::ivec3(1) : gpu.ranges.bricks;
-    const std::vector<int32_t> occupied(size_t(grid.x) * grid.y * grid.z, -1);
-    gpu.occupancy = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SINT, {uint32_t(grid.x), uint32_t(grid.y), uint32_t(grid.z)},
+    const glm::ivec3 bricks = gpu.ranges.range.empty() ? glm::ivec3(1) : gpu.ranges.bricks;
+    const std::vector<int32_t> occupied(size_t(bricks.x) * bricks.y * bricks.z, -1);
+    gpu.occupancy = create_texture(ctx, VK_IMAGE_TYPE_3D, VK_FORMAT_R32_SINT, {uint32_t(bricks.x), uint32_t(bricks.y), uint32_t(bricks.z)},
                                    occupied.data(), sizeof(int32_t));
     gpu.occupancy_sampler = make_sampler(ctx, VK_FILTER_NEAREST);
     // The table the sampler reads, as a buffer too (render.table_lookup "buffer"). Pre-integrated
@@ -258,6 +262,46 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
     write_descriptors(ctx, gpu);
 }
 
+// The tiles these frames dispatch (gpu.tiles and the indirect size): with render.skip_empty, those
+// whose rays may meet the box under one of the frames' cameras (cpu/screen_tiles.h), else all.
+// The pixels of the others get here what a ray that misses the box gives: nothing taken, 0, and
+// X-ray's transmittance exp(-0) = 1. A sort-last part dispatches every tile (a MIP part writes its
+// raw maximum, -inf where a ray takes nothing).
+static void dispatch_tiles(RaycastGpu& gpu, const Scene& scene, const shader::FrameParams& p, const shader::CameraParams* cameras, size_t n) {
+    const glm::ivec2 grid = (glm::ivec2(gpu.width, gpu.height) + gpu.workgroup - 1) / gpu.workgroup;
+    const bool cull = scene.render.skip_empty && gpu.slab.axis < 0;
+    gpu.dispatched.assign(size_t(grid.x) * grid.y, cull ? 0 : 1);
+    for (size_t f = 0; cull && f < n; ++f) {
+        const shader::CameraParams& c = cameras[f];
+        const RayCamera cam{p.perspective > 0.5f, glm::dvec3(c.eye), glm::dvec3(c.forward), glm::dvec3(c.right), glm::dvec3(c.up),
+                            double(c.lens), gpu.width, gpu.height};
+        for (glm::ivec2 t : tiles_meeting_box(cam, glm::dvec3(p.box_half), gpu.workgroup)) gpu.dispatched[size_t(t.y) * grid.x + t.x] = 1;
+    }
+    auto* tiles = static_cast<glm::uvec2*>(gpu.tiles.data);
+    uint32_t count = 0;
+    for (int r = 0; r < grid.y; ++r)
+        for (int c = 0; c < grid.x; ++c)
+            if (gpu.dispatched[size_t(r) * grid.x + c]) tiles[count++] = glm::uvec2(c, r);
+    *static_cast<VkDispatchIndirectCommand*>(gpu.dispatch.data) = {count, 1, uint32_t(n)};
+    if (count == gpu.dispatched.size()) return;
+    const glm::vec4 miss = scene.render.mode == Mode::Xray ? glm::vec4(0, 1, 0, 0) : glm::vec4(0);
+    const size_t pixels = size_t(gpu.width) * gpu.height;
+    for (size_t f = 0; f < n; ++f) {
+        auto* out = static_cast<glm::vec4*>(gpu.output.data) + f * pixels;
+        auto* counts = static_cast<glm::uvec2*>(gpu.samples.data) + f * pixels;
+        for (int r = 0; r < grid.y; ++r)
+            for (int c = 0; c < grid.x; ++c) {
+                if (gpu.dispatched[size_t(r) * grid.x + c]) continue;
+                for (int y = r * gpu.workgroup.y; y < std::min(gpu.height, (r + 1) * gpu.workgroup.y); ++y) {
+                    const size_t row = size_t(y) * gpu.width;
+                    const int x0 = c * gpu.workgroup.x, x1 = std::min(gpu.width, x0 + gpu.workgroup.x);
+                    std::fill(out + row + x0, out + row + x1, miss);
+                    std::fill(counts + row + x0, counts + row + x1, glm::uvec2(0));
+                }
+            }
+    }
+}
+
 // Sets up and submits the frames of scenes that differ only in their cameras (at most gpu.batch)
 // in one dispatch, then `after` (recorded commands, or VK_NULL_HANDLE) in the same submission,
 // and waits. Returns the milliseconds from set-up to the fence, and the empty bricks.
@@ -277,6 +321,7 @@ static double submit_frames(Context& ctx, RaycastGpu& gpu, std::span<const Scene
     }
     std::memcpy(gpu.params.data, &params, sizeof params);
     auto start = std::chrono::steady_clock::now();
+    dispatch_tiles(gpu, scene, params, cameras, n);
     empty = 0;
     if (gpu.flags & shader::kFlagSkipEmpty) {
         // Rebuilt from the ranges when the transfer function or the mapping changes (7 ms for the
@@ -343,7 +388,7 @@ Image render_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, cons
 
 uint64_t raycast_gpu_memory(const RaycastGpu& gpu) {
     return volume_textures_memory(gpu.tex) + gpu.params.size + gpu.output.size + gpu.samples.size + gpu.occupancy.bytes + gpu.table.size + gpu.preint_tex.bytes +
-           gpu.volume_buffer.size + gpu.cameras.size;
+           gpu.volume_buffer.size + gpu.cameras.size + gpu.tiles.size + gpu.dispatch.size;
 }
 
 void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
@@ -358,6 +403,8 @@ void destroy_raycast_gpu(Context& ctx, RaycastGpu& gpu) {
     destroy_buffer(ctx, gpu.output);
     destroy_buffer(ctx, gpu.params);
     destroy_buffer(ctx, gpu.cameras);
+    destroy_buffer(ctx, gpu.tiles);
+    destroy_buffer(ctx, gpu.dispatch);
     destroy_volume_textures(ctx, gpu.tex);
     if (gpu.pool) vkDestroyDescriptorPool(ctx.device, gpu.pool, nullptr);
     if (gpu.pipeline) vkDestroyPipeline(ctx.device, gpu.pipeline, nullptr);

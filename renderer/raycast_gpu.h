@@ -26,6 +26,10 @@ struct RaycastGpu {
     Texture occupancy;  // empty-space skipping: each brick's signed distance (R32_SINT, cpu/empty_space.h)
     VkSampler occupancy_sampler = VK_NULL_HANDLE;
     Buffer cameras;  // CameraParams per frame of a batch (glsl/shared.h)
+    // The workgroups' tiles (uvec2 column, row) and the indirect dispatch's size: only the tiles
+    // whose rays may meet the box are dispatched (cpu/screen_tiles.h); `dispatched` marks them.
+    Buffer tiles, dispatch;
+    std::vector<uint8_t> dispatched;
     int batch = 1;   // frames the output holds: render.batch, fewer where the image is large
     Buffer volume_buffer;  // render.volume_fetch "buffer": the scalar texels (one word otherwise)
     Texture preint_tex;    // pre-integrated composite through the sampler: the 2D table (one texel otherwise)

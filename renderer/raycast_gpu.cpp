@@ -12,6 +12,8 @@
 #include "raycast_r32f_comp.h"
 #include "raycast_r16_rounds_comp.h"
 #include "raycast_r32f_rounds_comp.h"
+#include "raycast_rg8_comp.h"
+#include "raycast_rg8_rounds_comp.h"
 #include "raycast_rounds_comp.h"
 #include <algorithm>
 #include <chrono>
@@ -20,8 +22,8 @@
 namespace sc {
 
 // Where the volume and the table are storage images (renderer/volume_textures.h,
-// reads_storage_images) the pipeline is a storage-image variant of raycast.comp:
-// raycast_r16_comp (whose SPIR-V needs shaderStorageImageExtendedFormats) or raycast_r32f_comp.
+// reads_storage_images) the pipeline is a storage-image variant of raycast.comp: raycast_r16_comp
+// or raycast_rg8_comp (whose SPIR-V needs shaderStorageImageExtendedFormats) or raycast_r32f_comp.
 static bool volume_image(const RaycastGpu& gpu) { return gpu.tex.images; }
 
 // render.skip_lookups: the occupancy lookups in rounds per subgroup (raycast.comp's SC_SKIP_ROUNDS
@@ -78,12 +80,16 @@ static VkPipeline frame_pipeline(Context& ctx, RaycastGpu& gpu, bool plain) {
     constants[shader::kSpecMode] = gpu.mode;
     constants[shader::kSpecFlags] = plain ? gpu.pipeline_flags & ~shader::kFlagSkipEmpty : gpu.pipeline_flags;
     constants[shader::kSpecWorkgroupX] = gpu.workgroup.x, constants[shader::kSpecWorkgroupY] = gpu.workgroup.y;
-    const bool r16 = gpu.tex.scalar.format == VK_FORMAT_R16_UNORM;
+    // The module: by the volume's storage image (none, R16, R8G8 pairs, R32F), with or without rounds.
 #define SC_SHADER(name) ShaderCode{spirv_##name, sizeof(spirv_##name)}
-    const ShaderCode code = !volume_image(gpu) ? (gpu.rounds ? SC_SHADER(raycast_rounds_comp) : SC_SHADER(raycast_comp))
-                            : r16 ? (gpu.rounds ? SC_SHADER(raycast_r16_rounds_comp) : SC_SHADER(raycast_r16_comp))
-                                  : (gpu.rounds ? SC_SHADER(raycast_r32f_rounds_comp) : SC_SHADER(raycast_r32f_comp));
+    const ShaderCode modules[4][2] = {{SC_SHADER(raycast_comp), SC_SHADER(raycast_rounds_comp)},
+                                      {SC_SHADER(raycast_r16_comp), SC_SHADER(raycast_r16_rounds_comp)},
+                                      {SC_SHADER(raycast_rg8_comp), SC_SHADER(raycast_rg8_rounds_comp)},
+                                      {SC_SHADER(raycast_r32f_comp), SC_SHADER(raycast_r32f_rounds_comp)}};
 #undef SC_SHADER
+    const VkFormat f = gpu.tex.scalar.format;
+    const int image = !volume_image(gpu) ? 0 : f == VK_FORMAT_R16_UNORM ? 1 : f == VK_FORMAT_R8G8_UNORM ? 2 : 3;
+    const ShaderCode code = modules[image][gpu.rounds ? 1 : 0];
     pipeline = create_compute_pipeline(ctx, gpu.pipeline_layout, code, constants);
     return pipeline;
 }

@@ -163,6 +163,14 @@ void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene,
     if (with_volume) t.atlas = plan_bricks(ctx, scene, vol, slab);
     const BrickAtlas& atlas = t.atlas;
     t.images = storage && with_volume && reads_storage_images(ctx, scene, vol, atlas);
+    const VoxelType type = voxel_type(vol);
+    if (t.images && t.scalar.format == VK_FORMAT_R16_UNORM && (type == VoxelType::Uint8 || type == VoxelType::Int8) &&
+        supports_storage_image(ctx, VK_FORMAT_R8G8_UNORM)) {
+        // The same t = stored' / 255, the same value map, in pairs of x-neighbours (ScalarFormat).
+        t.scalar.format = VK_FORMAT_R8G8_UNORM;
+        t.scalar.multiplier = 1;
+        t.scalar.pairs = true;
+    }
     auto voxel_at = [&](size_t first) {
         return [&, first](size_t i) {
             if (!atlas.bricked()) return first + i;

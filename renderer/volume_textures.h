@@ -24,6 +24,10 @@ struct ScalarFormat {
     int bias = 0;        // added to a stored integer before it is normalised
     int multiplier = 1;  // then multiplied: 257 puts an 8-bit value in a 16-bit texel, t unchanged
     // (texels are R32_SFLOAT or R16_UNORM: 8-bit volumes take 16-bit texels, scalar_format)
+    // R8G8_UNORM: texel x holds voxels x and x + 1 along x (the last voxel twice), the bytes of the
+    // R16 texel it replaces: raycast-gpu's storage image of an 8-bit volume, whose trilinear sample
+    // then loads four texels instead of eight (create_volume_textures, glsl/volume_image.glsl).
+    bool pairs = false;
 };
 // The stored type's UNORM format where the device filters it linearly; otherwise R32 float.
 ScalarFormat scalar_format(Context& ctx, const Volume& vol);
@@ -75,7 +79,8 @@ struct VolumeTextures {
 // the shader's filter measured faster than the sampler's (docs/BENCHMARKS.md, "Lane by lane"; a
 // GPU's filtering hardware is left to filter), where the scalar volume is sampled, is one texture
 // (not a brick atlas) and the device has storage images of its texel format (R32_SFLOAT;
-// R16_UNORM with shaderStorageImageExtendedFormats). Elsewhere it reads through the samplers.
+// R16_UNORM with shaderStorageImageExtendedFormats; an 8-bit volume's pairs, ScalarFormat, are
+// R8G8_UNORM where the device has those too, else R16). Elsewhere it reads through the samplers.
 bool reads_storage_images(Context& ctx, const Scene& scene, const Volume& vol, const BrickAtlas& atlas);
 
 // `with_volume` false: 1x1x1 stand-ins for the 3D textures (the object-aligned paths sample stacks).
@@ -98,6 +103,13 @@ void scalar_texels(const Volume& vol, const ScalarFormat& f, void* dst, size_t c
             if (f.format == VK_FORMAT_R32_SFLOAT) {
                 float* out = static_cast<float*>(dst);
                 for (size_t i = 0; i < count; ++i) out[i] = float(data[index(i)]);
+            } else if (f.pairs) {
+                uint8_t* out = static_cast<uint8_t*>(dst);
+                const size_t nx = size_t(vol.dims.x);
+                for (size_t i = 0; i < count; ++i) {
+                    const size_t v = index(i), next = v % nx + 1 < nx ? v + 1 : v;
+                    out[2 * i] = uint8_t(int(data[v]) + f.bias), out[2 * i + 1] = uint8_t(int(data[next]) + f.bias);
+                }
             } else {
                 uint16_t* out = static_cast<uint16_t*>(dst);
                 for (size_t i = 0; i < count; ++i) out[i] = uint16_t((int(data[index(i)]) + f.bias) * f.multiplier);

@@ -96,6 +96,7 @@ TEST(Roofline, FetchOnlyTakesTheRenderingsSamples) {
 TEST(Roofline, StorageImagesWhereTheDeviceHasThem) {
     Context ctx;
     create_context(ctx, -1, true);
+    bool pairs = false;  // the last volume's storage image held 8-bit pairs of x-neighbours (R8G8)
     auto images = [&](const nlohmann::json& render, const char* type) {
         nlohmann::json j = {{"volume", {{"phantom", "shepp-logan"}, {"size", {24, 24, 24}}}}, {"render", render},
                             {"output", {{"width", 16}, {"height", 16}}}};
@@ -108,14 +109,22 @@ TEST(Roofline, StorageImagesWhereTheDeviceHasThem) {
             vol.voxels = Voxels<uint16_t>(std::move(v));
             vol.scale = 1e-3;
         }
+        if (std::string(type) == "uint8") {  // and as 8-bit integers, as lidc2 is
+            std::vector<uint8_t> v(voxel_count(vol));
+            for (size_t i = 0; i < v.size(); ++i) v[i] = uint8_t(std::lround(voxel_value(vol, i) * 200.0));
+            vol.voxels = Voxels<uint8_t>(std::move(v));
+            vol.scale = 1.0 / 200.0;
+        }
         RaycastGpu gpu;
         init_raycast_gpu(ctx, gpu, s, vol);
         render_raycast_gpu(ctx, gpu, s, vol);
         const bool r = gpu.tex.images;
+        pairs = gpu.tex.scalar.pairs;
         destroy_raycast_gpu(ctx, gpu);
         return r;
     };
     const bool r16 = ctx.image_extended_formats && supports_storage_image(ctx, VK_FORMAT_R16_UNORM);
+    const bool rg8 = ctx.image_extended_formats && supports_storage_image(ctx, VK_FORMAT_R8G8_UNORM);
     const bool cpu = ctx.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
     const nlohmann::json image = {{"volume_fetch", "image"}};
     EXPECT_TRUE(images(image, "float32")) << "R32_SFLOAT storage images are required of every device";
@@ -123,6 +132,10 @@ TEST(Roofline, StorageImagesWhereTheDeviceHasThem) {
     EXPECT_EQ(images({{"volume_fetch", "image"}, {"mode", "xray"}, {"integration", "siddon"}}, "uint16"), r16);
     EXPECT_EQ(images(nlohmann::json::object(), "float32"), cpu);
     EXPECT_EQ(images({{"mode", "xray"}, {"integration", "siddon"}}, "uint16"), cpu && r16);
+    EXPECT_EQ(images(image, "uint8"), r16);
+    EXPECT_EQ(pairs, r16 && rg8) << "an 8-bit volume's storage image holds pairs where the device has R8G8 storage images";
+    EXPECT_FALSE(images({{"volume_fetch", "sampler"}}, "uint8"));
+    EXPECT_FALSE(pairs);
     EXPECT_FALSE(images({{"volume_fetch", "sampler"}}, "float32"));
     EXPECT_FALSE(images({{"volume_fetch", "buffer"}}, "float32"));
     EXPECT_FALSE(images({{"volume_fetch", "image"}, {"brick_voxels", 8}}, "float32"));

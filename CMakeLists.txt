@@ -85,8 +85,8 @@ include(cmake/shaders.cmake)
 slicecast_shaders(SHADER_HEADERS glsl/raycast.comp glsl/slice.vert glsl/slice_clip.vert glsl/slice.frag glsl/slice_mip.frag glsl/slice_range.comp glsl/similarity.comp)
 # raycast.comp reading the scalar volume and the transfer table as storage images (the volume's
 # of its format, 16-bit, float, or an 8-bit volume's RG8 pairs) and filtering them itself
-# (glsl/volume_image.glsl), and each with the occupancy lookups in rounds per subgroup (SC_SKIP_ROUNDS, subgroup ballots;
-# renderer/raycast_gpu.cpp).
+# (glsl/volume_image.glsl), and each with the occupancy lookups in rounds per subgroup
+# (SC_SKIP_ROUNDS, subgroup ballots; renderer/raycast_gpu.cpp).
 slicecast_shader_variant(SHADER_HEADERS glsl/raycast.comp raycast_r16_comp -DSC_VOLUME_IMAGE=r16)
 slicecast_shader_variant(SHADER_HEADERS glsl/raycast.comp raycast_r32f_comp -DSC_VOLUME_IMAGE=r32f)
 slicecast_shader_variant(SHADER_HEADERS glsl/raycast.comp raycast_rounds_comp -DSC_SKIP_ROUNDS)

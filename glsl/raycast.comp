@@ -5,8 +5,8 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_KHR_shader_subgroup_basic : require  // gl_SubgroupSize: invocation_pixel()
 #ifdef SC_SKIP_ROUNDS
-// The variants raycast_rounds_comp, raycast_r16_rounds_comp and raycast_r32f_rounds_comp
-// (CMakeLists.txt): the occupancy lookups in rounds per subgroup (render.skip_lookups, main()).
+// The variants raycast_rounds_comp and raycast_{r16,rg8,r32f}_rounds_comp (CMakeLists.txt): the
+// occupancy lookups in rounds per subgroup (render.skip_lookups, main()).
 #extension GL_KHR_shader_subgroup_ballot : require
 #endif
 #include "shared.h"
@@ -36,8 +36,8 @@ layout(std430, binding = kBindingBricks) readonly buffer Bricks { ivec4 brick_or
 layout(binding = kBindingPreint) uniform sampler2D preint_tex;
 layout(std430, binding = kBindingTiles) readonly buffer Tiles { uvec2 tiles[]; };  // workgroup x's (column, row)
 #ifdef SC_VOLUME_IMAGE
-// The variants raycast_r16_comp and raycast_r32f_comp (CMakeLists.txt): the scalar volume and the
-// transfer table bound again as storage images, the volume's of its format SC_VOLUME_IMAGE.
+// The variants raycast_{r16,rg8,r32f}_comp and their rounds (CMakeLists.txt): the scalar volume and
+// the transfer table bound again as storage images, the volume's of its format SC_VOLUME_IMAGE.
 layout(binding = kBindingVolumeImage, SC_VOLUME_IMAGE) uniform readonly image3D volume_img;
 layout(binding = kBindingTableImage, rgba32f) uniform readonly image1D table_img;
 #endif

@@ -1,6 +1,7 @@
 // The storage-image variants of raycast.comp (SC_VOLUME_IMAGE, the volume's format qualifier r16,
-// r32f, or rg8 with SC_VOLUME_PAIRS for an 8-bit volume's pairs of x-neighbours; CMakeLists.txt): the scalar volume `volume_img` and the transfer table `table_img`
-// (declared by the including shader) are loaded texel by texel and filtered here. On lavapipe
+// r32f, or rg8 with SC_VOLUME_PAIRS for an 8-bit volume's pairs of x-neighbours; CMakeLists.txt):
+// the scalar volume `volume_img` and the transfer table `table_img` (declared by the including
+// shader) are loaded texel by texel and filtered here. On lavapipe
 // (Mesa 22.3) an image load is inlined where a texture fetch calls the sampler's code, and these
 // filters cost less than the sampler's (docs/BENCHMARKS.md, "Lane by lane"). The filter is the
 // sampler's (Vulkan 1.3 section 16.9: u = s n - 0.5, i0 = floor(u), weights u - i0, clamp to the

@@ -155,8 +155,8 @@ static shader::CameraParams camera_params(const shader::FrameParams& p) {
 // submitted again for every frame. Recording them anew per frame, as this path once did, also
 // grew lavapipe's heap (0.29 MB a frame against 0.20 resubmitted, before the pipeline rebuilds
 // below; docs/PYTHON.md, "Memory").
-static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool plain, int frames) {
-    VkCommandBuffer& cmd = gpu.frame_commands[{plain, frames}];
+static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool plain) {
+    VkCommandBuffer& cmd = gpu.frame_commands[plain ? 1 : 0];
     if (cmd) return cmd;
     const VkPipeline pipeline = frame_pipeline(ctx, gpu, plain);
     cmd = begin_reusable(ctx);
@@ -179,9 +179,10 @@ static VkCommandBuffer frame_commands(Context& ctx, RaycastGpu& gpu, bool plain,
 constexpr int kLavapipePipelineFrames = 200;
 
 static void free_frame_commands(Context& ctx, RaycastGpu& gpu) {
-    for (auto& [key, cmd] : gpu.frame_commands)
+    for (VkCommandBuffer& cmd : gpu.frame_commands) {
         if (cmd) vkFreeCommandBuffers(ctx.device, ctx.command_pool, 1, &cmd);
-    gpu.frame_commands.clear();
+        cmd = VK_NULL_HANDLE;
+    }
 }
 
 static void rebuild_pipelines(Context& ctx, RaycastGpu& gpu) {
@@ -346,7 +347,7 @@ static double submit_frames(Context& ctx, RaycastGpu& gpu, std::span<const Scene
         rebuild_pipelines(ctx, gpu);
     const bool skip = (gpu.flags & shader::kFlagSkipEmpty) &&
                       double(gpu.empty_bricks) >= scene.render.skip_min_empty * double(gpu.ranges.range.size());
-    VkCommandBuffer frame = frame_commands(ctx, gpu, (gpu.flags & shader::kFlagSkipEmpty) && !skip, int(n));
+    VkCommandBuffer frame = frame_commands(ctx, gpu, (gpu.flags & shader::kFlagSkipEmpty) && !skip);
     if (after) submit_recorded_and_wait(ctx, {frame, after});
     else submit_recorded_and_wait(ctx, {frame});
     auto end = std::chrono::steady_clock::now();

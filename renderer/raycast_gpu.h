@@ -7,7 +7,6 @@
 #include "cpu/volume.h"
 #include "renderer/frame_params.h"
 #include "renderer/volume_textures.h"
-#include <map>
 #include <span>
 #include <vector>
 
@@ -40,9 +39,10 @@ struct RaycastGpu {
     int mode = 0, flags = 0;  // the pipeline's specialisation constants
     bool rounds = false;      // the SC_SKIP_ROUNDS variant: occupancy lookups in rounds per subgroup (render.skip_lookups)
     glm::ivec2 workgroup{8, 8};
-    // A dispatch's commands, recorded once per pipeline (skipping or not) and frame count, and
-    // submitted again for every frame or batch: the buffers stay, only their contents change.
-    std::map<std::pair<bool, int>, VkCommandBuffer> frame_commands;
+    // A dispatch's commands, recorded once per pipeline (the skipping one, the plain one) and
+    // submitted again for every frame or batch: the buffers stay, only their contents change (the
+    // dispatch's size too: an indirect dispatch, its tiles and frames written per submission).
+    VkCommandBuffer frame_commands[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
     int pipeline_flags = 0;       // the flags constant the pipelines were built with
     int frames_on_pipelines = 0;  // lavapipe: frames since the pipelines were built (raycast_gpu.cpp)
     int pipeline_builds = 0;      // rebuilds so far, for the tests

@@ -17,11 +17,12 @@ using namespace sc;
 static const std::string kData = std::string(SLICECAST_SOURCE_DIR) + "/../shared/data";
 
 // render.volume_fetch and render.table_lookup "buffer", both "sampler", volume_fetch "image" (the
-// default reads storage images on a CPU device only, glsl/volume_image.glsl) and a workgroup
-// other than 8x8, on every raycast-gpu conformance case (the CT ones where ../shared/data is
-// present): within the same per-pixel bound of the reference. The buffer fetch filters with float weights, finer than the
-// sampler's subTexelPrecisionBits the bound allows for, so the bound holds for it a fortiori; the
-// samplers' bound is the one device_precision gives where no storage image is read.
+// default reads storage images on a CPU device only, glsl/volume_image.glsl), a workgroup other
+// than 8x8 and both render.skip_lookups, on every raycast-gpu conformance case (the CT ones where
+// ../shared/data is present): within the same per-pixel bound of the reference. The buffer fetch
+// filters with float weights, finer than the sampler's subTexelPrecisionBits the bound allows
+// for, so the bound holds for it a fortiori; the samplers' bound is the one device_precision gives
+// where no storage image is read.
 TEST(Roofline, VariantsPassConformance) {
     Context ctx;
     create_context(ctx, -1, true);

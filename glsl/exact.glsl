@@ -12,45 +12,44 @@ float voxel_value(ivec3 i, ivec3 n, bool pre, bool line) {
 float voxel_value(ivec3 i, ivec3 n, bool pre) { return voxel_value(i, n, pre, false); }
 float voxel_mu(ivec3 i, ivec3 n, bool pre) { return pre ? voxel_value(i, n, true) : mu_of(voxel_value(i, n, false)); }
 
-// ∫_0^3 max(0, c0 + c1 x + c2 x² + c3 x³) dx (cpu/reference/exact.cpp, positive_integral).
 float cubic(vec4 c, float x) { return ((c.w * x + c.z) * x + c.y) * x + c.x; }
-float cubic_antiderivative(vec4 c, float x) { return (((c.w / 4.0 * x + c.z / 3.0) * x + c.y / 2.0) * x + c.x) * x; }
+vec3 cubic(vec4 c, vec3 x) { return ((c.w * x + c.z) * x + c.y) * x + c.x; }
+vec3 cubic_antiderivative(vec4 c, vec3 x) { return (((c.w / 4.0 * x + c.z / 3.0) * x + c.y / 2.0) * x + c.x) * x; }
+
+// ∫_0^3 max(0, c0 + c1 x + c2 x² + c3 x³) dx, the integral cpu/reference/exact.cpp's
+// positive_integral takes to double precision. The derivative's roots e0 <= e1 (3 where there is
+// none in (0, 3)) cut [0, 3] into three pieces on each of which the cubic is monotone, so its
+// positive part is the whole piece, none of it, or one side of its single root. The root is
+// bracketed by seven halvings and placed where the chord through the last bracket meets 0: a
+// root error d costs at most d times the cubic's largest value on the bracket, and the chord
+// leaves d second order in the bracket's width (3 / 128), which puts the integral at the float
+// floor that forty halvings reach (docs/BENCHMARKS.md, "Exact integrals, root finding"). The
+// three pieces go as one vec3 with a fixed count and no branch: lavapipe runs both sides of
+// every branch under a lane mask, so the forty halvings per piece, each behind its own branch,
+// had cost 80% of a trilinear-exact DRR of lung1, whose noisy air changes sign in most cells.
 float positive_integral(vec4 c) {
-    float cuts[4] = float[4](0.0, 3.0, 3.0, 3.0);
-    int ncuts = 2;
-    float A = 3.0 * c.w, B = 2.0 * c.z, C = c.y;
-    if (A != 0.0) {
-        float d = B * B - 4.0 * A * C;
-        if (d >= 0.0) {
-            float s = sqrt(d), r0 = (-B - s) / (2.0 * A), r1 = (-B + s) / (2.0 * A);
-            if (r0 > 0.0 && r0 < 3.0) cuts[ncuts++] = r0;
-            if (r1 > 0.0 && r1 < 3.0) cuts[ncuts++] = r1;
-        }
-    } else if (B != 0.0 && -C / B > 0.0 && -C / B < 3.0) {
-        cuts[ncuts++] = -C / B;
+    const float A = 3.0 * c.w, B = 2.0 * c.z, C = c.y;
+    // The roots of A x² + B x + C as q / A and C / q (no cancellation, and A = 0 leaves -C / B).
+    const float d = B * B - 4.0 * A * C;
+    const float q = -0.5 * (B + (B >= 0.0 ? 1.0 : -1.0) * sqrt(max(d, 0.0)));
+    float r0 = d >= 0.0 && A != 0.0 ? q / A : 3.0, r1 = d >= 0.0 && q != 0.0 ? C / q : 3.0;
+    r0 = r0 > 0.0 && r0 < 3.0 ? r0 : 3.0;
+    r1 = r1 > 0.0 && r1 < 3.0 ? r1 : 3.0;
+    const vec3 lo = vec3(0.0, min(r0, r1), max(r0, r1)), hi = vec3(lo.y, lo.z, 3.0);
+    const bvec3 neg_lo = lessThan(cubic(c, lo), vec3(0.0)), neg_hi = lessThan(cubic(c, hi), vec3(0.0));
+    vec3 a = lo, b = hi;
+    for (int i = 0; i < 7; ++i) {
+        const vec3 m = 0.5 * (a + b);
+        const bvec3 before = equal(lessThan(cubic(c, m), vec3(0.0)), neg_lo);  // the root lies above m
+        a = mix(a, m, before);
+        b = mix(m, b, before);
     }
-    // Sort the (at most four) cuts.
-    for (int i = 1; i < ncuts; ++i)
-        for (int j = i; j > 0 && cuts[j - 1] > cuts[j]; --j) { float s = cuts[j]; cuts[j] = cuts[j - 1]; cuts[j - 1] = s; }
-    float points[5] = float[5](0.0, 3.0, 3.0, 3.0, 3.0);
-    int npoints = 1;
-    for (int i = 0; i + 1 < ncuts; ++i) {
-        float lo = cuts[i], hi = cuts[i + 1];
-        bool neg = cubic(c, lo) < 0.0;
-        if (neg != (cubic(c, hi) < 0.0)) {
-            for (int it = 0; it < 40; ++it) {
-                float mid = 0.5 * (lo + hi);
-                if ((cubic(c, mid) < 0.0) == neg) lo = mid; else hi = mid;
-            }
-            points[npoints++] = 0.5 * (lo + hi);
-        }
-    }
-    points[npoints++] = 3.0;
-    float sum = 0.0;
-    for (int i = 0; i + 1 < npoints; ++i)
-        if (cubic(c, 0.5 * (points[i] + points[i + 1])) > 0.0)
-            sum += cubic_antiderivative(c, points[i + 1]) - cubic_antiderivative(c, points[i]);
-    return sum;
+    const vec3 fa = cubic(c, a), fb = cubic(c, b);
+    const vec3 gap = fa - fb;  // nonzero wherever the piece changes sign
+    const vec3 x = clamp(a + (b - a) * fa / mix(gap, vec3(1.0), equal(gap, vec3(0.0))), a, b);
+    // The positive side: [lo, hi] if neither end is negative, [lo, x] or [x, hi], else [x, x].
+    const vec3 from = mix(lo, x, neg_lo), to = mix(hi, x, neg_hi);
+    return dot(cubic_antiderivative(c, to) - cubic_antiderivative(c, from), vec3(1.0));
 }
 
 // ∫_0^3 max(0, cubic) from its values y at x = 0, 1, 2, 3 and coefficients c: its Bernstein

@@ -224,12 +224,16 @@ void main() {
     vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
     const CubeRay cube = cube_ray(tc_origin, tc_dir);
     const float inv_delta = 1.0 / delta;
+    bool has_prev = false;  // pre-integration: `g.prev` holds sample k - 1's value (as in cpu/reference/raycast.cpp)
+    float prev_k = 0.0;     // and the sample it came from
+    const vec2 span = pre_int ? ray_span(ray) : vec2(0.0);
 #ifdef SC_SKIP_ROUNDS
-    const bool rounds = !pre_int;
+    // (Not `const`: glslang emits a spec-constant expression of it that refers to itself.)
+    bool rounds = !pre_int || (!slab && (flags & kFlagFetchOnly) == 0);
 #else
-    const bool rounds = false;
+    bool rounds = false;
 #endif
-    if (rounds) {
+    if (rounds && !pre_int) {
 #ifdef SC_SKIP_ROUNDS
         // render.skip_lookups "subgroup" (the default on a CPU device). lavapipe runs an if's body
         // under a lane mask even where no lane takes it, so a lookup inside the sample loop costs
@@ -264,16 +268,102 @@ void main() {
             }
         }
 #endif
+    } else if (rounds) {
+#ifdef SC_SKIP_ROUNDS
+        // Pre-integration in rounds, as above; segment (k - 1, k) is drawn where sample k is taken.
+        // A segment with both ends in empty bricks adds nothing (their value ranges chain into one
+        // interval of opacity 0, or mu 0: the CPU's reasoning), those with one end outside do. So
+        // a round that finds a ray with a front sample at an empty cube leaves the jump pending:
+        // the ray's next pass takes that sample (the segment into the cube) and then jumps to the
+        // sample before the cube's exit, which opens the segment out of it. A ray with no front
+        // sample (its first in the cube, or just past another empty cube) jumps in the round and
+        // backs up one sample there. Between rounds a ray samples on past its due sample: every
+        // segment it takes is exact, in empty bricks or not.
+        float k = first;
+        bool started = false;  // whether the ray has taken or passed a sample (only its first has an end piece before it)
+        float jump_to = -1.0;  // after the pass: where the pending jump leads
+        // The ray's first sample, unless it lies in an empty cube, with the piece before it
+        // (outside the sampling loop: X-ray's end piece fetches the value at the face as well).
+        if (k <= last) {
+            bool empty = false;
+            if (skip) {
+                float exit_k = cube_after(tc_origin + (k + offset) * delta * tc_dir, cube, offset, inv_delta, empty);
+                if (!empty) check = max(exit_k, k + 1.0);
+            }
+            if (!empty) {
+                const float t = (k + offset) * delta;
+                const vec3 tc = tc_origin + t * tc_dir;
+                g.prev = scalar_at(tc);
+                ++g.taken;
+                g.result += lit(end_piece(g.prev, t - span.x, mode == kModeXray ? scalar_at(tc_origin + span.x * tc_dir) : 0.0), tc, ray.dir);
+                prev_k = k;
+                has_prev = started = true;
+                k += 1.0;
+            }
+        }
+        bool more = k <= last && !(mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && g.result.a >= frame.early_termination_alpha);
+        while (more) {
+            bool passed = false;  // a cube passed without a front sample: back up one
+            while (skip && k >= check && k <= last) {
+                bool empty;
+                float exit_k = cube_after(tc_origin + (k + offset) * delta * tc_dir, cube, offset, inv_delta, empty);
+                if (empty) {
+                    float next = min(max(k + 1.0, exit_k), last + 1.0);
+                    if (has_prev) {
+                        // (A break: with `jump_to < 0.0` in the loop's condition instead, which
+                        // should be the same, lavapipe of Mesa 22.3 stopped rays short; not
+                        // looked into further.)
+                        jump_to = next;
+                        break;
+                    } else {
+                        skipped += uint(next - k);
+                        k = next;
+                        passed = started = true;
+                    }
+                } else {
+                    check = max(exit_k, k + 1.0);
+                }
+            }
+            if (passed && k <= last) {
+                k -= 1.0;  // inside the cube passed (k was its first sample past it)
+                --skipped;
+            }
+            for (;;) {
+                if (k > last) { more = false; break; }
+                const float t = (k + offset) * delta;
+                const vec3 tc = tc_origin + t * tc_dir;
+                const float v = scalar_at(tc);
+                ++g.taken;
+                if (has_prev) g.result += (1.0 - g.result.a) * lit(preint_segment(g.prev, v), tc, ray.dir);
+                g.prev = v;
+                prev_k = k;
+                has_prev = true;
+                k += 1.0;
+                if (mode == kModeComposite && (flags & kFlagEarlyTermination) != 0 && g.result.a >= frame.early_termination_alpha) {
+                    more = false;
+                    break;
+                }
+                if (jump_to >= 0.0) {
+                    if (jump_to - 1.0 > k) {
+                        skipped += uint(jump_to - 1.0 - k);
+                        k = jump_to - 1.0;  // inside the cube: it opens the segment out of it
+                        has_prev = false;
+                    }
+                    jump_to = -1.0;
+                }
+                if (skip && subgroupBallot(k < check) == uvec4(0)) break;  // every ray due: a round
+            }
+        }
+#endif
     }
-    bool has_prev = false;  // pre-integration: `g.prev` holds sample k - 1's value (as in cpu/reference/raycast.cpp)
-    float prev_k = 0.0;     // and the sample it came from
-    const vec2 span = pre_int ? ray_span(ray) : vec2(0.0);
     for (float k = first; !rounds && k <= last; k += 1.0) {
         float t = (k + offset) * delta;
         vec3 tc = tc_origin + t * tc_dir;
-        float next = -1.0;  // in an empty cube of bricks: the first sample past it
+        // In an empty cube of bricks: the first sample past it (a flag of its own: sample indices
+        // are negative where the box lies partly behind the ray's origin, cpu/reference/raycast.cpp).
+        bool empty = false;
+        float next = 0.0;
         if (skip && k >= check) {
-            bool empty;
             // The first sample past the cube of bricks like b (all empty, or all not).
             float exit_k = cube_after(tc, cube, offset, inv_delta, empty);
             if (empty) {
@@ -308,7 +398,6 @@ void main() {
         // has no front sample there passes the cube without a fetch. Where it resumes, the
         // pass fetches the sample before it, the front of the segment out of the cube, and
         // comes back to this sample.
-        const bool empty = next >= 0.0;
         if (!has_prev && empty && next > k + 1.0) {
             skipped += uint(next - k);
             k = next - 1.0;

@@ -52,11 +52,16 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
     for (long long k = range.first; k <= range.last; ++k) {
         double t = (double(k) + offset) * delta;
         glm::dvec3 c = index_at(k);
-        long long next = -1;  // in an empty cube of bricks: the first sample past it
+        // In an empty cube of bricks: the first sample past it. (A flag of its own: sample indices
+        // count from the ray's origin and are negative where the box lies partly behind it, as
+        // under orthographic projection, so no index can mean "none".)
+        bool empty = false;
+        long long next = 0;
         if (occ && k >= check) {
             long long exit_k = sample_after_cube(*occ, field.vol, ray, c, delta, offset);
             if (occ->distance[brick_of(*occ, c)] > 0) {
                 // Every sample up to the cube's exit adds nothing; the next one keeps its position.
+                empty = true;
                 next = std::min(std::max(k + 1, exit_k), range.last + 1);
                 if (!pre_int) {
                     out.skipped += uint64_t(next - k);
@@ -74,7 +79,6 @@ PixelResult trace(const Scene& s, const Field& field, const Occupancy* occ, cons
             // 0): they add nothing, and a ray with no front sample there passes the cube
             // without a fetch. Where it resumes, the pass takes the sample before it (the front
             // of the segment out of the cube) and comes back to this one.
-            const bool empty = next >= 0;
             if (!has_prev && empty && next > k + 1) {
                 out.skipped += uint64_t(next - k);
                 k = next - 1;

@@ -35,9 +35,9 @@ Frame render(const Scene& s, const Volume& vol) {
 
 // Renders `j` with and without skipping on both ray casters, raycast-gpu with its lookups per ray
 // and in rounds per subgroup (render.skip_lookups; the rounds where the device has subgroup
-// ballots); returns the fraction skipped by raycast-gpu.
+// ballots); returns the smallest fraction skipped of the three.
 double check_identical(nlohmann::json j, const std::string& what) {
-    double fraction = 0;
+    double least = 1;
     for (const char* variant : {"raycast-cpu", "ray", "subgroup"}) {
         const bool cpu = std::string(variant) == "raycast-cpu";
         const std::string method = cpu ? "raycast-cpu" : "raycast-gpu " + std::string(variant);
@@ -81,10 +81,11 @@ double check_identical(nlohmann::json j, const std::string& what) {
         } else {
             EXPECT_EQ(a.stats.samples + a.stats.skipped, b.stats.samples) << what << " " << method;
         }
-        fraction = double(a.stats.skipped) / double(std::max<uint64_t>(1, b.stats.samples));
+        const double fraction = double(a.stats.skipped) / double(std::max<uint64_t>(1, b.stats.samples));
+        least = std::min(least, fraction);
         std::printf("%s %s: %.1f%% of %.2f M samples skipped\n", what.c_str(), method.c_str(), 100 * fraction, b.stats.samples / 1e6);
     }
-    return fraction;
+    return least;
 }
 
 }  // namespace
@@ -134,7 +135,13 @@ TEST(EmptySpace, CtImagesAreBitIdentical) {
     // an empty cube), and a narrow peak, transparent below and above it.
     j["render"]["mode"] = "composite";
     j["render"]["classification"] = "pre-integrated";
-    check_identical(j, "lidc2 bone composite/pre-integrated");
+    // Post-classified, 91% of these samples are skipped; pre-integrated, a ray also takes the
+    // sample that closes the segment into an empty cube and the one that opens the segment out
+    // of it, and with lookups in rounds it samples on until the round (82% skipped). Until 24
+    // December the per-ray loops skipped 50% here: under orthographic projection sample indices
+    // are negative where the box lies behind a ray's origin, and a negative index had stood
+    // for "not in an empty cube".
+    EXPECT_GT(check_identical(j, "lidc2 bone composite/pre-integrated"), 0.75);
     j["transfer_function"] = {{"points", {{0, 0, 0, 0, 0}, {100, 1, 0.9, 0.8, 0}, {120, 1, 0.9, 0.8, 0.6}, {140, 1, 0.9, 0.8, 0}, {255, 1, 1, 1, 0}}}};
     for (const char* cls : {"post", "pre-integrated"}) {
         j["render"]["classification"] = cls;

@@ -41,6 +41,7 @@ if(NOT DEFINED SKBUILD)
   find_package(GTest REQUIRED)
 endif()
 find_program(GLSLANG glslangValidator REQUIRED)
+find_program(SPIRV_VAL spirv-val REQUIRED)  # Debian's spirv-tools, which glslang-tools depends on
 
 add_compile_options(-Wall -Wextra -Wno-missing-field-initializers)
 if(SLICECAST_WERROR)

@@ -9,8 +9,14 @@ function(slicecast_compile_shader src var out)
   if(SLICECAST_SHADER_DEBUG)
     set(debug_flag "-g")
   endif()
+  # The module is checked by spirv-val first: glslang can emit invalid SPIR-V (a specialisation-
+  # constant expression that names itself, from a `const bool` computed from specialisation
+  # constants), which a driver then refuses at pipeline creation without saying why.
   add_custom_command(OUTPUT ${out}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/shaders
+    COMMAND ${GLSLANG} --target-env vulkan1.1 ${debug_flag} ${ARGN} -I${CMAKE_SOURCE_DIR}/glsl
+            -o ${out}.spv ${CMAKE_SOURCE_DIR}/${src}
+    COMMAND ${SPIRV_VAL} --target-env vulkan1.1 ${out}.spv
     COMMAND ${GLSLANG} --target-env vulkan1.1 ${debug_flag} ${ARGN} -I${CMAKE_SOURCE_DIR}/glsl
             --vn spirv_${var} -o ${out} ${CMAKE_SOURCE_DIR}/${src}
     DEPENDS ${CMAKE_SOURCE_DIR}/${src} ${SHADER_INCLUDES}

@@ -3,7 +3,7 @@
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
-  mesa-vulkan-drivers libvulkan-dev vulkan-validationlayers glslang-tools
+  mesa-vulkan-drivers libvulkan-dev vulkan-validationlayers glslang-tools spirv-tools
   libglm-dev libopenimageio-dev libopenexr-dev openimageio-tools
   nlohmann-json3-dev zlib1g-dev libgtest-dev libdcmtk-dev
   pybind11-dev python3-dev python3-numpy python3-pytest

@@ -52,16 +52,15 @@ float positive_integral(vec4 c) {
     return dot(cubic_antiderivative(c, to) - cubic_antiderivative(c, from), vec3(1.0));
 }
 
-// ∫_0^3 max(0, cubic) from its values y at x = 0, 1, 2, 3 and coefficients c: its Bernstein
-// coefficients on [0, 3] bound it (the convex hull property), so where they share a sign the
-// integral is 0 or the whole cubic's, with no roots to find (the same value as positive_integral
-// to rounding; cpu/reference/exact.cpp always takes the roots).
-float clipped_integral(vec4 y, vec4 c) {
+// ∫_0^3 max(0, cubic) from its values y at x = 0, 1, 2, 3 and coefficients c where its Bernstein
+// coefficients on [0, 3] share a sign (they bound it: the convex hull property): 0 or the whole
+// cubic's, with no roots to find (the same value as positive_integral to rounding;
+// cpu/reference/exact.cpp always takes the roots). `roots` where they do not.
+float hull_integral(vec4 y, vec4 c, out bool roots) {
     float b1 = (-5.0 * y.x + 18.0 * y.y - 9.0 * y.z + 2.0 * y.w) / 6.0, b2 = (2.0 * y.x - 9.0 * y.y + 18.0 * y.z - 5.0 * y.w) / 6.0;
     float lo = min(min(y.x, y.w), min(b1, b2)), hi = max(max(y.x, y.w), max(b1, b2));
-    if (hi <= 0.0) return 0.0;
-    if (lo >= 0.0) return 3.0 * c.x + 4.5 * c.y + 9.0 * c.z + 20.25 * c.w;
-    return positive_integral(c);
+    roots = hi > 0.0 && lo < 0.0;  // then the integral is positive_integral(c)
+    return hi <= 0.0 ? 0.0 : 3.0 * c.x + 4.5 * c.y + 9.0 * c.z + 20.25 * c.w;
 }
 
 // The trilinear interpolant of the eight corners m (x fastest) at w in [0, 1]^3.
@@ -110,73 +109,128 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
     const float quarter = 0.25 / max(max(abs(q.x), abs(q.y)), abs(q.z));  // t along which no index moves more than 1/4
     float check = span.x;  // skipping: the t from which the brick is looked up again
     float t = span.x, sum = 0.0;
-    for (int guard = 0; guard < 3 * (n.x + n.y + n.z) + 8 && t < span.y; ++guard) {
-        // Looked up only inside the bricks' grid (not in voxel-cells' outer half voxel, which
-        // brick_at clamps to a border brick), so the position lies in the cube it names.
-        const vec3 p = p0 + t * q;
-        if (!siddon && (kFlags & kFlagSkipEmpty) != 0 && t >= check && all(greaterThanEqual(p, vec3(0.0))) &&
-            all(lessThanEqual(p, vec3(n - 1)))) {
-            ivec3 b = brick_at(tc_origin + t * tc_dir, cube);
-            int distance = brick_distance(b);
-            float exit = cube_exit(b, distance, cube);
-            check = exit;
-            if (distance > 0 && exit - quarter > t) {
-                if (exit - quarter >= span.y) break;  // the rest of the ray adds 0
-                vec3 j0 = j;
-                t = exit - quarter;
-                faces_after(t, p0, q, inv_q, face, j, dj, next);
-                skipped += uint(dot(abs(j - j0), vec3(1.0)));
-            }
-        }
-        int a = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
-        float tb = min(min(min(next.x, next.y), next.z), span.y);
-        if (tb > t) {
-            ++cells;
-            vec3 mid = p0 + 0.5 * (t + tb) * q;
-            if (siddon) {
-                float mu = voxel_mu(ivec3(floor(mid + 0.5)), n, pre);
-                sum += max(mu, 0.0) * (tb - t);
-            } else {
-                // The cubic of the interpolated value (post) or mu (pre), as cpu/reference/exact.cpp:
-                // mu(f) = max(0, a f + b) + (a' - a) max(0, f - knee), each term a clipped cubic.
-                // Without a knee (a specialisation constant) the corners are mu itself, a = 1, b = 0.
-                ivec3 i0 = clamp(ivec3(floor(mid)), ivec3(0), max(n - 2, ivec3(0)));
-                const bool bent = !pre && (kFlags & kFlagKnee) != 0;
-                const float a = bent ? frame.mu_scale : 1.0, b = bent ? frame.mu_offset : 0.0;
-                float m[8];
-                float lo = 3.0e38, hi = -3.0e38, vlo = 3.0e38, vhi = -3.0e38;
-                for (int k = 0; k < 8; ++k) {
-                    m[k] = voxel_value(i0 + ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1), n, pre, !bent);
-                    float mu = a * m[k] + b;
-                    lo = min(lo, mu), hi = max(hi, mu);
-                    vlo = min(vlo, m[k]), vhi = max(vhi, m[k]);
-                }
-                if (hi > 0.0) {
-                    float h = tb - t;
-                    vec3 base = p0 + t * q - vec3(i0), along = h * q;
-                    float y0 = trilinear8(m, clamp(base, 0.0, 1.0));
-                    float y1 = trilinear8(m, clamp(base + along / 3.0, 0.0, 1.0));
-                    float y2 = trilinear8(m, clamp(base + 2.0 * along / 3.0, 0.0, 1.0));
-                    float y3 = trilinear8(m, clamp(base + along, 0.0, 1.0));
-                    float d1 = y1 - y0, d2 = y2 - 2.0 * y1 + y0, d3 = y3 - 3.0 * y2 + 3.0 * y1 - y0;
-                    vec4 c = vec4(y0, d1 - d2 / 2.0 + d3 / 3.0, d2 / 2.0 - d3 / 2.0, d3 / 6.0);
-                    vec4 y = vec4(y0, y1, y2, y3);
-                    vec4 cm = a * c + vec4(b, 0.0, 0.0, 0.0);
-                    float part = lo >= 0.0 ? 3.0 * cm.x + 4.5 * cm.y + 9.0 * cm.z + 20.25 * cm.w : clipped_integral(a * y + b, cm);
-                    if (bent && vhi > frame.mu_knee) {
-                        vec4 ck = c - vec4(frame.mu_knee, 0.0, 0.0, 0.0);
-                        part += (frame.mu_scale_above - a) * (vlo >= frame.mu_knee ? 3.0 * ck.x + 4.5 * ck.y + 9.0 * ck.z + 20.25 * ck.w
-                                                                                   : clipped_integral(y - frame.mu_knee, ck));
+    // The clipped cubics whose roots are still to be found, oldest first: (c, weight). With rounds
+    // (SC_SKIP_ROUNDS, the modules for CPU devices) a cell that needs roots queues them, and the
+    // roots are found in rounds, one queued cubic per ray, entered once a ray of the subgroup
+    // has a cell whose cubics do not fit in its queue: lavapipe runs a branch's body whether or
+    // not a lane takes it, and on lung1 6% of the cells need roots (docs/BENCHMARKS.md, "Exact
+    // integrals, root finding"). Without rounds they are found in the cell's own pass.
+    vec4 q0 = vec4(0.0), q1 = vec4(0.0);
+    float w0 = 0.0, w1 = 0.0;
+    int queued = 0;
+    const int guard_end = 3 * (n.x + n.y + n.z) + 8;
+    int guard = 0;
+    bool going = t < span.y;
+    for (;;) {
+        bool stalled = false;  // this ray's cell waits for a round
+        while (going) {
+            // Looked up only inside the bricks' grid (not in voxel-cells' outer half voxel, which
+            // brick_at clamps to a border brick), so the position lies in the cube it names.
+            const vec3 p = p0 + t * q;
+            if (!siddon && (kFlags & kFlagSkipEmpty) != 0 && t >= check && all(greaterThanEqual(p, vec3(0.0))) &&
+                all(lessThanEqual(p, vec3(n - 1)))) {
+                ivec3 b = brick_at(tc_origin + t * tc_dir, cube);
+                int distance = brick_distance(b);
+                float exit = cube_exit(b, distance, cube);
+                check = exit;
+                if (distance > 0 && exit - quarter > t) {
+                    if (exit - quarter >= span.y) {  // the rest of the ray adds 0
+                        going = false;
+                        break;
                     }
-                    sum += h / 3.0 * part;
+                    vec3 j0 = j;
+                    t = exit - quarter;
+                    faces_after(t, p0, q, inv_q, face, j, dj, next);
+                    skipped += uint(dot(abs(j - j0), vec3(1.0)));
                 }
             }
+            int a = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
+            float tb = min(min(min(next.x, next.y), next.z), span.y);
+            float add = 0.0;                       // the cell's integral where no roots are needed
+            bool roots_mu = false, roots_knee = false;  // its clipped cubics that need them
+            vec4 c_mu = vec4(0.0), c_knee = vec4(0.0);
+            float w_mu = 0.0, w_knee = 0.0;
+            if (tb > t) {
+                vec3 mid = p0 + 0.5 * (t + tb) * q;
+                if (siddon) {
+                    float mu = voxel_mu(ivec3(floor(mid + 0.5)), n, pre);
+                    add = max(mu, 0.0) * (tb - t);
+                } else {
+                    // The cubic of the interpolated value (post) or mu (pre), as cpu/reference/exact.cpp:
+                    // mu(f) = max(0, a f + b) + (a' - a) max(0, f - knee), each term a clipped cubic.
+                    // Without a knee (a specialisation constant) the corners are mu itself, a = 1, b = 0.
+                    ivec3 i0 = clamp(ivec3(floor(mid)), ivec3(0), max(n - 2, ivec3(0)));
+                    const bool bent = !pre && (kFlags & kFlagKnee) != 0;
+                    const float a = bent ? frame.mu_scale : 1.0, b = bent ? frame.mu_offset : 0.0;
+                    float m[8];
+                    float lo = 3.0e38, hi = -3.0e38, vlo = 3.0e38, vhi = -3.0e38;
+                    for (int k = 0; k < 8; ++k) {
+                        m[k] = voxel_value(i0 + ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1), n, pre, !bent);
+                        float mu = a * m[k] + b;
+                        lo = min(lo, mu), hi = max(hi, mu);
+                        vlo = min(vlo, m[k]), vhi = max(vhi, m[k]);
+                    }
+                    if (hi > 0.0) {
+                        float h = tb - t;
+                        vec3 base = p0 + t * q - vec3(i0), along = h * q;
+                        float y0 = trilinear8(m, clamp(base, 0.0, 1.0));
+                        float y1 = trilinear8(m, clamp(base + along / 3.0, 0.0, 1.0));
+                        float y2 = trilinear8(m, clamp(base + 2.0 * along / 3.0, 0.0, 1.0));
+                        float y3 = trilinear8(m, clamp(base + along, 0.0, 1.0));
+                        float d1 = y1 - y0, d2 = y2 - 2.0 * y1 + y0, d3 = y3 - 3.0 * y2 + 3.0 * y1 - y0;
+                        vec4 c = vec4(y0, d1 - d2 / 2.0 + d3 / 3.0, d2 / 2.0 - d3 / 2.0, d3 / 6.0);
+                        vec4 y = vec4(y0, y1, y2, y3);
+                        c_mu = a * c + vec4(b, 0.0, 0.0, 0.0);
+                        w_mu = h / 3.0;
+                        float part = lo >= 0.0 ? 3.0 * c_mu.x + 4.5 * c_mu.y + 9.0 * c_mu.z + 20.25 * c_mu.w : hull_integral(a * y + b, c_mu, roots_mu);
+                        if (roots_mu) part = 0.0;
+                        if (bent && vhi > frame.mu_knee) {
+                            c_knee = c - vec4(frame.mu_knee, 0.0, 0.0, 0.0);
+                            w_knee = h / 3.0 * (frame.mu_scale_above - a);
+                            float knee = vlo >= frame.mu_knee ? 3.0 * c_knee.x + 4.5 * c_knee.y + 9.0 * c_knee.z + 20.25 * c_knee.w
+                                                              : hull_integral(y - frame.mu_knee, c_knee, roots_knee);
+                            if (!roots_knee) part += (frame.mu_scale_above - a) * knee;
+                        }
+                        add = h / 3.0 * part;
+                    }
+                }
+            }
+#ifdef SC_SKIP_ROUNDS
+            stalled = queued + int(roots_mu) + int(roots_knee) > 2;
+            if (!stalled) {
+                if (roots_mu) {
+                    if (queued == 0) q0 = c_mu, w0 = w_mu; else q1 = c_mu, w1 = w_mu;
+                    ++queued;
+                }
+                if (roots_knee) {
+                    if (queued == 0) q0 = c_knee, w0 = w_knee; else q1 = c_knee, w1 = w_knee;
+                    ++queued;
+                }
+#else
+            {
+                if (roots_mu) add += w_mu * positive_integral(c_mu);
+                if (roots_knee) add += w_knee * positive_integral(c_knee);
+#endif
+                if (tb > t) ++cells;
+                sum += add;
+                t = max(t, tb);
+                // Axis a's next face, by selects rather than an index that differs from lane to lane.
+                const bvec3 crossed = bvec3(a == 0, a == 1, a == 2);
+                j = mix(j, j + dj, crossed);
+                next = mix(next, (j + face - p0) * inv_q, crossed);
+                going = ++guard < guard_end && t < span.y;
+            }
+#ifdef SC_SKIP_ROUNDS
+            if (subgroupBallot(stalled) != uvec4(0)) break;  // a round
+#endif
         }
-        t = max(t, tb);
-        // Axis a's next face, by selects rather than an index that differs from lane to lane.
-        const bvec3 crossed = bvec3(a == 0, a == 1, a == 2);
-        j = mix(j, j + dj, crossed);
-        next = mix(next, (j + face - p0) * inv_q, crossed);
+        // A round: each ray's oldest queued cubic.
+        if (queued > 0) {
+            sum += w0 * positive_integral(q0);
+            q0 = q1, w0 = w1;
+            --queued;
+        }
+        if (!going && queued == 0) break;
     }
     return sum;
 }

@@ -26,7 +26,7 @@ vec3 cubic_antiderivative(vec4 c, vec3 x) { return (((c.w / 4.0 * x + c.z / 3.0)
 // floor that forty halvings reach (docs/BENCHMARKS.md, "Exact integrals, root finding"). The
 // three pieces go as one vec3 with a fixed count and no branch: lavapipe runs both sides of
 // every branch under a lane mask, so the forty halvings per piece, each behind its own branch,
-// had cost 80% of a trilinear-exact DRR of lung1, whose noisy air changes sign in most cells.
+// had cost 80% of a trilinear-exact DRR of lung1, where 6% of the cells need roots.
 float positive_integral(vec4 c) {
     const float A = 3.0 * c.w, B = 2.0 * c.z, C = c.y;
     // The roots of A x² + B x + C as q / A and C / q (no cancellation, and A = 0 leaves -C / B).

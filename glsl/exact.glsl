@@ -221,7 +221,7 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
                 going = ++guard < guard_end && t < span.y;
             }
 #ifdef SC_SKIP_ROUNDS
-            if (subgroupBallot(stalled) != uvec4(0)) break;  // a round
+            if (!siddon && subgroupBallot(stalled) != uvec4(0)) break;  // a round (siddon needs none)
 #endif
         }
         // A round: each ray's oldest queued cubic.

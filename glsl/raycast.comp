@@ -280,7 +280,6 @@ void main() {
         // backs up one sample there. Between rounds a ray samples on past its due sample: every
         // segment it takes is exact, in empty bricks or not.
         float k = first;
-        bool started = false;  // whether the ray has taken or passed a sample (only its first has an end piece before it)
         float jump_to = -1.0;  // after the pass: where the pending jump leads
         // The ray's first sample, unless it lies in an empty cube, with the piece before it
         // (outside the sampling loop: X-ray's end piece fetches the value at the face as well).
@@ -297,7 +296,7 @@ void main() {
                 ++g.taken;
                 g.result += lit(end_piece(g.prev, t - span.x, mode == kModeXray ? scalar_at(tc_origin + span.x * tc_dir) : 0.0), tc, ray.dir);
                 prev_k = k;
-                has_prev = started = true;
+                has_prev = true;
                 k += 1.0;
             }
         }
@@ -318,7 +317,7 @@ void main() {
                     } else {
                         skipped += uint(next - k);
                         k = next;
-                        passed = started = true;
+                        passed = true;
                     }
                 } else {
                     check = max(exit_k, k + 1.0);

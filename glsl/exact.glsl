@@ -1,14 +1,17 @@
 // Exact X-ray integrals (render.integration; docs/CONVENTIONS.md, "Integration"): the same cells
-// and formulas as cpu/reference/exact.cpp, in float. Reads `frame`, `stored_texel` and
-// `classified_tex` (raycast.comp).
+// and integrals as cpu/reference/exact.cpp, in float (the cell's cubic formed from its corners
+// directly, where the reference takes its values at the cell's thirds in double). Reads `frame`,
+// `stored_texel` and `classified_tex` (raycast.comp).
 
-// At voxel i: mu, the classified texel (pre); else the value, or (`line`) mu_scale value + mu_offset unclamped.
-float voxel_value(ivec3 i, ivec3 n, bool pre, bool line) {
-    i = clamp(i, ivec3(0), n - 1);
+// At voxel i (inside the volume): mu, the classified texel (pre); else the value, or (`line`)
+// mu_scale value + mu_offset unclamped.
+float voxel_value_inside(ivec3 i, bool pre, bool line) {
     if (pre) return texelFetch(classified_tex, volume_texel(i), 0).r;
     float v = stored_texel(volume_texel(i)) * frame.value_scale + frame.value_offset;
     return line ? frame.mu_scale * v + frame.mu_offset : v;
 }
+// The same at the voxel nearest i.
+float voxel_value(ivec3 i, ivec3 n, bool pre, bool line) { return voxel_value_inside(clamp(i, ivec3(0), n - 1), pre, line); }
 float voxel_value(ivec3 i, ivec3 n, bool pre) { return voxel_value(i, n, pre, false); }
 float voxel_mu(ivec3 i, ivec3 n, bool pre) { return pre ? voxel_value(i, n, true) : mu_of(voxel_value(i, n, false)); }
 
@@ -52,21 +55,36 @@ float positive_integral(vec4 c) {
     return dot(cubic_antiderivative(c, to) - cubic_antiderivative(c, from), vec3(1.0));
 }
 
-// ∫_0^3 max(0, cubic) from its values y at x = 0, 1, 2, 3 and coefficients c where its Bernstein
-// coefficients on [0, 3] share a sign (they bound it: the convex hull property): 0 or the whole
-// cubic's, with no roots to find (the same value as positive_integral to rounding;
-// cpu/reference/exact.cpp always takes the roots). `roots` where they do not.
-float hull_integral(vec4 y, vec4 c, out bool roots) {
-    float b1 = (-5.0 * y.x + 18.0 * y.y - 9.0 * y.z + 2.0 * y.w) / 6.0, b2 = (2.0 * y.x - 9.0 * y.y + 18.0 * y.z - 5.0 * y.w) / 6.0;
-    float lo = min(min(y.x, y.w), min(b1, b2)), hi = max(max(y.x, y.w), max(b1, b2));
+// ∫_0^3 max(0, c0 + c1 x + c2 x² + c3 x³) where its Bernstein coefficients on [0, 3] (c0,
+// c0 + c1, c0 + 2 c1 + 3 c2, its value at 3) share a sign (they bound it: the convex hull
+// property): 0 or the whole cubic's, with no roots to find (the same value as positive_integral
+// to rounding; cpu/reference/exact.cpp always takes the roots). `roots` where they do not.
+float hull_integral(vec4 c, out bool roots) {
+    float b1 = c.x + c.y, b2 = c.x + 2.0 * c.y + 3.0 * c.z, b3 = cubic(c, 3.0);
+    float lo = min(min(c.x, b3), min(b1, b2)), hi = max(max(c.x, b3), max(b1, b2));
     roots = hi > 0.0 && lo < 0.0;  // then the integral is positive_integral(c)
     return hi <= 0.0 ? 0.0 : 3.0 * c.x + 4.5 * c.y + 9.0 * c.z + 20.25 * c.w;
 }
 
-// The trilinear interpolant of the eight corners m (x fastest) at w in [0, 1]^3.
-float trilinear8(float m[8], vec3 w) {
-    float x00 = mix(m[0], m[1], w.x), x10 = mix(m[2], m[3], w.x), x01 = mix(m[4], m[5], w.x), x11 = mix(m[6], m[7], w.x);
-    return mix(mix(x00, x10, w.y), mix(x01, x11, w.y), w.z);
+// The trilinear interpolant of the eight corners m (x fastest) at w = base + s along, s in [0, 1],
+// as a cubic in x = 3 s (coefficients of 1, x, x², x³): the three stages of interpolation done on
+// polynomials in s, each mix(p, r, b + s a) = p + (r - p) b + s (r - p) a raising the degree by
+// one (x linear, y quadratic, z cubic). An axis on which the segment lies outside [0, 1] (the
+// outer half voxel of voxel-cells, where the border voxel's value is held) is held at its clamp.
+vec4 trilinear_cubic(float m[8], vec3 base, vec3 along) {
+    const vec3 wm = base + 0.5 * along;
+    const bvec3 held = bvec3(wm.x < 0.0 || wm.x > 1.0, wm.y < 0.0 || wm.y > 1.0, wm.z < 0.0 || wm.z > 1.0);
+    const vec3 b = mix(base, clamp(wm, 0.0, 1.0), held), a = mix(along, vec3(0.0), held);
+    // x: the four lines (y, z) = (0, 0), (1, 0), (0, 1), (1, 1), each l0 + s l1.
+    const vec4 p = vec4(m[0], m[2], m[4], m[6]), dx = vec4(m[1], m[3], m[5], m[7]) - p;
+    const vec4 l0 = p + dx * b.x, l1 = dx * a.x;
+    // y: the two planes z = 0, 1, each q0 + s q1 + s² q2.
+    const vec2 d0 = l0.yw - l0.xz, d1 = l1.yw - l1.xz;
+    const vec2 q0 = l0.xz + d0 * b.y, q1 = l1.xz + d0 * a.y + d1 * b.y, q2 = d1 * a.y;
+    // z: the cubic in s.
+    const float e0 = q0.y - q0.x, e1 = q1.y - q1.x, e2 = q2.y - q2.x;
+    const vec4 cs = vec4(q0.x + e0 * b.z, q1.x + e0 * a.z + e1 * b.z, q2.x + e1 * a.z + e2 * b.z, e2 * a.z);
+    return cs * vec4(1.0, 1.0 / 3.0, 1.0 / 9.0, 1.0 / 27.0);
 }
 
 // Per axis the next face's index j (kept as a whole number, so t does not drift) and its t, for
@@ -164,8 +182,10 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
                     const float a = bent ? frame.mu_scale : 1.0, b = bent ? frame.mu_offset : 0.0;
                     float m[8];
                     float lo = 3.0e38, hi = -3.0e38, vlo = 3.0e38, vhi = -3.0e38;
+                    const ivec3 i1 = min(i0 + 1, n - 1);  // the far corner, clamped once (n = 1 on an axis)
                     for (int k = 0; k < 8; ++k) {
-                        m[k] = voxel_value(i0 + ivec3(k & 1, (k >> 1) & 1, (k >> 2) & 1), n, pre, !bent);
+                        const ivec3 ik = ivec3((k & 1) != 0 ? i1.x : i0.x, (k & 2) != 0 ? i1.y : i0.y, (k & 4) != 0 ? i1.z : i0.z);
+                        m[k] = voxel_value_inside(ik, pre, !bent);
                         float mu = a * m[k] + b;
                         lo = min(lo, mu), hi = max(hi, mu);
                         vlo = min(vlo, m[k]), vhi = max(vhi, m[k]);
@@ -173,22 +193,19 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
                     if (hi > 0.0) {
                         float h = tb - t;
                         vec3 base = p0 + t * q - vec3(i0), along = h * q;
-                        float y0 = trilinear8(m, clamp(base, 0.0, 1.0));
-                        float y1 = trilinear8(m, clamp(base + along / 3.0, 0.0, 1.0));
-                        float y2 = trilinear8(m, clamp(base + 2.0 * along / 3.0, 0.0, 1.0));
-                        float y3 = trilinear8(m, clamp(base + along, 0.0, 1.0));
-                        float d1 = y1 - y0, d2 = y2 - 2.0 * y1 + y0, d3 = y3 - 3.0 * y2 + 3.0 * y1 - y0;
-                        vec4 c = vec4(y0, d1 - d2 / 2.0 + d3 / 3.0, d2 / 2.0 - d3 / 2.0, d3 / 6.0);
-                        vec4 y = vec4(y0, y1, y2, y3);
+                        vec4 c = trilinear_cubic(m, base, along);
+                        // Corners of one sign decide first: the Bernstein coefficients lie within the
+                        // corners' range, but rounded they may stray below a corner value of 0 (CT's
+                        // air) and send a cell that needs none to the roots.
                         c_mu = a * c + vec4(b, 0.0, 0.0, 0.0);
                         w_mu = h / 3.0;
-                        float part = lo >= 0.0 ? 3.0 * c_mu.x + 4.5 * c_mu.y + 9.0 * c_mu.z + 20.25 * c_mu.w : hull_integral(a * y + b, c_mu, roots_mu);
+                        float part = lo >= 0.0 ? 3.0 * c_mu.x + 4.5 * c_mu.y + 9.0 * c_mu.z + 20.25 * c_mu.w : hull_integral(c_mu, roots_mu);
                         if (roots_mu) part = 0.0;
                         if (bent && vhi > frame.mu_knee) {
                             c_knee = c - vec4(frame.mu_knee, 0.0, 0.0, 0.0);
                             w_knee = h / 3.0 * (frame.mu_scale_above - a);
                             float knee = vlo >= frame.mu_knee ? 3.0 * c_knee.x + 4.5 * c_knee.y + 9.0 * c_knee.z + 20.25 * c_knee.w
-                                                              : hull_integral(y - frame.mu_knee, c_knee, roots_knee);
+                                                              : hull_integral(c_knee, roots_knee);
                             if (!roots_knee) part += (frame.mu_scale_above - a) * knee;
                         }
                         add = h / 3.0 * part;

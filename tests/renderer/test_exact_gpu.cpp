@@ -38,8 +38,9 @@ void expect_gpu_matches_cpu(Context& ctx, nlohmann::json j, const std::string& n
                 Image want = raycast_cpu(cpu_scene, vol);
                 Image got = render_on(ctx, gpu_scene, vol);
                 // The bound, from float arithmetic (eps = 2^-24) against double: each cell's mu h to
-                // 16 eps of itself (the corner fetches, four interpolations, the differences and
-                // the closed form), the float sum over N cells N eps L, and each face's t off by eps T
+                // 16 eps of itself (the corner fetches, the cubic's coefficients through three
+                // stages of interpolation, about eight roundings deep, and the closed form, four more),
+                // the float sum over N cells N eps L, and each face's t off by eps T
                 // (T the largest ray parameter), which moves eps T of length between neighbouring
                 // cells: at most eps T TV, TV <= N mu_max the variation of mu along the ray.
                 const double eps = std::ldexp(1.0, -24);

@@ -23,33 +23,45 @@ BrickRanges brick_ranges(const Volume& vol, int size) {
     BrickRanges r;
     r.size = size;
     r.bricks = brick_grid(vol.dims, size);
-    r.range.assign(size_t(r.bricks.x) * r.bricks.y * r.bricks.z, glm::vec2(INFINITY, -INFINITY));
-    // Each voxel widens the bricks whose voxel range holds it: along an axis, voxel i lies in
-    // [b*size - 1, (b+1)*size + 1] for b from (i - 1)/size - 1 to (i + 1)/size (clamped).
-    auto span = [&](int i, int a, int& lo, int& hi) {
-        lo = std::max(0, (i - 1) / size - 1);
-        hi = std::min(r.bricks[a] - 1, (i + 1) / size);
-        while (lo <= hi && (lo + 1) * size + 1 < i) ++lo;
-        while (hi >= lo && hi * size - 1 > i) --hi;
-    };
-    // One brick layer per task: each reads the voxel layers of its range and writes only its own bricks.
-    parallel_for(size_t(r.bricks.z), [&](size_t task) {
+    const glm::ivec3 n = vol.dims, nb = r.bricks;
+    r.range.assign(size_t(nb.x) * nb.y * nb.z, glm::vec2(INFINITY, -INFINITY));
+    // Brick b's voxels along axis a: [b*size - 1, (b+1)*size + 1], clamped to the volume.
+    auto first = [&](int b) { return std::max(0, b * size - 1); };
+    auto last = [&](int b, int a) { return std::min(n[a] - 1, (b + 1) * size + 1); };
+    auto widen = [](glm::vec2& m, glm::vec2 o) { m.x = std::min(m.x, o.x), m.y = std::max(m.y, o.y); };
+    // Separably, one brick layer per task (each reads the voxel layers of its range and writes only
+    // its own bricks): the range of each row over each brick's x-span, then those of the rows
+    // whose y a brick's y-span holds. Voxel by voxel (each widening the up to eight bricks that
+    // hold it, its value read through the type switch) lung1's bricks of 8 took 98 ms on two
+    // cores at every renderer's set-up, this way 21 ms (a one-off harness against the old code on
+    // every volume of ../shared/data, bricks of 4, 8 and 16). Each brick still meets its voxels in
+    // the order (k, j, i), so the ranges are the same to the bit (even which of 0 and -0 one keeps).
+    parallel_for(size_t(nb.z), [&](size_t task) {
         const int bz = int(task);
-        for (int k = std::max(0, bz * size - 1); k <= std::min(vol.dims.z - 1, (bz + 1) * size + 1); ++k)
-            for (int j = 0; j < vol.dims.y; ++j) {
-                int y0, y1;
-                span(j, 1, y0, y1);
-                for (int i = 0; i < vol.dims.x; ++i) {
-                    int x0, x1;
-                    span(i, 0, x0, x1);
-                    float v = voxel(vol, i, j, k);
-                    for (int by = y0; by <= y1; ++by)
-                        for (int bx = x0; bx <= x1; ++bx) {
-                            glm::vec2& m = r.range[brick_index(r.bricks, {bx, by, bz})];
-                            m.x = std::min(m.x, v), m.y = std::max(m.y, v);
+        std::vector<glm::vec2> row(size_t(nb.x)), layer(size_t(nb.x) * nb.y, glm::vec2(INFINITY, -INFINITY));
+        std::visit(
+            [&](const auto& data) {
+                for (int k = first(bz); k <= last(bz, 2); ++k)
+                    for (int j = 0; j < n.y; ++j) {
+                        const auto* line = data.data() + voxel_index(vol, 0, j, k);
+                        for (int bx = 0; bx < nb.x; ++bx) {
+                            glm::vec2 m(INFINITY, -INFINITY);
+                            for (int i = first(bx); i <= last(bx, 0); ++i) {
+                                const float v = float(double(line[i]) * vol.scale + vol.offset);  // voxel_value's
+                                widen(m, {v, v});
+                            }
+                            row[size_t(bx)] = m;
                         }
-                }
-            }
+                        // The bricks whose y-span holds j: from (j - 1)/size - 1 to (j + 1)/size, trimmed.
+                        int y0 = std::max(0, (j - 1) / size - 1), y1 = std::min(nb.y - 1, (j + 1) / size);
+                        while (y0 <= y1 && last(y0, 1) < j) ++y0;
+                        while (y1 >= y0 && first(y1) > j) --y1;
+                        for (int by = y0; by <= y1; ++by)
+                            for (int bx = 0; bx < nb.x; ++bx) widen(layer[size_t(by) * nb.x + bx], row[size_t(bx)]);
+                    }
+            },
+            vol.voxels);
+        std::copy(layer.begin(), layer.end(), r.range.begin() + ptrdiff_t(size_t(bz) * nb.x * nb.y));
     });
     return r;
 }

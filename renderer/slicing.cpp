@@ -51,9 +51,10 @@ static void build_stack(Context& ctx, SlicingGpu& gpu, const Scene& scene, const
     }
     if (scene.render.pre_classification) {
         const Field field = make_field(scene, vol, sample_distance(scene, vol));
+        const std::vector<unsigned char> packed = packed_classified(field, cf);
         destroy_texture(ctx, gpu.classified_stacks[a]);
         gpu.classified_stacks[a] = create_texture(ctx, VK_IMAGE_TYPE_2D, cf.format, e, cf.texel_bytes, [&](void* dst, size_t first, size_t count) {
-            classified_texels(field, cf, dst, count, voxel_of(first));
+            classified_texels(field, cf, packed, dst, count, voxel_of(first));
         }, uint32_t(t.array_layers), true);
     }
     gpu.stack_built[a] = true;

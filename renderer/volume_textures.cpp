@@ -198,8 +198,9 @@ void create_volume_textures(Context& ctx, VolumeTextures& t, const Scene& scene,
     const ClassifiedFormat& cf = t.classified_as;
     if (with_volume && scene.render.pre_classification) {
         const Field field = make_field(scene, vol, sample_distance(scene, vol));
+        const std::vector<unsigned char> packed = packed_classified(field, cf);
         t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, cf.format, extent, cf.texel_bytes, [&](void* dst, size_t first, size_t count) {
-            classified_texels(field, cf, dst, count, voxel_at(first));
+            classified_texels(field, cf, packed, dst, count, voxel_at(first));
         });
     } else {
         t.classified = create_texture(ctx, VK_IMAGE_TYPE_3D, cf.format, one, cf.texel_bytes, zero(cf.texel_bytes));

@@ -11,6 +11,8 @@
 #include "cpu/volume.h"
 #include "renderer/resources.h"
 #include <glm/gtc/packing.hpp>
+#include <cstring>
+#include <vector>
 
 namespace sc {
 
@@ -117,16 +119,43 @@ void scalar_texels(const Volume& vol, const ScalarFormat& f, void* dst, size_t c
         },
         vol.voxels);
 }
+// The device texel of the field's classified entry `entry` (a voxel, or a stored value), as texel i of `out`.
+inline void classified_texel(const Field& field, const ClassifiedFormat& f, void* out, size_t i, size_t entry) {
+    const glm::vec4 c = field.mu.empty() ? field.classified[entry] : glm::vec4(field.mu[entry], 0, 0, 0);
+    if (f.half && f.channels == 1) static_cast<uint16_t*>(out)[i] = glm::packHalf1x16(c.x);
+    else if (f.half) static_cast<glm::uint64*>(out)[i] = glm::packHalf4x16(c);
+    else if (f.channels == 1) static_cast<float*>(out)[i] = c.x;
+    else static_cast<glm::vec4*>(out)[i] = c;
+}
+// By stored value (integer volumes): every entry's texel, packed once for the texture and then
+// copied, not packed once a voxel (glm converts to half in software: 0.23 s of a pre-classified
+// lung1's set-up). Empty for a field by voxel.
+inline std::vector<unsigned char> packed_classified(const Field& field, const ClassifiedFormat& f) {
+    if (!field.by_value) return {};
+    const size_t entries = field.mu.empty() ? field.classified.size() : field.mu.size();
+    std::vector<unsigned char> packed(entries * f.texel_bytes);
+    for (size_t e = 0; e < entries; ++e) classified_texel(field, f, packed.data(), e, e);
+    return packed;
+}
+// `packed`: packed_classified(field, f).
 template <class Index>
-void classified_texels(const Field& field, const ClassifiedFormat& f, void* dst, size_t count, Index index) {
-    const bool xray = !field.mu.empty();
-    for (size_t i = 0; i < count; ++i) {
-        size_t n = index(i);
-        glm::vec4 c = xray ? glm::vec4(field.mu_at(n), 0, 0, 0) : field.classified_at(n);
-        if (f.half && f.channels == 1) static_cast<uint16_t*>(dst)[i] = glm::packHalf1x16(c.x);
-        else if (f.half) static_cast<glm::uint64*>(dst)[i] = glm::packHalf4x16(c);
-        else if (f.channels == 1) static_cast<float*>(dst)[i] = c.x;
-        else static_cast<glm::vec4*>(dst)[i] = c;
+void classified_texels(const Field& field, const ClassifiedFormat& f, const std::vector<unsigned char>& packed, void* dst, size_t count,
+                       Index index) {
+    if (!field.by_value) {
+        for (size_t i = 0; i < count; ++i) classified_texel(field, f, dst, i, index(i));
+        return;
+    }
+    auto copy = [&]<size_t Bytes>() {
+        unsigned char* out = static_cast<unsigned char*>(dst);
+        for (size_t i = 0; i < count; ++i) std::memcpy(out + i * Bytes, packed.data() + field.entry(index(i)) * Bytes, Bytes);
+    };
+    switch (f.texel_bytes) {
+        case 2: copy.template operator()<2>(); break;
+        case 4: copy.template operator()<4>(); break;
+        case 8: copy.template operator()<8>(); break;
+        case 16: copy.template operator()<16>(); break;
+        default:
+            for (size_t i = 0; i < count; ++i) classified_texel(field, f, dst, i, field.entry(index(i)));
     }
 }
 

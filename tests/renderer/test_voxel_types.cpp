@@ -95,5 +95,20 @@ TEST(VoxelTypes, ClassifiedTablesByValueEqualAPerVoxelCopy) {
                 EXPECT_EQ(a.classified_at(i), b.classified_at(i)) << mode << " voxel " << i;
             }
         }
+        // The device texels, in every classified format and through an index that reverses the
+        // voxels: the int volume's (its entries packed once, then copied) are the float copy's
+        // (packed voxel by voxel) byte for byte.
+        for (const ClassifiedFormat& f : {ClassifiedFormat{VK_FORMAT_R16_SFLOAT, 2, 1, true}, ClassifiedFormat{VK_FORMAT_R32_SFLOAT, 4, 1, false},
+                                          ClassifiedFormat{VK_FORMAT_R16G16B16A16_SFLOAT, 8, 4, true},
+                                          ClassifiedFormat{VK_FORMAT_R32G32B32A32_SFLOAT, 16, 4, false}}) {
+            const size_t n = stored.size();
+            std::vector<uint8_t> from_ints(n * f.texel_bytes), from_floats(n * f.texel_bytes);
+            auto reversed = [n](size_t i) { return n - 1 - i; };
+            EXPECT_FALSE(packed_classified(a, f).empty());
+            EXPECT_TRUE(packed_classified(b, f).empty());
+            classified_texels(a, f, packed_classified(a, f), from_ints.data(), n, reversed);
+            classified_texels(b, f, packed_classified(b, f), from_floats.data(), n, reversed);
+            EXPECT_EQ(from_ints, from_floats) << mode << " texel bytes " << f.texel_bytes;
+        }
     }
 }

@@ -32,10 +32,9 @@ BrickRanges brick_ranges(const Volume& vol, int size) {
     // Separably, one brick layer per task (each reads the voxel layers of its range and writes only
     // its own bricks): the range of each row over each brick's x-span, then those of the rows
     // whose y a brick's y-span holds. Voxel by voxel (each widening the up to eight bricks that
-    // hold it, its value read through the type switch) lung1's bricks of 8 took 98 ms on two
-    // cores at every renderer's set-up, this way 21 ms (a one-off harness against the old code on
-    // every volume of ../shared/data, bricks of 4, 8 and 16). Each brick still meets its voxels in
-    // the order (k, j, i), so the ranges are the same to the bit (even which of 0 and -0 one keeps).
+    // hold it, its value read through the type switch) this took 4 to 5 times as long at every
+    // renderer's set-up (docs/BENCHMARKS.md, "Set-up"). Each brick still meets its voxels in the
+    // order (k, j, i), so the ranges are the same to the bit (even which of 0 and -0 one keeps).
     parallel_for(size_t(nb.z), [&](size_t task) {
         const int bz = int(task);
         std::vector<glm::vec2> row(size_t(nb.x)), layer(size_t(nb.x) * nb.y, glm::vec2(INFINITY, -INFINITY));

@@ -128,8 +128,8 @@ inline void classified_texel(const Field& field, const ClassifiedFormat& f, void
     else static_cast<glm::vec4*>(out)[i] = c;
 }
 // By stored value (integer volumes): every entry's texel, packed once for the texture and then
-// copied, not packed once a voxel (glm converts to half in software: 0.23 s of a pre-classified
-// lung1's set-up). Empty for a field by voxel.
+// copied, not packed once a voxel (glm converts to half in software: 0.23 s of CPU for a
+// pre-classified lung1, docs/BENCHMARKS.md, "Set-up"). Empty for a field by voxel.
 inline std::vector<unsigned char> packed_classified(const Field& field, const ClassifiedFormat& f) {
     if (!field.by_value) return {};
     const size_t entries = field.mu.empty() ? field.classified.size() : field.mu.size();

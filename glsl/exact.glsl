@@ -122,6 +122,10 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
     const vec3 inv_q = vec3(q.x != 0.0 ? 1.0 / q.x : 0.0, q.y != 0.0 ? 1.0 / q.y : 0.0, q.z != 0.0 ? 1.0 / q.z : 0.0);
     vec3 j, dj, next;
     faces_after(span.x, p0, q, inv_q, face, j, dj, next);
+    // Siddon's voxel from the faces ahead (Jacobs et al. 1998's incremental indices): with face j +
+    // 1/2 next, the ray is in voxel j going up an axis and j + 1 going down; an axis it does not
+    // move along keeps the voxel it starts in. Siddon takes no jumps, so dj stays the ray's own.
+    const vec3 voxel_of_face = mix(vec3(0.5) - 0.5 * dj, floor(p0 + 0.5), equal(q, vec3(0.0)));
     const vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
     const CubeRay cube = cube_ray(tc_origin, tc_dir);
     const float quarter = 0.25 / max(max(abs(q.x), abs(q.y)), abs(q.z));  // t along which no index moves more than 1/4
@@ -162,18 +166,24 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
                     skipped += uint(dot(abs(j - j0), vec3(1.0)));
                 }
             }
-            int a = next.x <= next.y && next.x <= next.z ? 0 : (next.y <= next.z ? 1 : 2);
-            float tb = min(min(min(next.x, next.y), next.z), span.y);
+            // The nearest face's axis (x before y before z at a tie) and its t, from two comparisons
+            // whose selects serve both: lavapipe's min() also tests for NaN, three instructions each.
+            const bool x_first = next.x <= next.y;
+            const float t_xy = x_first ? next.x : next.y;
+            const bool xy_first = t_xy <= next.z;
+            const bvec3 crossed = bvec3(x_first && xy_first, !x_first && xy_first, !xy_first);
+            const float t_face = xy_first ? t_xy : next.z;
+            float tb = t_face < span.y ? t_face : span.y;
             float add = 0.0;                       // the cell's integral where no roots are needed
             bool roots_mu = false, roots_knee = false;  // its clipped cubics that need them
             vec4 c_mu = vec4(0.0), c_knee = vec4(0.0);
             float w_mu = 0.0, w_knee = 0.0;
             if (tb > t) {
-                vec3 mid = p0 + 0.5 * (t + tb) * q;
                 if (siddon) {
-                    float mu = voxel_mu(ivec3(floor(mid + 0.5)), n, pre);
+                    float mu = voxel_mu(ivec3(j + voxel_of_face), n, pre);
                     add = max(mu, 0.0) * (tb - t);
                 } else {
+                    vec3 mid = p0 + 0.5 * (t + tb) * q;
                     // The cubic of the interpolated value (post) or mu (pre), as cpu/reference/exact.cpp:
                     // mu(f) = max(0, a f + b) + (a' - a) max(0, f - knee), each term a clipped cubic.
                     // Without a knee (a specialisation constant) the corners are mu itself, a = 1, b = 0.
@@ -231,8 +241,7 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
                 if (tb > t) ++cells;
                 sum += add;
                 t = max(t, tb);
-                // Axis a's next face, by selects rather than an index that differs from lane to lane.
-                const bvec3 crossed = bvec3(a == 0, a == 1, a == 2);
+                // The crossed axis's next face, by selects rather than an index that differs from lane to lane.
                 j = mix(j, j + dj, crossed);
                 next = mix(next, (j + face - p0) * inv_q, crossed);
                 going = ++guard < guard_end && t < span.y;

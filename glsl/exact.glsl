@@ -124,7 +124,7 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
     faces_after(span.x, p0, q, inv_q, face, j, dj, next);
     // Siddon's voxel from the faces ahead (Jacobs et al. 1998's incremental indices): with face j +
     // 1/2 next, the ray is in voxel j going up an axis and j + 1 going down; an axis it does not
-    // move along keeps the voxel it starts in. Siddon takes no jumps, so dj stays the ray's own.
+    // move along keeps the voxel it starts in (dj depends on the direction alone).
     const vec3 voxel_of_face = mix(vec3(0.5) - 0.5 * dj, floor(p0 + 0.5), equal(q, vec3(0.0)));
     const vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
     const CubeRay cube = cube_ray(tc_origin, tc_dir);

@@ -101,8 +101,72 @@ void faces_after(float t, vec3 p0, vec3 q, vec3 inv_q, float face, out vec3 j, o
     }
 }
 
-// L along the ray's part inside the box; `cells` counts the cells crossed, `skipped` the faces
-// an empty-space jump passed.
+// One pass of Siddon's traversal: the segment from t to the nearest face (or the ray's exit
+// te), its voxel v's mu times its length, and v stepped on across that face. The nearest face's
+// axis (x before y before z at a tie) and its t come from two comparisons whose selects serve
+// both: lavapipe's min() also tests for NaN, three instructions each. The pass has no branch:
+// past the exit t stays at te, so a pass there adds max(mu, 0) times 0 (mu is finite, read at the
+// voxel nearest v, which may then lie outside), which is what lets siddon_integral run several in
+// a row.
+void siddon_pass(vec3 c, vec3 inv_q, vec3 dv, ivec3 n, bool pre, float te, inout vec3 v, inout vec3 next,
+                 inout float t, inout float sum, inout uint cells) {
+    const bool x_first = next.x <= next.y;
+    const float t_xy = x_first ? next.x : next.y;
+    const bool xy_first = t_xy <= next.z;
+    const bvec3 crossed = bvec3(x_first && xy_first, !x_first && xy_first, !xy_first);
+    const float t_face = xy_first ? t_xy : next.z;
+    const float tb = t_face < te ? t_face : te;
+    const float h = tb - t;
+    sum += max(voxel_mu(ivec3(v), n, pre), 0.0) * max(h, 0.0);
+    cells += h > 0.0 ? 1u : 0u;
+    t = max(t, tb);
+    // The crossed axis's next face, by selects rather than an index that differs from lane to lane.
+    v = mix(v, v + dv, crossed);
+    next = mix(next, fma(v, inv_q, c), crossed);
+}
+
+// Siddon's integral (render.integration "siddon"): the nearest-voxel field over the voxel cells
+// the ray crosses, their faces between voxel centres. Eight passes to one loop test: lavapipe
+// runs the loop's lanes in step, and each turn of a loop costs it the mask of the lanes still
+// going and a masked write of every value the loop carries, about 80 instructions a turn
+// (docs/BENCHMARKS.md, "Siddon's loop, eight passes a turn").
+float siddon_integral(Ray ray, bool pre, out uint cells) {
+    cells = 0u;
+    vec2 span = ray_box(ray, frame.box_half);
+    if (perspective()) span.x = max(span.x, 0.0);
+    if (!(span.y > span.x)) return 0.0;
+    const ivec3 n = ivec3(round(1.0 / frame.tex_voxel));
+    const vec3 p0 = texcoord_of(ray.origin) / frame.tex_voxel - 0.5, q = ray.dir * frame.tex_scale / frame.tex_voxel;
+    const vec3 inv_q = vec3(q.x != 0.0 ? 1.0 / q.x : 0.0, q.y != 0.0 ? 1.0 / q.y : 0.0, q.z != 0.0 ? 1.0 / q.z : 0.0);
+    vec3 j, dj, next;
+    faces_after(span.x, p0, q, inv_q, 0.5, j, dj, next);
+    // The voxel from the faces ahead (Jacobs et al. 1998's incremental indices): with face j + 1/2
+    // next, the ray is in voxel j going up an axis and j + 1 going down; an axis it does not move
+    // along keeps the voxel it starts in (dj depends on the direction alone).
+    const vec3 voxel_of_face = mix(vec3(0.5) - 0.5 * dj, floor(p0 + 0.5), equal(q, vec3(0.0)));
+    // The traversal keeps the voxel v = j + voxel_of_face; the face ahead of it lies at
+    // t = (v - voxel_of_face + 1/2 - p0) / q = v inv_q + c, c made once per ray.
+    vec3 v = j + voxel_of_face;
+    const vec3 c = (0.5 - voxel_of_face - p0) * inv_q;
+    // A ray crosses at most n.x + n.y + n.z + 1 cells; the bound only stops a ray that float
+    // rounding would keep from reaching its exit.
+    const int guard_end = 3 * (n.x + n.y + n.z) + 8;
+    float t = span.x, sum = 0.0;
+    for (int guard = 0; guard < guard_end && t < span.y; guard += 8) {
+        siddon_pass(c, inv_q, dj, n, pre, span.y, v, next, t, sum, cells);
+        siddon_pass(c, inv_q, dj, n, pre, span.y, v, next, t, sum, cells);
+        siddon_pass(c, inv_q, dj, n, pre, span.y, v, next, t, sum, cells);
+        siddon_pass(c, inv_q, dj, n, pre, span.y, v, next, t, sum, cells);
+        siddon_pass(c, inv_q, dj, n, pre, span.y, v, next, t, sum, cells);
+        siddon_pass(c, inv_q, dj, n, pre, span.y, v, next, t, sum, cells);
+        siddon_pass(c, inv_q, dj, n, pre, span.y, v, next, t, sum, cells);
+        siddon_pass(c, inv_q, dj, n, pre, span.y, v, next, t, sum, cells);
+    }
+    return sum;
+}
+
+// trilinear-exact's L along the ray's part inside the box; `cells` counts the cells crossed,
+// `skipped` the faces an empty-space jump passed.
 // Skipping (kFlagSkipEmpty, raycast.comp's bricks; trilinear-exact only: siddon's cells are so
 // cheap that the lookups cost more than the jumps save, 39.0 against 34.0 ms on lidc2's X-ray
 // with mu 0 in air, docs/BENCHMARKS.md): in an empty cube of bricks mu is 0 at every
@@ -111,21 +175,16 @@ void faces_after(float t, vec3 p0, vec3 q, vec3 inv_q, float face, out vec3 j, o
 // before the cube's exit, still inside it, where the cell it lands in adds 0 as well; from the
 // next face on it meets the same faces at the same t as without the jump (faces_after computes
 // them as the loop does), so the image is bit-identical.
-float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint skipped) {
+float exact_integral(Ray ray, bool pre, out uint cells, out uint skipped) {
     cells = 0u, skipped = 0u;
     vec2 span = ray_box(ray, frame.box_half);
     if (perspective()) span.x = max(span.x, 0.0);
     if (!(span.y > span.x)) return 0.0;
     const ivec3 n = ivec3(round(1.0 / frame.tex_voxel));
     const vec3 p0 = texcoord_of(ray.origin) / frame.tex_voxel - 0.5, q = ray.dir * frame.tex_scale / frame.tex_voxel;
-    const float face = siddon ? 0.5 : 0.0;
     const vec3 inv_q = vec3(q.x != 0.0 ? 1.0 / q.x : 0.0, q.y != 0.0 ? 1.0 / q.y : 0.0, q.z != 0.0 ? 1.0 / q.z : 0.0);
     vec3 j, dj, next;
-    faces_after(span.x, p0, q, inv_q, face, j, dj, next);
-    // Siddon's voxel from the faces ahead (Jacobs et al. 1998's incremental indices): with face j +
-    // 1/2 next, the ray is in voxel j going up an axis and j + 1 going down; an axis it does not
-    // move along keeps the voxel it starts in (dj depends on the direction alone).
-    const vec3 voxel_of_face = mix(vec3(0.5) - 0.5 * dj, floor(p0 + 0.5), equal(q, vec3(0.0)));
+    faces_after(span.x, p0, q, inv_q, 0.0, j, dj, next);
     const vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
     const CubeRay cube = cube_ray(tc_origin, tc_dir);
     const float quarter = 0.25 / max(max(abs(q.x), abs(q.y)), abs(q.z));  // t along which no index moves more than 1/4
@@ -149,7 +208,7 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
             // Looked up only inside the bricks' grid (not in voxel-cells' outer half voxel, which
             // brick_at clamps to a border brick), so the position lies in the cube it names.
             const vec3 p = p0 + t * q;
-            if (!siddon && (kFlags & kFlagSkipEmpty) != 0 && t >= check && all(greaterThanEqual(p, vec3(0.0))) &&
+            if ((kFlags & kFlagSkipEmpty) != 0 && t >= check && all(greaterThanEqual(p, vec3(0.0))) &&
                 all(lessThanEqual(p, vec3(n - 1)))) {
                 ivec3 b = brick_at(tc_origin + t * tc_dir, cube);
                 int distance = brick_distance(b);
@@ -162,7 +221,7 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
                     }
                     vec3 j0 = j;
                     t = exit - quarter;
-                    faces_after(t, p0, q, inv_q, face, j, dj, next);
+                    faces_after(t, p0, q, inv_q, 0.0, j, dj, next);
                     skipped += uint(dot(abs(j - j0), vec3(1.0)));
                 }
             }
@@ -179,47 +238,42 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
             vec4 c_mu = vec4(0.0), c_knee = vec4(0.0);
             float w_mu = 0.0, w_knee = 0.0;
             if (tb > t) {
-                if (siddon) {
-                    float mu = voxel_mu(ivec3(j + voxel_of_face), n, pre);
-                    add = max(mu, 0.0) * (tb - t);
-                } else {
-                    vec3 mid = p0 + 0.5 * (t + tb) * q;
-                    // The cubic of the interpolated value (post) or mu (pre), as cpu/reference/exact.cpp:
-                    // mu(f) = max(0, a f + b) + (a' - a) max(0, f - knee), each term a clipped cubic.
-                    // Without a knee (a specialisation constant) the corners are mu itself, a = 1, b = 0.
-                    ivec3 i0 = clamp(ivec3(floor(mid)), ivec3(0), max(n - 2, ivec3(0)));
-                    const bool bent = !pre && (kFlags & kFlagKnee) != 0;
-                    const float a = bent ? frame.mu_scale : 1.0, b = bent ? frame.mu_offset : 0.0;
-                    float m[8];
-                    float lo = 3.0e38, hi = -3.0e38, vlo = 3.0e38, vhi = -3.0e38;
-                    const ivec3 i1 = min(i0 + 1, n - 1);  // the far corner, clamped once (n = 1 on an axis)
-                    for (int k = 0; k < 8; ++k) {
-                        const ivec3 ik = ivec3((k & 1) != 0 ? i1.x : i0.x, (k & 2) != 0 ? i1.y : i0.y, (k & 4) != 0 ? i1.z : i0.z);
-                        m[k] = voxel_value_inside(ik, pre, !bent);
-                        float mu = a * m[k] + b;
-                        lo = min(lo, mu), hi = max(hi, mu);
-                        vlo = min(vlo, m[k]), vhi = max(vhi, m[k]);
+                vec3 mid = p0 + 0.5 * (t + tb) * q;
+                // The cubic of the interpolated value (post) or mu (pre), as cpu/reference/exact.cpp:
+                // mu(f) = max(0, a f + b) + (a' - a) max(0, f - knee), each term a clipped cubic.
+                // Without a knee (a specialisation constant) the corners are mu itself, a = 1, b = 0.
+                ivec3 i0 = clamp(ivec3(floor(mid)), ivec3(0), max(n - 2, ivec3(0)));
+                const bool bent = !pre && (kFlags & kFlagKnee) != 0;
+                const float a = bent ? frame.mu_scale : 1.0, b = bent ? frame.mu_offset : 0.0;
+                float m[8];
+                float lo = 3.0e38, hi = -3.0e38, vlo = 3.0e38, vhi = -3.0e38;
+                const ivec3 i1 = min(i0 + 1, n - 1);  // the far corner, clamped once (n = 1 on an axis)
+                for (int k = 0; k < 8; ++k) {
+                    const ivec3 ik = ivec3((k & 1) != 0 ? i1.x : i0.x, (k & 2) != 0 ? i1.y : i0.y, (k & 4) != 0 ? i1.z : i0.z);
+                    m[k] = voxel_value_inside(ik, pre, !bent);
+                    float mu = a * m[k] + b;
+                    lo = min(lo, mu), hi = max(hi, mu);
+                    vlo = min(vlo, m[k]), vhi = max(vhi, m[k]);
+                }
+                if (hi > 0.0) {
+                    float h = tb - t;
+                    vec3 base = p0 + t * q - vec3(i0), along = h * q;
+                    vec4 c = trilinear_cubic(m, base, along);
+                    // Corners of one sign decide first: the Bernstein coefficients lie within the
+                    // corners' range, but rounded they may stray below a corner value of 0 (CT's
+                    // air) and send a cell that needs none to the roots.
+                    c_mu = a * c + vec4(b, 0.0, 0.0, 0.0);
+                    w_mu = h / 3.0;
+                    float part = lo >= 0.0 ? 3.0 * c_mu.x + 4.5 * c_mu.y + 9.0 * c_mu.z + 20.25 * c_mu.w : hull_integral(c_mu, roots_mu);
+                    if (roots_mu) part = 0.0;
+                    if (bent && vhi > frame.mu_knee) {
+                        c_knee = c - vec4(frame.mu_knee, 0.0, 0.0, 0.0);
+                        w_knee = h / 3.0 * (frame.mu_scale_above - a);
+                        float knee = vlo >= frame.mu_knee ? 3.0 * c_knee.x + 4.5 * c_knee.y + 9.0 * c_knee.z + 20.25 * c_knee.w
+                                                          : hull_integral(c_knee, roots_knee);
+                        if (!roots_knee) part += (frame.mu_scale_above - a) * knee;
                     }
-                    if (hi > 0.0) {
-                        float h = tb - t;
-                        vec3 base = p0 + t * q - vec3(i0), along = h * q;
-                        vec4 c = trilinear_cubic(m, base, along);
-                        // Corners of one sign decide first: the Bernstein coefficients lie within the
-                        // corners' range, but rounded they may stray below a corner value of 0 (CT's
-                        // air) and send a cell that needs none to the roots.
-                        c_mu = a * c + vec4(b, 0.0, 0.0, 0.0);
-                        w_mu = h / 3.0;
-                        float part = lo >= 0.0 ? 3.0 * c_mu.x + 4.5 * c_mu.y + 9.0 * c_mu.z + 20.25 * c_mu.w : hull_integral(c_mu, roots_mu);
-                        if (roots_mu) part = 0.0;
-                        if (bent && vhi > frame.mu_knee) {
-                            c_knee = c - vec4(frame.mu_knee, 0.0, 0.0, 0.0);
-                            w_knee = h / 3.0 * (frame.mu_scale_above - a);
-                            float knee = vlo >= frame.mu_knee ? 3.0 * c_knee.x + 4.5 * c_knee.y + 9.0 * c_knee.z + 20.25 * c_knee.w
-                                                              : hull_integral(c_knee, roots_knee);
-                            if (!roots_knee) part += (frame.mu_scale_above - a) * knee;
-                        }
-                        add = h / 3.0 * part;
-                    }
+                    add = h / 3.0 * part;
                 }
             }
 #ifdef SC_SKIP_ROUNDS
@@ -243,11 +297,11 @@ float exact_integral(Ray ray, bool siddon, bool pre, out uint cells, out uint sk
                 t = max(t, tb);
                 // The crossed axis's next face, by selects rather than an index that differs from lane to lane.
                 j = mix(j, j + dj, crossed);
-                next = mix(next, (j + face - p0) * inv_q, crossed);
+                next = mix(next, (j - p0) * inv_q, crossed);
                 going = ++guard < guard_end && t < span.y;
             }
 #ifdef SC_SKIP_ROUNDS
-            if (!siddon && subgroupBallot(stalled) != uvec4(0)) break;  // a round (siddon needs none)
+            if (subgroupBallot(stalled) != uvec4(0)) break;  // a round
 #endif
         }
         // A round: each ray's oldest queued cubic.

@@ -201,8 +201,8 @@ void main() {
 
     Ray ray = camera_ray(pixel, cam.eye, cam.forward, cam.right, cam.up, cam.lens);
     if (mode == kModeXray && (flags & (kFlagSiddon | kFlagTrilinearExact)) != 0) {
-        uint cells, skipped;
-        float L = exact_integral(ray, (flags & kFlagSiddon) != 0, pre, cells, skipped);
+        uint cells, skipped = 0u;
+        float L = (flags & kFlagSiddon) != 0 ? siddon_integral(ray, pre, cells) : exact_integral(ray, pre, cells, skipped);
         pixels[index] = vec4(L, exp(-L), 0.0, 0.0);
         sample_count[index] = uvec2(cells, skipped);
         return;

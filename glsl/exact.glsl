@@ -107,7 +107,9 @@ void faces_after(float t, vec3 p0, vec3 q, vec3 inv_q, float face, out vec3 j, o
 // both: lavapipe's min() also tests for NaN, three instructions each. The pass has no branch:
 // past the exit t stays at te, so a pass there adds max(mu, 0) times 0 (mu is finite, read at the
 // voxel nearest v, which may then lie outside), which is what lets siddon_integral run several in
-// a row.
+// a row. Faces come in order (the nearest is taken, and the crossed axis's next face lies beyond
+// it), so h >= 0 without a max but where rounding puts the first face a hair before the entry:
+// that h's few ulps come back in the next pass's (the sum telescopes).
 void siddon_pass(vec3 c, vec3 inv_q, vec3 dv, ivec3 n, bool pre, float te, inout vec3 v, inout vec3 next,
                  inout float t, inout float sum, inout uint cells) {
     const bool x_first = next.x <= next.y;
@@ -117,9 +119,9 @@ void siddon_pass(vec3 c, vec3 inv_q, vec3 dv, ivec3 n, bool pre, float te, inout
     const float t_face = xy_first ? t_xy : next.z;
     const float tb = t_face < te ? t_face : te;
     const float h = tb - t;
-    sum += max(voxel_mu(ivec3(v), n, pre), 0.0) * max(h, 0.0);
+    sum += max(voxel_mu(ivec3(v), n, pre), 0.0) * h;
     cells += h > 0.0 ? 1u : 0u;
-    t = max(t, tb);
+    t = tb;
     // The crossed axis's next face, by selects rather than an index that differs from lane to lane.
     v = mix(v, v + dv, crossed);
     next = mix(next, fma(v, inv_q, c), crossed);

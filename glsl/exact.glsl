@@ -101,6 +101,18 @@ void faces_after(float t, vec3 p0, vec3 q, vec3 inv_q, float face, out vec3 j, o
     }
 }
 
+// The ray in voxel index space, as both exact integrals walk it: p(t) = p0 + t q with voxel
+// centres at whole numbers, 1/q per axis (0 where q is 0), the grid's n, and the span of t inside
+// the box (from the source on, for a perspective ray); false where the ray misses the box.
+bool index_ray(Ray ray, out vec2 span, out ivec3 n, out vec3 p0, out vec3 q, out vec3 inv_q) {
+    span = ray_box(ray, frame.box_half);
+    if (perspective()) span.x = max(span.x, 0.0);
+    n = ivec3(round(1.0 / frame.tex_voxel));
+    p0 = texcoord_of(ray.origin) / frame.tex_voxel - 0.5, q = ray.dir * frame.tex_scale / frame.tex_voxel;
+    inv_q = vec3(q.x != 0.0 ? 1.0 / q.x : 0.0, q.y != 0.0 ? 1.0 / q.y : 0.0, q.z != 0.0 ? 1.0 / q.z : 0.0);
+    return span.y > span.x;
+}
+
 // One pass of Siddon's traversal: the segment from t to the nearest face (or the ray's exit
 // te), its voxel v's mu times its length, and v stepped on across that face. The nearest face's
 // axis (x before y before z at a tie) and its t come from two comparisons whose selects serve
@@ -134,13 +146,10 @@ void siddon_pass(vec3 c, vec3 inv_q, vec3 dv, ivec3 n, bool pre, float te, inout
 // (docs/BENCHMARKS.md, "Siddon's loop, eight passes a turn").
 float siddon_integral(Ray ray, bool pre, out uint cells) {
     cells = 0u;
-    vec2 span = ray_box(ray, frame.box_half);
-    if (perspective()) span.x = max(span.x, 0.0);
-    if (!(span.y > span.x)) return 0.0;
-    const ivec3 n = ivec3(round(1.0 / frame.tex_voxel));
-    const vec3 p0 = texcoord_of(ray.origin) / frame.tex_voxel - 0.5, q = ray.dir * frame.tex_scale / frame.tex_voxel;
-    const vec3 inv_q = vec3(q.x != 0.0 ? 1.0 / q.x : 0.0, q.y != 0.0 ? 1.0 / q.y : 0.0, q.z != 0.0 ? 1.0 / q.z : 0.0);
-    vec3 j, dj, next;
+    vec2 span;
+    ivec3 n;
+    vec3 p0, q, inv_q, j, dj, next;
+    if (!index_ray(ray, span, n, p0, q, inv_q)) return 0.0;
     faces_after(span.x, p0, q, inv_q, 0.5, j, dj, next);
     // The voxel from the faces ahead (Jacobs et al. 1998's incremental indices): with face j + 1/2
     // next, the ray is in voxel j going up an axis and j + 1 going down; an axis it does not move
@@ -179,13 +188,10 @@ float siddon_integral(Ray ray, bool pre, out uint cells) {
 // them as the loop does), so the image is bit-identical.
 float exact_integral(Ray ray, bool pre, out uint cells, out uint skipped) {
     cells = 0u, skipped = 0u;
-    vec2 span = ray_box(ray, frame.box_half);
-    if (perspective()) span.x = max(span.x, 0.0);
-    if (!(span.y > span.x)) return 0.0;
-    const ivec3 n = ivec3(round(1.0 / frame.tex_voxel));
-    const vec3 p0 = texcoord_of(ray.origin) / frame.tex_voxel - 0.5, q = ray.dir * frame.tex_scale / frame.tex_voxel;
-    const vec3 inv_q = vec3(q.x != 0.0 ? 1.0 / q.x : 0.0, q.y != 0.0 ? 1.0 / q.y : 0.0, q.z != 0.0 ? 1.0 / q.z : 0.0);
-    vec3 j, dj, next;
+    vec2 span;
+    ivec3 n;
+    vec3 p0, q, inv_q, j, dj, next;
+    if (!index_ray(ray, span, n, p0, q, inv_q)) return 0.0;
     faces_after(span.x, p0, q, inv_q, 0.0, j, dj, next);
     const vec3 tc_origin = texcoord_of(ray.origin), tc_dir = ray.dir * frame.tex_scale;
     const CubeRay cube = cube_ray(tc_origin, tc_dir);

@@ -4,8 +4,29 @@
 // sampler `preint_tex` (row i the front value's; its weights quantised to the device's subtexel
 // bits; one filtered fetch, on lavapipe half the cost of the four indexed loads,
 // docs/BENCHMARKS.md), or where the shader defines SC_TABLE_BUFFER (raycast.comp) and
-// render.table_lookup is "buffer", from the buffer `table` with float weights. X-ray: delta
-// times the exact mean of mu over the values between.
+// render.table_lookup is "buffer", from the buffer `table` with float weights; or, in the
+// storage-image variants of raycast.comp (SC_PREINT_IMAGE) with kFlagTableImage, from the same
+// table as the storage image `preint_img`, sheared (entry (i, j) at texel (i, (j - i) mod n),
+// renderer/raycast_gpu.cpp's preint_sheared), four loads with float weights (on lavapipe an image
+// load is inlined where the sampler's fetch is a call: docs/BENCHMARKS.md, "Pre-integration, the
+// table as a storage image"). X-ray: delta times the exact mean of mu over the values between.
+
+#if defined(SC_TABLE_BUFFER) || defined(SC_PREINT_IMAGE)
+// Entry (i, j) of the n x n table: row i the front value's, column j the back value's.
+vec4 preint_entry(int i, int j, int n) {
+#ifdef SC_PREINT_IMAGE
+    if ((kFlags & kFlagTableImage) != 0) {
+        const int d = j - i;
+        return imageLoad(preint_img, ivec2(i, d < 0 ? d + n : d));
+    }
+#endif
+#ifdef SC_TABLE_BUFFER
+    return table[i * n + j];
+#else
+    return vec4(0.0);
+#endif
+}
+#endif
 
 vec4 preint_lookup(float front, float back) {
     const float last = frame.tf_size - 1.0;
@@ -13,16 +34,16 @@ vec4 preint_lookup(float front, float back) {
     float x = clamp((front - frame.tf_lo) * frame.tf_inv_range, 0.0, 1.0) * last;
     float y = clamp((back - frame.tf_lo) * frame.tf_inv_range, 0.0, 1.0) * last;
 #ifdef SC_PREINT_SAMPLER
-#ifdef SC_TABLE_BUFFER
-    if ((kFlags & kFlagTableBuffer) == 0)
+#if defined(SC_TABLE_BUFFER) || defined(SC_PREINT_IMAGE)
+    if ((kFlags & (kFlagTableBuffer | kFlagTableImage)) == 0)  // (raycast.comp's flags)
 #endif
         return textureLod(preint_tex, (vec2(y, x) + 0.5) / frame.tf_size, 0.0);
 #endif
-#ifdef SC_TABLE_BUFFER
+#if defined(SC_TABLE_BUFFER) || defined(SC_PREINT_IMAGE)
     int i = min(int(x), n - 2), j = min(int(y), n - 2);
     float wi = x - float(i), wj = y - float(j);
-    vec4 a = mix(table[i * n + j], table[i * n + j + 1], wj);
-    vec4 b = mix(table[(i + 1) * n + j], table[(i + 1) * n + j + 1], wj);
+    vec4 a = mix(preint_entry(i, j, n), preint_entry(i, j + 1, n), wj);
+    vec4 b = mix(preint_entry(i + 1, j, n), preint_entry(i + 1, j + 1, n), wj);
     return mix(a, b, wi);
 #endif
 }

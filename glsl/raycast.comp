@@ -40,6 +40,8 @@ layout(std430, binding = kBindingTiles) readonly buffer Tiles { uvec2 tiles[]; }
 // the transfer table bound again as storage images, the volume's of its format SC_VOLUME_IMAGE.
 layout(binding = kBindingVolumeImage, SC_VOLUME_IMAGE) uniform readonly image3D volume_img;
 layout(binding = kBindingTableImage, rgba32f) uniform readonly image1D table_img;
+layout(binding = kBindingPreintImage, rgba32f) uniform readonly image2D preint_img;
+#define SC_PREINT_IMAGE 1
 #endif
 #define SC_TABLE_BUFFER 1
 #define SC_PREINT_SAMPLER 1

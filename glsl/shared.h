@@ -33,6 +33,7 @@ SC_CONST kBindingPreint = 11;       // sampler2D: pre-integrated composite's tab
 SC_CONST kBindingVolumeImage = 12;  // image3D: the scalar volume as a storage image (SC_VOLUME_IMAGE variants, glsl/volume_image.glsl)
 SC_CONST kBindingTableImage = 13;   // image1D rgba32f: the transfer table as a storage image (the same variants)
 SC_CONST kBindingTiles = 14;        // uvec2 per workgroup: the tile (column, row) of pixels it renders (cpu/screen_tiles.h)
+SC_CONST kBindingPreintImage = 15;  // image2D rgba32f: pre-integrated composite's table as a storage image (the SC_VOLUME_IMAGE variants)
 
 // Specialisation-constant ids: the mode, the flags below and (slicing) the geometry. The C++ side
 // fills its constants by these indices (renderer/pipeline.h: constant i has id i).

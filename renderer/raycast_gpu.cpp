@@ -59,7 +59,8 @@ static void create_layout(Context& ctx, RaycastGpu& gpu, int flags) {
                            {shader::kBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, c},
                            {shader::kBindingVolumeImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, c},
                            {shader::kBindingTableImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, c},
-                           {shader::kBindingTiles, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c}},
+                           {shader::kBindingTiles, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, c},
+                           {shader::kBindingPreintImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, c}},
                           gpu.set_layout, gpu.pool, gpu.set);
     gpu.pipeline_layout = create_pipeline_layout(ctx, gpu.set_layout);
     gpu.pipeline_flags = flags;
@@ -101,15 +102,16 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
         vb{gpu.volume_buffer.buffer, 0, VK_WHOLE_SIZE}, cb{gpu.cameras.buffer, 0, VK_WHOLE_SIZE},
         bb{gpu.tex.brick_origins.buffer, 0, VK_WHOLE_SIZE}, tlb{gpu.tiles.buffer, 0, VK_WHOLE_SIZE};
     VkDescriptorImageInfo vi{gpu.tex.volume_sampler, gpu.tex.volume.view, gpu.tex.volume.layout}, ci{gpu.tex.volume_sampler, gpu.tex.classified.view, ro},
-        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, gpu.tex.transfer.layout}, pi{gpu.tex.table_sampler, gpu.preint_tex.view, ro},
+        ti{gpu.tex.table_sampler, gpu.tex.transfer.view, gpu.tex.transfer.layout}, pi{gpu.tex.table_sampler, gpu.preint_tex.view, gpu.preint_tex.layout},
         oi{gpu.occupancy_sampler, gpu.occupancy.view, ro};
     // The storage images only where the pipeline is a storage-image variant (volume_image); the
     // plain module never reads bindings kBindingVolumeImage and kBindingTableImage.
     VkDescriptorImageInfo si{VK_NULL_HANDLE, gpu.tex.volume.view, VK_IMAGE_LAYOUT_GENERAL},
-        tsi{VK_NULL_HANDLE, gpu.tex.transfer.view, VK_IMAGE_LAYOUT_GENERAL};
+        tsi{VK_NULL_HANDLE, gpu.tex.transfer.view, VK_IMAGE_LAYOUT_GENERAL}, psi{VK_NULL_HANDLE, gpu.preint_tex.view, VK_IMAGE_LAYOUT_GENERAL};
     if (volume_image(gpu))
         write_descriptor_set(ctx, gpu.set, {{shader::kBindingVolumeImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, &si},
-                                            {shader::kBindingTableImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, &tsi}});
+                                            {shader::kBindingTableImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, &tsi},
+                                            {shader::kBindingPreintImage, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, &psi}});
     write_descriptor_set(ctx, gpu.set,
                          {{shader::kBindingParams, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, nullptr, &ub},
                           {shader::kBindingVolume, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &vi},
@@ -124,6 +126,18 @@ static void write_descriptors(Context& ctx, RaycastGpu& gpu) {
                           {shader::kBindingBricks, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &bb},
                           {shader::kBindingPreint, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, &pi},
                           {shader::kBindingTiles, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, nullptr, &tlb}});
+}
+
+// The pre-integration table as glsl/preintegration.glsl's storage image reads it: texel (i, d)
+// holds entry (i, (i + d) mod n). Consecutive samples' values are close, so the entries a frame
+// reads lie near the diagonal j = i, which this puts in a few rows of the image (d near 0 or n)
+// instead of a page of every row: the 2048-entry table's frames 0.91 of row-major's
+// (docs/BENCHMARKS.md, "Pre-integration, the table as a storage image").
+static std::vector<glm::vec4> preint_sheared(const std::vector<glm::vec4>& entries, int n) {
+    std::vector<glm::vec4> sheared(entries.size());
+    for (size_t d = 0; d < size_t(n); ++d)
+        for (size_t i = 0; i < size_t(n); ++i) sheared[d * n + i] = entries[i * n + (i + d) % n];
+    return sheared;
 }
 
 static shader::FrameParams make_params(const RaycastGpu& gpu, const Scene& s, const Volume& vol) {
@@ -251,16 +265,22 @@ void init_raycast_gpu(Context& ctx, RaycastGpu& gpu, const Scene& scene, const V
                                    occupied.data(), sizeof(int32_t));
     gpu.occupancy_sampler = make_sampler(ctx, VK_FILTER_NEAREST);
     // The table the sampler reads, as a buffer too (render.table_lookup "buffer"). Pre-integrated
-    // composite reads its 2D table instead: through a 2D sampler by default, so the buffer holds
-    // one stand-in entry, or from the buffer with float weights.
+    // composite reads its 2D table instead: through a 2D sampler, so the buffer holds one stand-in
+    // entry; or from the buffer with float weights; or (kFlagTableImage) as a storage image,
+    // sheared (preint_sheared).
     std::vector<glm::vec4> entries = preint_entries(scene, vol, gpu.preint);
     const glm::vec4 none(0.f);
+    // A storage image wherever the module is a storage-image variant, which binds it as one
+    // (write_descriptors; R32G32B32A32_SFLOAT storage: reads_storage_images).
+    const bool storage = volume_image(gpu), sheared = (gpu.pipeline_flags & shader::kFlagTableImage) != 0;
     if (gpu.preint.n > 0 && !scene.render.table_buffer) {
         const uint32_t n = uint32_t(gpu.preint.n);
-        gpu.preint_tex = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {n, n, 1}, entries.data(), sizeof(glm::vec4));
+        if (sheared) entries = preint_sheared(entries, gpu.preint.n);
+        gpu.preint_tex = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {n, n, 1}, entries.data(), sizeof(glm::vec4), 1,
+                                        false, storage);
         entries.assign(1, none);
     } else {
-        gpu.preint_tex = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {1, 1, 1}, &none, sizeof(glm::vec4));
+        gpu.preint_tex = create_texture(ctx, VK_IMAGE_TYPE_2D, VK_FORMAT_R32G32B32A32_SFLOAT, {1, 1, 1}, &none, sizeof(glm::vec4), 1, false, storage);
     }
     if (gpu.preint.n == 0)
         entries = resample(scene.tf, kTransferTableSize, classified_kind(scene.render.mode), sample_distance(scene, vol)).entries;

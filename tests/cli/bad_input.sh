@@ -26,6 +26,7 @@ echo '{"volume": ' > bad.json
 expect_error "invalid JSON" "invalid JSON" "$bin" render bad.json -o out.exr
 expect_error "unknown key" "render.stepp: unknown key" "$bin" render good.json -o out.exr --set render.stepp=1
 expect_error "wrong type" "render.step: must be a number" "$bin" render good.json -o out.exr --set 'render.step="x"'
+expect_error "set value not JSON" "set camera: invalid JSON" "$bin" render good.json -o out.exr --set 'camera={"azimuth_deg": 1e400}'
 expect_error "zero width" "output.width" "$bin" render good.json -o out.exr --set output.width=0
 expect_error "absurd size" "output.width" "$bin" render good.json -o out.exr --set output.width=100000
 expect_error "elevation 90" "camera.elevation_deg" "$bin" render good.json -o out.exr --set camera.elevation_deg=90

@@ -245,7 +245,8 @@ TEST(Projection, BadGeometryIsRefusedWithOneLine) {
     EXPECT_EQ(refusal(m), "(accepted)");
     EXPECT_TRUE(starts(refusal(m, {"camera.matrix=[[1,0,0,0],[2,0,0,0],[0,0,1,100]]"}), "s.json: camera.matrix: its left 3 x 3 block is singular"));
     EXPECT_TRUE(starts(refusal(m, {"camera.matrix=[1,0,0,0,0,1,0,0,0,0,1]"}), "s.json: camera.matrix: must be a 3 x 4 projection matrix (12 numbers or 3 rows of 4) (got 11)"));
-    EXPECT_TRUE(starts(refusal(m, {"camera.matrix=[1,0,0,0,0,1,0,0,0,0,1,1e999]"}), "s.json: camera.matrix:"));
+    // A number beyond double range: the --set value is not JSON (cpu/scene.cpp, apply_override).
+    EXPECT_TRUE(starts(refusal(m, {"camera.matrix=[1,0,0,0,0,1,0,0,0,0,1,1e999]"}), "--set camera.matrix: invalid JSON"));
     // Non-finite numbers reach the parser from Python (JSON text cannot hold them).
     json inf = m;
     inf["camera"]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, std::nan("")};

@@ -107,12 +107,11 @@ void apply_override(json& j, const std::string& assignment, const std::string& f
     size_t eq = assignment.find('=');
     if (eq == std::string::npos || eq == 0) throw UserError("--set " + assignment + ": expected key.path=value");
     std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
-    json value = try_parse_json(text);
     // A bare word is a string; what opens as an object, array or string must parse as one (a
     // number beyond double range inside an object would otherwise turn the object into a string).
     const size_t first = text.find_first_not_of(" \t");
-    if (value.is_discarded() && first != std::string::npos && std::string("{[\"").find(text[first]) != std::string::npos)
-        parse_json(text, "--set " + path);
+    const bool structured = first != std::string::npos && std::string("{[\"").find(text[first]) != std::string::npos;
+    json value = structured ? parse_json(text, "--set " + path) : try_parse_json(text);
     if (value.is_discarded()) value = text;
     json* node = &j;
     size_t start = 0;

@@ -11,8 +11,9 @@
 // load is inlined where the sampler's fetch is a call: docs/BENCHMARKS.md, "Pre-integration, the
 // table as a storage image"). X-ray: delta times the exact mean of mu over the values between.
 
-#if defined(SC_TABLE_BUFFER) || defined(SC_PREINT_IMAGE)
-// Entry (i, j) of the n x n table: row i the front value's, column j the back value's.
+#ifdef SC_TABLE_BUFFER
+// Entry (i, j) of the n x n table: row i the front value's, column j the back value's. (Only
+// raycast.comp defines SC_TABLE_BUFFER, and SC_PREINT_IMAGE in its storage-image variants.)
 vec4 preint_entry(int i, int j, int n) {
 #ifdef SC_PREINT_IMAGE
     if ((kFlags & kFlagTableImage) != 0) {
@@ -20,11 +21,7 @@ vec4 preint_entry(int i, int j, int n) {
         return imageLoad(preint_img, ivec2(i, d < 0 ? d + n : d));
     }
 #endif
-#ifdef SC_TABLE_BUFFER
     return table[i * n + j];
-#else
-    return vec4(0.0);
-#endif
 }
 #endif
 
@@ -34,12 +31,12 @@ vec4 preint_lookup(float front, float back) {
     float x = clamp((front - frame.tf_lo) * frame.tf_inv_range, 0.0, 1.0) * last;
     float y = clamp((back - frame.tf_lo) * frame.tf_inv_range, 0.0, 1.0) * last;
 #ifdef SC_PREINT_SAMPLER
-#if defined(SC_TABLE_BUFFER) || defined(SC_PREINT_IMAGE)
+#ifdef SC_TABLE_BUFFER
     if ((kFlags & (kFlagTableBuffer | kFlagTableImage)) == 0)  // (raycast.comp's flags)
 #endif
         return textureLod(preint_tex, (vec2(y, x) + 0.5) / frame.tf_size, 0.0);
 #endif
-#if defined(SC_TABLE_BUFFER) || defined(SC_PREINT_IMAGE)
+#ifdef SC_TABLE_BUFFER
     int i = min(int(x), n - 2), j = min(int(y), n - 2);
     float wi = x - float(i), wj = y - float(j);
     vec4 a = mix(preint_entry(i, j, n), preint_entry(i, j + 1, n), wj);
